@@ -2,7 +2,7 @@
 //! dimension, placed uniformly within its stratum; optionally the best of several designs by
 //! the maximin (largest smallest pairwise distance) criterion.
 
-use crate::error::{GpError, Result};
+use crate::error::{CoreError, Result};
 use rand::Rng;
 use rand::seq::SliceRandom;
 
@@ -44,7 +44,7 @@ pub fn min_distance(x: &[f64], n: usize, d: usize) -> f64 {
 
 /// The best of `candidates` random Latin hypercube designs ([`lhs`]) by the maximin
 /// criterion ([`min_distance`]; the first best on ties). Costs `candidates * n^2 d / 2`
-/// operations. `candidates == 0` is [`GpError::InvalidParameter`] with name `candidates`.
+/// operations. `candidates == 0` is [`CoreError::InvalidParameter`] with name `candidates`.
 pub fn lhs_maximin<R: Rng + ?Sized>(
     n: usize,
     d: usize,
@@ -52,7 +52,7 @@ pub fn lhs_maximin<R: Rng + ?Sized>(
     rng: &mut R,
 ) -> Result<Vec<f64>> {
     if candidates == 0 {
-        return Err(GpError::invalid(
+        return Err(CoreError::invalid(
             "candidates",
             0,
             "at least one candidate design is needed",
@@ -74,6 +74,7 @@ pub fn lhs_maximin<R: Rng + ?Sized>(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::error::CoreError;
     use rand::SeedableRng;
     use rand_chacha::ChaCha8Rng;
 
@@ -116,10 +117,7 @@ mod tests {
         let mut rng = ChaCha8Rng::seed_from_u64(0);
         assert!(matches!(
             lhs_maximin(5, 2, 0, &mut rng),
-            Err(GpError::InvalidParameter {
-                name: "candidates",
-                ..
-            })
+            Err(CoreError::InvalidParameter { name, .. }) if name == "candidates"
         ));
     }
 

@@ -2,7 +2,8 @@
 //! 3.18's interval scaling, Table 4.2's ranges, normal soil and slope parameters), applied
 //! column by column to a design in `[0, 1]^d`.
 
-use crate::error::{GpError, Result};
+use crate::error::{CoreError, Result};
+use crate::normal::quantile;
 use serde::{Deserialize, Serialize};
 
 /// A one-dimensional marginal distribution, reached from `u in [0, 1]` by its inverse CDF.
@@ -39,21 +40,21 @@ impl Marginal {
         std: 1.0,
     };
 
-    /// Checks the parameters ([`GpError::InvalidParameter`] named `marginal.lower`,
+    /// Checks the parameters ([`CoreError::InvalidParameter`] named `marginal.lower`,
     /// `marginal.upper` or `marginal.std`).
     pub fn check(&self) -> Result<()> {
         match *self {
             Marginal::Uniform { lower, upper } | Marginal::LogUniform { lower, upper } => {
                 let log = matches!(self, Marginal::LogUniform { .. });
                 if !lower.is_finite() || (log && !(lower > 0.0)) {
-                    return Err(GpError::invalid(
+                    return Err(CoreError::invalid(
                         "marginal.lower",
                         lower,
                         "must be finite (and positive for a log-uniform marginal)",
                     ));
                 }
                 if !(upper.is_finite() && upper > lower) {
-                    return Err(GpError::invalid(
+                    return Err(CoreError::invalid(
                         "marginal.upper",
                         upper,
                         "must be finite and > lower",
@@ -62,10 +63,10 @@ impl Marginal {
             }
             Marginal::Normal { mean, std } => {
                 if !mean.is_finite() {
-                    return Err(GpError::invalid("marginal.mean", mean, "must be finite"));
+                    return Err(CoreError::invalid("marginal.mean", mean, "must be finite"));
                 }
                 if !(std > 0.0 && std.is_finite()) {
-                    return Err(GpError::invalid(
+                    return Err(CoreError::invalid(
                         "marginal.std",
                         std,
                         "must be positive and finite",
@@ -84,7 +85,7 @@ impl Marginal {
                 (lower.ln() + u * (upper.ln() - lower.ln())).exp()
             }
             Marginal::Normal { mean, std } => {
-                mean + std * inverse_normal_cdf(u.clamp(1e-300, 1.0 - f64::EPSILON / 2.0))
+                mean + std * quantile(u.clamp(1e-300, 1.0 - f64::EPSILON / 2.0))
             }
         }
     }
@@ -92,22 +93,14 @@ impl Marginal {
 
 /// Applies `marginals[k]` to column `k` of the row-major `n x d` design `u` (entries in
 /// `[0, 1]`), e.g. an [`crate::lhs`] design. Errors: a marginal's bad parameter, a
-/// `marginals` slice whose length is not `d` ([`GpError::DimensionMismatch`]), or a design
-/// entry outside `[0, 1]` ([`GpError::InvalidParameter`] named `design`).
+/// `marginals` slice whose length is not `d` ([`CoreError::DimensionMismatch`]), or a design
+/// entry outside `[0, 1]` ([`CoreError::InvalidParameter`] named `design`).
 pub fn transform(u: &[f64], n: usize, d: usize, marginals: &[Marginal]) -> Result<Vec<f64>> {
     if marginals.len() != d {
-        return Err(GpError::DimensionMismatch {
-            what: "marginals per design column",
-            expected: d,
-            got: marginals.len(),
-        });
+        return Err(CoreError::dims("marginals per design column", d, marginals.len()));
     }
     if u.len() != n * d {
-        return Err(GpError::DimensionMismatch {
-            what: "design length n * d",
-            expected: n * d,
-            got: u.len(),
-        });
+        return Err(CoreError::dims("design length n * d", n * d, u.len()));
     }
     for m in marginals {
         m.check()?;
@@ -121,7 +114,7 @@ pub fn transform(u: &[f64], n: usize, d: usize, marginals: &[Marginal]) -> Resul
         for k in 0..d {
             let v = row[k];
             if !(0.0..=1.0).contains(&v) {
-                return Err(GpError::invalid(
+                return Err(CoreError::invalid(
                     "design",
                     format!("{v} (row {i}, column {k})"),
                     "design entries must lie in [0, 1]",
@@ -132,139 +125,12 @@ pub fn transform(u: &[f64], n: usize, d: usize, marginals: &[Marginal]) -> Resul
     }
     Ok(out)
 }
-
-// Coefficients of AS241 as published (highest degree first), kept at full length so that
-// they can be checked against the paper digit by digit.
-#[allow(clippy::excessive_precision)]
-const A_NUM: [f64; 8] = [
-    2.509_080_928_730_122_672_7e3,
-    3.343_057_558_358_812_810_5e4,
-    6.726_577_092_700_870_085_3e4,
-    4.592_195_393_154_987_145_7e4,
-    1.373_169_376_550_946_112_5e4,
-    1.971_590_950_306_551_442_7e3,
-    1.331_416_678_917_843_774_5e2,
-    3.387_132_872_796_366_608_0,
-];
-#[allow(clippy::excessive_precision)]
-const A_DEN: [f64; 8] = [
-    5.226_495_278_852_854_561_0e3,
-    2.872_908_573_572_194_267_4e4,
-    3.930_789_580_009_271_061_0e4,
-    2.121_379_430_158_659_586_7e4,
-    5.394_196_021_424_751_107_7e3,
-    6.871_870_074_920_579_083_0e2,
-    4.231_333_070_160_091_125_2e1,
-    1.0,
-];
-#[allow(clippy::excessive_precision)]
-const B_NUM: [f64; 8] = [
-    7.745_450_142_783_414_076_40e-4,
-    2.272_384_498_926_918_458_33e-2,
-    2.417_807_251_774_506_117_70e-1,
-    1.270_458_252_452_368_382_58,
-    3.647_848_324_763_204_605_04,
-    5.769_497_221_460_691_405_50,
-    4.630_337_846_156_545_295_90,
-    1.423_437_110_749_683_577_34,
-];
-#[allow(clippy::excessive_precision)]
-const B_DEN: [f64; 8] = [
-    1.050_750_071_644_416_843_24e-9,
-    5.475_938_084_995_344_946_00e-4,
-    1.519_866_656_361_645_719_66e-2,
-    1.481_039_764_274_800_745_90e-1,
-    6.897_673_349_851_000_045_50e-1,
-    1.676_384_830_183_803_849_40,
-    2.053_191_626_637_758_821_87,
-    1.0,
-];
-#[allow(clippy::excessive_precision)]
-const C_NUM: [f64; 8] = [
-    2.010_334_399_292_288_132_65e-7,
-    2.711_555_568_743_487_578_15e-5,
-    1.242_660_947_388_078_438_60e-3,
-    2.653_218_952_657_612_309_30e-2,
-    2.965_605_718_285_048_912_30e-1,
-    1.784_826_539_917_291_335_80,
-    5.463_784_911_164_114_369_90,
-    6.657_904_643_501_103_777_20,
-];
-#[allow(clippy::excessive_precision)]
-const C_DEN: [f64; 8] = [
-    2.044_263_103_389_939_785_64e-15,
-    1.421_511_758_316_445_888_70e-7,
-    1.846_318_317_510_054_681_80e-5,
-    7.868_691_311_456_132_591_00e-4,
-    1.487_536_129_085_061_485_25e-2,
-    1.369_298_809_227_358_053_10e-1,
-    5.998_322_065_558_879_376_90e-1,
-    1.0,
-];
-
-/// Horner evaluation of a polynomial with coefficients highest degree first.
-fn horner(c: &[f64], r: f64) -> f64 {
-    c.iter().fold(0.0, |acc, &ci| acc * r + ci)
-}
-
-/// The standard normal quantile `Phi^-1(p)` for `p in (0, 1)` by Wichura's algorithm AS241
-/// (PPND16, Applied Statistics 37, 1988), relative accuracy about `1e-16`; `-inf` at 0,
-/// `+inf` at 1, NaN outside `[0, 1]`.
-pub fn inverse_normal_cdf(p: f64) -> f64 {
-    if !(0.0..=1.0).contains(&p) {
-        return f64::NAN;
-    }
-    if p == 0.0 {
-        return f64::NEG_INFINITY;
-    }
-    if p == 1.0 {
-        return f64::INFINITY;
-    }
-    let q = p - 0.5;
-    if q.abs() <= 0.425 {
-        let r = 0.180625 - q * q;
-        return q * horner(&A_NUM, r) / horner(&A_DEN, r);
-    }
-    let r = (-(if q < 0.0 { p } else { 1.0 - p }).ln()).sqrt();
-    let x = if r <= 5.0 {
-        let r = r - 1.6;
-        horner(&B_NUM, r) / horner(&B_DEN, r)
-    } else {
-        let r = r - 5.0;
-        horner(&C_NUM, r) / horner(&C_DEN, r)
-    };
-    if q < 0.0 { -x } else { x }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::doe::lhs;
+    use crate::error::CoreError;
     use rand::SeedableRng;
-
-    #[test]
-    fn quantiles_match_reference_values() {
-        // Reference quantiles (tables of the standard normal distribution, 16 digits).
-        let cases = [
-            (0.5, 0.0),
-            (0.75, 0.674_489_750_196_081_7),
-            (0.975, 1.959_963_984_540_054),
-            (0.99, 2.326_347_874_040_841),
-            (0.999, 3.090_232_306_167_813_5),
-            (0.025, -1.959_963_984_540_054),
-            (1e-10, -6.361_340_902_404_056),
-            (1e-20, -9.262_340_089_798_408),
-        ];
-        for (p, z) in cases {
-            let got = inverse_normal_cdf(p);
-            assert!(
-                (got - z).abs() <= 1e-14 * z.abs().max(1.0),
-                "p = {p}: {got} vs {z}"
-            );
-        }
-        assert_eq!(inverse_normal_cdf(0.0), f64::NEG_INFINITY);
-        assert!(inverse_normal_cdf(1.5).is_nan());
-    }
 
     #[test]
     fn normal_transform_of_an_lhs_has_the_right_moments() {
@@ -313,7 +179,7 @@ mod tests {
     #[test]
     fn bad_marginals_and_designs_are_rejected() {
         let name = |r: Result<Vec<f64>>| match r {
-            Err(GpError::InvalidParameter { name, .. }) => name,
+            Err(CoreError::InvalidParameter { name, .. }) => name,
             other => panic!("unexpected {other:?}"),
         };
         let u = [0.5, 0.5];
@@ -357,7 +223,7 @@ mod tests {
         );
         assert!(matches!(
             transform(&u, 1, 2, &[Marginal::STANDARD_NORMAL]),
-            Err(GpError::DimensionMismatch { .. })
+            Err(CoreError::DimensionMismatch { .. })
         ));
     }
 }
