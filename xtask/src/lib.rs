@@ -5,6 +5,8 @@
 pub mod ch4;
 pub mod figures;
 pub mod maps;
+pub mod synth;
+pub mod tidy;
 
 use std::path::{Path, PathBuf};
 

@@ -16,8 +16,9 @@ use terrain_field::Grid;
 use terrain_field::asc::{id_grid_to_f64, write_asc};
 use terrain_field::piecewise::PiecewiseOptions;
 use terrain_field::slope::max_slope;
-use terrain_field::synth::{Ch3MapConfig, ch3_maps, ch4_maps, ch5_maps};
 use terrain_field::table_fields::{IdGroup, piecewise_from_table};
+
+use crate::synth::{Ch3MapConfig, ch3_maps, ch4_maps, ch5_maps};
 
 /// Settings of the `maps` study. Every number is written down; there is no `Default`.
 #[derive(Debug, Clone, Serialize)]

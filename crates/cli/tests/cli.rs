@@ -235,6 +235,16 @@ fn sim_speed_static_and_time_domain_agree_and_flag_immobility() {
     let steep = json(&ormp(&["sim", "speed", "--slope", "60", "--soil", soil]));
     assert_eq!(steep["max_speed"].as_f64(), Some(0.0));
     assert!(steep["immobility"].is_string());
+    let known = [
+        "bottomed",
+        "tip_over",
+        "no_breakaway",
+        "engine_limited",
+        "no_traction_state",
+    ];
+    let reason = steep["immobility"].as_str().expect("reason");
+    assert!(known.contains(&reason), "{reason}");
+    assert!(s["immobility"].is_null(), "mobile: {}", s["immobility"]);
     let out = ormp(&["sim", "speed", "--slope", "8", "--kphi", "1e7"]);
     assert_eq!(out.status.code(), Some(1));
     assert!(String::from_utf8_lossy(&out.stderr).contains("--janosi"));
@@ -275,12 +285,33 @@ fn sim_sweep_writes_a_seeded_latin_hypercube() {
     let mut lines = text.lines();
     assert_eq!(
         lines.next(),
-        Some("slope_deg,k_phi,k_c,n,cohesion,friction_angle,janosi_k,max_speed")
+        Some("slope_deg,k_phi,k_c,n,cohesion,friction_angle,janosi_k,max_speed,immobility")
     );
-    let rows: Vec<Vec<f64>> = lines
-        .map(|l| l.split(',').map(|x| x.parse().expect("num")).collect())
-        .collect();
+    // Eight numbers, then the immobility reason (empty exactly when the speed is positive).
+    let (rows, reasons): (Vec<Vec<f64>>, Vec<String>) = lines
+        .map(|l| {
+            let cells: Vec<&str> = l.split(',').collect();
+            assert_eq!(cells.len(), 9, "{l}");
+            let nums = cells[..8].iter().map(|x| x.parse().expect("num")).collect();
+            (nums, cells[8].to_string())
+        })
+        .unzip();
     assert_eq!(rows.len(), 20);
+    for (r, why) in rows.iter().zip(&reasons) {
+        assert_eq!(r[7] == 0.0, !why.is_empty(), "{r:?}: `{why}`");
+        assert!(
+            why.is_empty()
+                || [
+                    "bottomed",
+                    "tip_over",
+                    "no_breakaway",
+                    "engine_limited",
+                    "no_traction_state"
+                ]
+                .contains(&why.as_str()),
+            "{why}"
+        );
+    }
     // One sample per slope stratum of [0, 45] deg (Latin hypercube).
     let mut strata: Vec<usize> = rows.iter().map(|r| (r[0] / 45.0 * 20.0) as usize).collect();
     strata.sort_unstable();

@@ -313,40 +313,58 @@ fn gp_fit_json_matches_the_library_and_the_saved_model() {
     }
 }
 
+/// Runs `ormp gp fit --train train --target y --out model extra..`, expects failure with exit
+/// code 1 and returns stderr.
+fn fit_fails(train: &Path, model: &Path, extra: &[&str]) -> String {
+    let mut args = vec![
+        "gp",
+        "fit",
+        "--train",
+        s(train),
+        "--target",
+        "y",
+        "--out",
+        s(model),
+    ];
+    args.extend_from_slice(extra);
+    fails(&args)
+}
+
+/// Writes `text` to `dir/name` and returns the path.
+fn write_table(dir: &Path, name: &str, text: &str) -> PathBuf {
+    let path = dir.join(name);
+    std::fs::write(&path, text).expect("write");
+    path
+}
+
+/// A valid 4-row training table with inputs `a`, `b` and target `y`.
+const GOOD_TABLE: &str = "a,b,y\n0,0,1\n0.5,1,2\n1,0.25,0\n0.2,0.7,3\n";
+
 #[test]
-fn gp_fit_bad_training_tables_name_the_problem() {
+fn gp_fit_missing_or_empty_training_file_is_named() {
     let tmp = tempfile::tempdir().expect("tmp");
     let dir = tmp.path();
     let model = dir.join("m.ron");
-    let fit = |train: &Path, extra: &[&str]| {
-        let mut args = vec![
-            "gp",
-            "fit",
-            "--train",
-            s(train),
-            "--target",
-            "y",
-            "--out",
-            s(&model),
-        ];
-        args.extend_from_slice(extra);
-        fails(&args)
-    };
-    let good = "a,b,y\n0,0,1\n0.5,1,2\n1,0.25,0\n0.2,0.7,3\n";
 
     // Missing file.
-    let err = fit(&dir.join("nope.csv"), &[]);
+    let err = fit_fails(&dir.join("nope.csv"), &model, &[]);
     assert!(err.contains("nope.csv"), "{err}");
 
     // Empty file: no header.
-    let empty = dir.join("empty.csv");
-    std::fs::write(&empty, "").expect("write");
-    let err = fit(&empty, &[]);
+    let empty = write_table(dir, "empty.csv", "");
+    let err = fit_fails(&empty, &model, &[]);
     assert!(err.contains("empty.csv") && err.contains("header"), "{err}");
+    assert!(!model.exists(), "no model is written on failure");
+}
+
+#[test]
+fn gp_fit_bad_columns_name_the_problem() {
+    let tmp = tempfile::tempdir().expect("tmp");
+    let dir = tmp.path();
+    let model = dir.join("m.ron");
 
     // Missing target column; missing --inputs column; target among the inputs.
-    let t = dir.join("t.csv");
-    std::fs::write(&t, good).expect("write");
+    let t = write_table(dir, "t.csv", GOOD_TABLE);
     let err = fails(&[
         "gp",
         "fit",
@@ -361,101 +379,114 @@ fn gp_fit_bad_training_tables_name_the_problem() {
         err.contains("t.csv") && err.contains("no column `speed`"),
         "{err}"
     );
-    let err = fit(&t, &["--inputs", "a,c"]);
+    let err = fit_fails(&t, &model, &["--inputs", "a,c"]);
     assert!(
         err.contains("t.csv") && err.contains("no column `c`"),
         "{err}"
     );
-    let err = fit(&t, &["--inputs", "a,y"]);
+    let err = fit_fails(&t, &model, &["--inputs", "a,y"]);
     assert!(err.contains("target column `y`"), "{err}");
     // Only the target: no inputs.
-    let only = dir.join("only.csv");
-    std::fs::write(&only, "y\n1\n2\n3\n").expect("write");
-    let err = fit(&only, &[]);
+    let only = write_table(dir, "only.csv", "y\n1\n2\n3\n");
+    let err = fit_fails(&only, &model, &[]);
     assert!(err.contains("no input columns"), "{err}");
 
+    // Duplicate column names.
+    let dup = write_table(dir, "dupcol.csv", "a,a,y\n0,0,1\n0.5,1,2\n1,0.25,0\n");
+    let err = fit_fails(&dup, &model, &[]);
+    assert!(
+        err.contains("dupcol.csv:1") && err.contains("`a` appears twice"),
+        "{err}"
+    );
+    assert!(!model.exists(), "no model is written on failure");
+}
+
+#[test]
+fn gp_fit_bad_cells_name_file_line_and_column() {
+    let tmp = tempfile::tempdir().expect("tmp");
+    let dir = tmp.path();
+    let model = dir.join("m.ron");
+
     // Non-numeric cell: file, line (1-based, header is line 1), column and text.
-    let bad = dir.join("bad.csv");
-    std::fs::write(&bad, "a,b,y\n0,0,1\n0.5,oops,2\n1,0.25,0\n").expect("write");
-    let err = fit(&bad, &[]);
+    let bad = write_table(dir, "bad.csv", "a,b,y\n0,0,1\n0.5,oops,2\n1,0.25,0\n");
+    let err = fit_fails(&bad, &model, &[]);
     assert!(
         err.contains("bad.csv:3") && err.contains("`b`") && err.contains("oops"),
         "{err}"
     );
     // Empty cell in the target.
-    let hole = dir.join("hole.csv");
-    std::fs::write(&hole, "a,b,y\n0,0,1\n0.5,1,2\n1,0.25,\n").expect("write");
-    let err = fit(&hole, &[]);
+    let hole = write_table(dir, "hole.csv", "a,b,y\n0,0,1\n0.5,1,2\n1,0.25,\n");
+    let err = fit_fails(&hole, &model, &[]);
     assert!(
         err.contains("hole.csv:4") && err.contains("`y`") && err.contains("not a number"),
         "{err}"
     );
 
     // NaN and infinity.
-    let nan = dir.join("nan.csv");
-    std::fs::write(&nan, "a,b,y\n0,0,1\n0.5,1,NaN\n1,0.25,0\n").expect("write");
-    let err = fit(&nan, &[]);
+    let nan = write_table(dir, "nan.csv", "a,b,y\n0,0,1\n0.5,1,NaN\n1,0.25,0\n");
+    let err = fit_fails(&nan, &model, &[]);
     assert!(
         err.contains("nan.csv:3") && err.contains("`y`") && err.contains("not a finite number"),
         "{err}"
     );
-    let inf = dir.join("inf.csv");
-    std::fs::write(&inf, "a,b,y\n0,0,1\n0.5,1,2\n1,-inf,0\n").expect("write");
-    let err = fit(&inf, &[]);
+    let inf = write_table(dir, "inf.csv", "a,b,y\n0,0,1\n0.5,1,2\n1,-inf,0\n");
+    let err = fit_fails(&inf, &model, &[]);
     assert!(
         err.contains("inf.csv:4") && err.contains("`b`") && err.contains("not a finite number"),
         "{err}"
     );
 
     // A row with a missing field.
-    let ragged = dir.join("ragged.csv");
-    std::fs::write(&ragged, "a,b,y\n0,0,1\n0.5,2\n").expect("write");
-    let err = fit(&ragged, &[]);
+    let ragged = write_table(dir, "ragged.csv", "a,b,y\n0,0,1\n0.5,2\n");
+    let err = fit_fails(&ragged, &model, &[]);
     assert!(
         err.contains("ragged.csv") && err.contains("line: 3"),
         "{err}"
     );
+    assert!(!model.exists(), "no model is written on failure");
+}
 
-    // Duplicate column names.
-    let dup = dir.join("dupcol.csv");
-    std::fs::write(&dup, "a,a,y\n0,0,1\n0.5,1,2\n1,0.25,0\n").expect("write");
-    let err = fit(&dup, &[]);
-    assert!(
-        err.contains("dupcol.csv:1") && err.contains("`a` appears twice"),
-        "{err}"
-    );
+#[test]
+fn gp_fit_too_few_rows_or_a_flat_target_say_why() {
+    let tmp = tempfile::tempdir().expect("tmp");
+    let dir = tmp.path();
+    let model = dir.join("m.ron");
 
     // Too few rows: one point (constant trend needs 2), three for a linear trend in 2-D.
-    let one = dir.join("one.csv");
-    std::fs::write(&one, "a,b,y\n0,0,1\n").expect("write");
-    let err = fit(&one, &[]);
+    let one = write_table(dir, "one.csv", "a,b,y\n0,0,1\n");
+    let err = fit_fails(&one, &model, &[]);
     assert!(
         err.contains("one.csv") && err.contains("1 training points given, at least 2 needed"),
         "{err}"
     );
-    let three = dir.join("three.csv");
-    std::fs::write(&three, "a,b,y\n0,0,1\n0.5,1,2\n1,0.25,0\n").expect("write");
-    let err = fit(&three, &["--trend", "linear"]);
+    let three = write_table(dir, "three.csv", "a,b,y\n0,0,1\n0.5,1,2\n1,0.25,0\n");
+    let err = fit_fails(&three, &model, &["--trend", "linear"]);
     assert!(
         err.contains("3 training points given, at least 4 needed"),
         "{err}"
     );
-    let header_only = dir.join("header.csv");
-    std::fs::write(&header_only, "a,b,y\n").expect("write");
-    let err = fit(&header_only, &[]);
+    let header_only = write_table(dir, "header.csv", "a,b,y\n");
+    let err = fit_fails(&header_only, &model, &[]);
     assert!(err.contains("0 training points given"), "{err}");
 
     // Constant target: the library refuses, and says why.
-    let flat = dir.join("flat.csv");
-    std::fs::write(&flat, "a,b,y\n0,0,2\n0.5,1,2\n1,0.25,2\n").expect("write");
-    let err = fit(&flat, &[]);
+    let flat = write_table(dir, "flat.csv", "a,b,y\n0,0,2\n0.5,1,2\n1,0.25,2\n");
+    let err = fit_fails(&flat, &model, &[]);
     assert!(
         err.contains("flat.csv") && err.contains("all 3 targets equal 2"),
         "{err}"
     );
+    assert!(!model.exists(), "no model is written on failure");
+}
 
-    // Bad options.
-    let err = fit(&t, &["--restarts", "0"]);
+#[test]
+fn gp_fit_bad_options_are_refused() {
+    let tmp = tempfile::tempdir().expect("tmp");
+    let dir = tmp.path();
+    let model = dir.join("m.ron");
+    let t = write_table(dir, "t.csv", GOOD_TABLE);
+
+    let err = fit_fails(&t, &model, &["--restarts", "0"]);
     assert!(err.contains("restarts"), "{err}");
     // An unknown kernel is a usage error, reported by clap (exit code 2).
     let out = ormp(&[

@@ -17,7 +17,6 @@ pub fn cdf(x: f64) -> f64 {
     0.5 * erfc(-x * std::f64::consts::FRAC_1_SQRT_2)
 }
 
-
 // Coefficients of AS241 as published (highest degree first), kept at full length so that
 // they can be checked against the paper digit by digit.
 #[allow(clippy::excessive_precision)]
@@ -160,7 +159,11 @@ mod tests {
             (-1.959_963_984_540_054, 0.025),
             (-6.0, 9.865_876_450_376_98e-10),
         ] {
-            assert!((cdf(x) - p).abs() <= 5e-11 * p, "Phi({x}) = {} vs {p}", cdf(x));
+            assert!(
+                (cdf(x) - p).abs() <= 5e-11 * p,
+                "Phi({x}) = {} vs {p}",
+                cdf(x)
+            );
         }
         assert!((pdf(0.0) - 0.398_942_280_401_432_7).abs() < 1e-16);
         assert!((pdf(1.0) - 0.241_970_724_519_143_37).abs() < 1e-16);

@@ -214,7 +214,11 @@ impl InputSchema {
                 CoreError::invalid(
                     "input",
                     name,
-                    format!("not an input of {} ({})", self.table, self.names().join(", ")),
+                    format!(
+                        "not an input of {} ({})",
+                        self.table,
+                        self.names().join(", ")
+                    ),
                 )
             })
     }
@@ -340,7 +344,10 @@ mod tests {
             assert_eq!(strata, (0..n).collect::<Vec<_>>(), "input {k}");
         }
         assert_eq!(s.outside(&pts), (0, None));
-        assert_eq!(s.outside(&[1.0, 10.0, 3.0, 10.0, 1.0, 0.5]), (2, Some((1, 0))));
+        assert_eq!(
+            s.outside(&[1.0, 10.0, 3.0, 10.0, 1.0, 0.5]),
+            (2, Some((1, 0)))
+        );
     }
 
     #[test]

@@ -190,7 +190,11 @@ mod tests {
         let mut names: Vec<&str> = domains::ALL.iter().map(|d| d.name()).collect();
         names.sort_unstable();
         names.dedup();
-        assert_eq!(names.len(), domains::ALL.len(), "a domain name is used twice");
+        assert_eq!(
+            names.len(),
+            domains::ALL.len(),
+            "a domain name is used twice"
+        );
         // Distinct names give distinct keys (zero padding cannot alias: names have no NUL).
         let s = Streams::new(0);
         let mut keys: Vec<[u8; 32]> = domains::ALL.iter().map(|d| s.domain(*d).key).collect();

@@ -114,7 +114,9 @@ impl NumTable {
         for (line, rec) in &self.rows {
             for &c in cols {
                 let t = rec.get(c).unwrap_or("");
-                let v: f64 = t.parse().map_err(|_| self.cell_error(*line, c, t, "a number"))?;
+                let v: f64 = t
+                    .parse()
+                    .map_err(|_| self.cell_error(*line, c, t, "a number"))?;
                 if !v.is_finite() {
                     return Err(self.cell_error(*line, c, t, "a finite number"));
                 }
@@ -170,7 +172,10 @@ mod tests {
         let t = NumTable::read(&p).expect("read");
         assert_eq!(t.headers(), ["a", "note", "b"]);
         assert_eq!(t.len(), 2);
-        assert_eq!(t.select(&["b", "a"]).expect("numbers"), vec![2.5, 1.0, 0.4, 3.0]);
+        assert_eq!(
+            t.select(&["b", "a"]).expect("numbers"),
+            vec![2.5, 1.0, 0.4, 3.0]
+        );
     }
 
     #[test]
@@ -183,7 +188,10 @@ mod tests {
             }
         };
         let m = msg("a,b\n1,2\n3,zz\n");
-        assert!(m.contains("t.csv:3:2") && m.contains("`zz` is not a number"), "{m}");
+        assert!(
+            m.contains("t.csv:3:2") && m.contains("`zz` is not a number"),
+            "{m}"
+        );
         let m = msg("a,b\n1,inf\n");
         assert!(m.contains("t.csv:2:2") && m.contains("finite"), "{m}");
         let m = msg("a,b\n1,2,3\n");

@@ -9,27 +9,10 @@ pub type Result<T, E = SimError> = std::result::Result<T, E>;
 /// Everything that can go wrong in `mobility-sim`.
 #[derive(Debug, thiserror::Error)]
 pub enum SimError {
-    /// An I/O failure while reading `path`.
-    #[error("{path}: {source}")]
-    Io {
-        /// The file being read.
-        path: PathBuf,
-        /// The underlying I/O error.
-        #[source]
-        source: std::io::Error,
-    },
-    /// A RON file that does not deserialise (syntax error, missing or unknown field).
-    #[error("{path}:{line}:{column}: {message}")]
-    Ron {
-        /// The file being parsed (`<memory>` for in-memory text).
-        path: PathBuf,
-        /// 1-based line of the fault.
-        line: usize,
-        /// 1-based column of the fault.
-        column: usize,
-        /// The RON parser's message (it names a missing or unknown field).
-        message: String,
-    },
+    /// A file or RON failure from the common base (file, line, column and, through serde,
+    /// the missing or unknown field).
+    #[error(transparent)]
+    Core(#[from] ormp_core::CoreError),
     /// A field of a vehicle or soil description with a value the model cannot use.
     #[error("{path}: field `{field}` = {value}: {reason}")]
     InvalidField {

@@ -60,10 +60,10 @@
 //! ([`speed::Immobility`]).
 
 pub mod error;
+pub mod inputs;
 pub mod numeric;
 pub mod powertrain;
 pub mod ride;
-mod ron_io;
 pub mod sampling;
 pub mod simulator;
 pub mod soil;

@@ -21,11 +21,13 @@ fn replies_match_the_built_in_model() {
         MaxSpeedSimulator::new(Vehicle::hmmwv().expect("fixture"), SpeedMethod::QuasiStatic)
             .expect("sim");
     let xs = latin_hypercube(40, &TABLE_4_2_DOMAIN, 3);
-    let remote = ext.eval_batch(&xs).expect("batch");
-    let here = local.eval_batch(&xs).expect("local batch");
+    let flat = xs.concat();
+    let remote = ext.eval_batch(&flat).expect("batch");
+    let here = local.eval_batch(&flat).expect("local batch");
+    assert_eq!(remote.len(), 40);
     assert_eq!(remote, here);
     // Single evaluations continue the same session.
-    assert_eq!(ext.eval(&xs[0]).expect("single"), here[0]);
+    assert_eq!(ext.eval(&xs[0]).expect("single"), vec![here[0]]);
     assert_eq!((ext.n_inputs(), ext.n_outputs()), (7, 1));
     // A domain error inside the simulator comes back as a reported error, and the process
     // keeps serving.
@@ -36,7 +38,17 @@ fn replies_match_the_built_in_model() {
         matches!(e, SimError::ExternalReported { .. }) && e.to_string().contains("friction_angle"),
         "{e}"
     );
-    assert_eq!(ext.eval(&xs[1]).expect("still alive"), here[1]);
+    assert_eq!(ext.eval(&xs[1]).expect("still alive"), vec![here[1]]);
+    // A ragged batch is refused before anything is sent; the session goes on.
+    assert!(matches!(
+        ext.eval_batch(&flat[..9]),
+        Err(SimError::InputLength {
+            expected: 7,
+            got: 2,
+            ..
+        })
+    ));
+    assert_eq!(ext.eval_batch(&flat[7..21]).expect("two rows"), here[1..3]);
 }
 
 #[test]

@@ -75,7 +75,10 @@ fn bad_vehicle_files_name_the_field() {
     // Missing field: RON/serde name it.
     let e =
         Vehicle::from_ron_str(&edited("    wheelbase: 3.378,\n", ""), path).expect_err("missing");
-    assert!(matches!(e, SimError::Ron { .. }), "{e:?}");
+    assert!(
+        matches!(e, SimError::Core(ormp_core::CoreError::Ron { .. })),
+        "{e:?}"
+    );
     assert!(
         e.to_string().contains("wheelbase") && e.to_string().contains(path),
         "{e}"
@@ -177,13 +180,14 @@ fn bad_soil_files_name_the_field_and_file() {
         let e = Soil::from_ron_file(&p).expect_err(file);
         let msg = e.to_string();
         assert!(msg.contains(field) && msg.contains(file), "{file}: {msg}");
-        if !matches!(e, SimError::Ron { .. }) {
+        if !matches!(e, SimError::Core(ormp_core::CoreError::Ron { .. })) {
             assert_eq!(field_of(&e), field, "{file}");
         }
     }
     let e = Soil::from_ron_file(dir.path().join("absent.ron")).expect_err("absent");
     assert!(
-        matches!(e, SimError::Io { .. }) && e.to_string().contains("absent.ron"),
+        matches!(e, SimError::Core(ormp_core::CoreError::Io { .. }))
+            && e.to_string().contains("absent.ron"),
         "{e}"
     );
 }

@@ -8,7 +8,7 @@ use mobility_sim::simulator::SpeedReport;
 use mobility_sim::speed::time_domain::TimeDomainOptions;
 use mobility_sim::speed::{Immobility, SpeedProblem, quasi_static};
 use mobility_sim::terramechanics::wong_reece::WongReeceOptions;
-use mobility_sim::{MaxSpeedSimulator, Simulator, Soil, SpeedMethod, Vehicle};
+use mobility_sim::{MaxSpeedSimulator, SimError, Simulator, Soil, SpeedMethod, Vehicle};
 
 fn fixture_soil(name: &str) -> Soil {
     let p = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
@@ -26,11 +26,13 @@ fn simulators(v: Vehicle) -> (MaxSpeedSimulator, MaxSpeedSimulator) {
 fn time_domain_agrees_with_quasi_static_over_200_lhs_samples() {
     let (qs, td) = simulators(Vehicle::hmmwv().expect("fixture"));
     let xs = latin_hypercube(200, &TABLE_4_2_DOMAIN, 4_2);
-    let a = qs.eval_batch(&xs).expect("quasi-static");
-    let b = td.eval_batch(&xs).expect("time domain");
+    let flat = xs.concat();
+    let a = qs.eval_batch(&flat).expect("quasi-static");
+    let b = td.eval_batch(&flat).expect("time domain");
+    assert_eq!((a.len(), b.len()), (200, 200));
     let (mut max_rel, mut immobile, mut mobile) = (0.0f64, 0, 0);
     for (k, x) in xs.iter().enumerate() {
-        let (vq, vt) = (a[k][0], b[k][0]);
+        let (vq, vt) = (a[k], b[k]);
         assert!(
             vq.is_finite() && vt.is_finite() && vq >= 0.0 && vt >= 0.0,
             "{x:?}: {vq} {vt}"
@@ -224,12 +226,12 @@ fn finite_and_non_negative_at_every_corner_of_the_domain() {
         })
         .collect();
     for sim in [&qs, &td] {
-        let ys = sim.eval_batch(&corners).expect("every corner evaluates");
+        let ys = sim
+            .eval_batch(&corners.concat())
+            .expect("every corner evaluates");
+        assert_eq!(ys.len(), corners.len());
         for (x, y) in corners.iter().zip(&ys) {
-            assert!(
-                y[0].is_finite() && y[0] >= 0.0 && y[0] < 30.0,
-                "{x:?}: {y:?}"
-            );
+            assert!(y.is_finite() && *y >= 0.0 && *y < 30.0, "{x:?}: {y:?}");
         }
     }
 }
@@ -238,9 +240,38 @@ fn finite_and_non_negative_at_every_corner_of_the_domain() {
 fn batch_evaluation_is_deterministic() {
     let (qs, _) = simulators(Vehicle::hmmwv().expect("fixture"));
     let xs = latin_hypercube(64, &TABLE_4_2_DOMAIN, 7);
-    let batch = qs.eval_batch(&xs).expect("batch");
-    let serial: Vec<Vec<f64>> = xs.iter().map(|x| qs.eval(x).expect("serial")).collect();
-    assert_eq!(batch, serial);
+    let flat = xs.concat();
+    let batch = qs.eval_batch(&flat).expect("batch");
+    // Flat row-major outputs: one speed per row, bit-identical to the serial loop.
+    let serial: Vec<f64> = xs
+        .iter()
+        .flat_map(|x| qs.eval(x).expect("serial"))
+        .collect();
+    assert_eq!(batch.len(), 64);
+    assert_eq!(
+        batch.iter().map(|v| v.to_bits()).collect::<Vec<_>>(),
+        serial.iter().map(|v| v.to_bits()).collect::<Vec<_>>()
+    );
+    // The reports behind the batch agree with it row by row.
+    let reports = qs.run_batch(&flat).expect("reports");
+    assert_eq!(
+        reports.iter().map(SpeedReport::speed).collect::<Vec<_>>(),
+        batch
+    );
+    // An empty batch is empty; a ragged one is an input-length error.
+    assert_eq!(qs.eval_batch(&[]).expect("empty"), Vec::<f64>::new());
+    assert!(matches!(
+        qs.eval_batch(&flat[..10]),
+        Err(SimError::InputLength {
+            expected: 7,
+            got: 3,
+            ..
+        })
+    ));
+    assert!(matches!(
+        qs.run_batch(&flat[..8]),
+        Err(SimError::InputLength { got: 1, .. })
+    ));
     assert_eq!(qs.n_inputs(), 7);
     assert_eq!(qs.n_outputs(), 1);
     assert_eq!(qs.input_names()[5], "friction_angle");
@@ -289,4 +320,50 @@ fn gator_rear_drive_direct_coupling_agrees_too() {
         .expect("runs")
         .speed();
     assert!((6.0..=9.5).contains(&v), "{v}");
+}
+
+/// A Table 4.2 point (soft soil, `n < 1`) where the quasi-static traction balance finds no
+/// wheel state at any torque, its bracket shrinking to `[0, ~1e-21]`: it used to be the
+/// error "no convergence on torque in [0, 2.4e-21]" and is now speed 0 with
+/// [`Immobility::NoTractionState`]. (The time-domain solver gives about 5.31 m/s here; a
+/// known discrepancy, tracked separately, so only the quasi-static result is pinned.)
+#[test]
+fn no_traction_state_is_an_immobility_not_an_error() {
+    let (qs, _) = simulators(Vehicle::hmmwv().expect("fixture"));
+    let x = [
+        4.480219588581306,
+        32236.479210930018,
+        102835.93102777061,
+        0.8656939535059038,
+        315.45675640872537,
+        31.024586054394852,
+        0.009582367065618977,
+    ];
+    let r = qs.run_inputs(&x).expect("a result, not an error");
+    assert_eq!(
+        (r.speed(), r.immobility()),
+        (0.0, Some(Immobility::NoTractionState))
+    );
+    assert_eq!(Immobility::NoTractionState.name(), "no_traction_state");
+    let SpeedReport::QuasiStatic(s) = &r else {
+        panic!("quasi-static report expected")
+    };
+    assert_eq!((s.wheels, s.wheel_torque), (None, 0.0));
+    // The same through the simulator interface, single and batched, and with the bracketed
+    // solver alone (no joint Newton fast path).
+    assert_eq!(qs.eval(&x).expect("eval"), vec![0.0]);
+    let mut two = x.to_vec();
+    two.extend_from_slice(&[10.0, 5.301e6, 1.02e5, 0.79, 1300.0, 31.1, 0.012]);
+    let ys = qs.eval_batch(&two).expect("batch");
+    assert_eq!(ys[0], 0.0);
+    assert!(ys[1] > 5.0, "LETE sand at 10 deg is drivable: {}", ys[1]);
+    let v = Vehicle::hmmwv().expect("fixture");
+    let pt = mobility_sim::powertrain::Powertrain::new(&v).expect("powertrain");
+    let soil = Soil::from_inputs(&x[1..], 1).expect("valid");
+    let p = SpeedProblem::new(&v, &pt, &soil, x[0], WongReeceOptions::default()).expect("problem");
+    let slow = quasi_static::solve_with(&p, false).expect("slow path");
+    assert_eq!(
+        (slow.speed, slow.immobility),
+        (0.0, Some(Immobility::NoTractionState))
+    );
 }

@@ -3,13 +3,15 @@
 //! map of Table 4.3 with 10^4 samples per cell (<= 1 s).
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use mobility_sim::sampling::{TABLE_4_2_DOMAIN, latin_hypercube};
 use mobility_sim::{MaxSpeedSimulator, Simulator, SpeedMethod, Vehicle};
+use ormp_core::streams::{Streams, domains};
 use reliability::benchmarks::FourBranch;
-use reliability::smr::{GpSpeedModel, SmrOptions, smr_map_by_id, table_4_2_transforms};
+use reliability::smr::{GpSpeedModel, SmrOptions, smr_map_by_id};
 use reliability::{AkMcs, AkMcsOptions, Population};
 use std::hint::black_box;
-use surrogate_gp::{Gp, GpParams};
+use surrogate_gp::{Gp, GpParams, Surrogate, Target};
+use terrain_field::synth::{argmax_classes, quantise, smooth_field};
+use terrain_field::{GeoRef, Grid};
 
 fn bench_akmcs(c: &mut Criterion) {
     let pop = Population::sample(&FourBranch::marginals(), 1_000_000, 1).expect("population");
@@ -32,18 +34,11 @@ fn bench_smr_map(c: &mut Criterion) {
     // A speed surrogate from 200 simulator runs over Table 4.2 (log k_phi, k_c).
     let sim = MaxSpeedSimulator::new(Vehicle::hmmwv().expect("hmmwv"), SpeedMethod::QuasiStatic)
         .expect("sim");
-    let pts = latin_hypercube(200, &TABLE_4_2_DOMAIN, 3);
-    let y: Vec<f64> = sim
-        .eval_batch(&pts)
-        .expect("simulate")
-        .into_iter()
-        .map(|v| v[0])
-        .collect();
-    let tr = table_4_2_transforms();
-    let x: Vec<f64> = pts
-        .iter()
-        .flat_map(|p| p.iter().zip(&tr).map(|(v, t)| t.apply(*v)))
-        .collect();
+    let schema = mobility_sim::inputs::table_4_2();
+    let pts = schema.latin_hypercube(200, &mut Streams::new(3).domain(domains::SWEEP).stream(0));
+    // One output per row: the flat batch is the speed vector.
+    let y: Vec<f64> = sim.eval_batch(&pts).expect("simulate");
+    let x = schema.to_coords(&pts);
     let gp = Gp::fit(
         &x,
         200,
@@ -52,8 +47,24 @@ fn bench_smr_map(c: &mut Criterion) {
         &GpParams::default().check().expect("params"),
     )
     .expect("fit");
-    let model = GpSpeedModel::new(gp, tr).expect("model");
-    let maps = terrain_field::synth::ch4_maps(1.0, 4).expect("maps");
+    let target = Target {
+        name: "max_speed".into(),
+        unit: "m/s".into(),
+        offset: 0.0,
+    };
+    let surrogate = Surrogate::new(gp, &schema.inputs, target).expect("surrogate");
+    let model = GpSpeedModel::new(surrogate, &schema).expect("model");
+    // The 60 x 60 six-ID slope and soil maps, the bits of xtask's `ch4_maps(1.0, 4)` (same
+    // seed, streams and lengths): slope IDs quantise one smooth field (stream 0), soil IDs are
+    // the argmax of six independent smooth fields (streams 1-6); regions of about 12 cells.
+    let (n, cellsize, length, seed) = (60, 1.0, 12.0, 4);
+    let geo = GeoRef::with_cellsize(cellsize);
+    let field = |stream| smooth_field(n, n, cellsize, length, seed, stream).expect("field");
+    let slope = quantise(&field(0), 6, 1).expect("slope IDs");
+    let soils: Vec<Vec<f64>> = (1..=6).map(field).collect();
+    let soil = argmax_classes(&soils, 1).expect("soil IDs");
+    let slope_ids: Grid<i32> = Grid::from_vec(n, n, geo, slope).expect("slope grid");
+    let soil_ids: Grid<i32> = Grid::from_vec(n, n, geo, soil).expect("soil grid");
     let table = terrain_field::tables::builtin::table_4_3();
     let opts = SmrOptions {
         n_mcs: 10_000,
@@ -64,10 +75,7 @@ fn bench_smr_map(c: &mut Criterion) {
     g.sample_size(10);
     g.bench_function("smr_map_60x60_1e4_n200", |b| {
         b.iter(|| {
-            black_box(
-                smr_map_by_id(&model, &maps.slope_ids, &maps.soil_ids, &table, &opts)
-                    .expect("smr map"),
-            )
+            black_box(smr_map_by_id(&model, &slope_ids, &soil_ids, &table, &opts).expect("smr map"))
         })
     });
     g.finish();

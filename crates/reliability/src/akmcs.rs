@@ -33,7 +33,7 @@
 use rand::seq::index::sample as sample_indices;
 use serde::{Deserialize, Serialize};
 use statrs::function::erf::erfc;
-use surrogate_gp::{Gp, GpParams};
+use surrogate_gp::{Gp, GpParams, ValidGpParams};
 
 use crate::error::{ReliabilityError, Result};
 use crate::limit_state::LimitState;
@@ -355,53 +355,7 @@ impl AkMcs {
             });
         }
         let gp_params = o.gp.check()?;
-        let n_pop = pop.len();
-        let mut st = State {
-            x: Vec::new(),
-            g: Vec::new(),
-            in_design: vec![false; n_pop],
-            mean: vec![0.0; n_pop],
-            sd: vec![0.0; n_pop],
-            active: Vec::new(),
-            n_at_fit: 0,
-        };
-        match initial_x {
-            Some(x0) => {
-                if x0.is_empty() || x0.len() % d != 0 {
-                    return Err(ReliabilityError::invalid(
-                        "initial design",
-                        format!("{} values", x0.len()),
-                        "must be a non-empty row-major matrix with dim columns",
-                    ));
-                }
-                st.g = ls.eval_batch(x0)?;
-                st.x = x0.to_vec();
-            }
-            None => {
-                if o.initial < 2 || o.initial > n_pop {
-                    return Err(ReliabilityError::invalid(
-                        "initial",
-                        o.initial,
-                        "need 2 <= initial <= population size",
-                    ));
-                }
-                let mut rng = terrain_field::spec::stream_rng(o.seed, u64::MAX);
-                let mut idx = sample_indices(&mut rng, n_pop, o.initial).into_vec();
-                idx.sort_unstable();
-                for &i in &idx {
-                    st.x.extend_from_slice(pop.row(i));
-                    st.in_design[i] = true;
-                }
-                st.g = ls.eval_batch(&st.x)?;
-            }
-        }
-        if st.g.len() > o.max_calls {
-            return Err(ReliabilityError::invalid(
-                "max_calls",
-                o.max_calls,
-                "is smaller than the initial design",
-            ));
-        }
+        let mut st = self.initial_design(ls, pop, initial_x)?;
 
         let mut model = Gp::fit(&st.x, st.g.len(), d, &st.g, &gp_params)?;
         st.n_at_fit = st.g.len();
@@ -434,14 +388,8 @@ impl AkMcs {
             history.push(it);
             observe(&it);
 
-            let met = match o.learning {
-                Learning::U => criterion >= o.u_stop,
-                Learning::Eff => criterion <= o.eff_stop,
-                Learning::Variance => o.variance_stop.is_some_and(|v| criterion <= v),
-            };
-            let both_signs = st.g.iter().any(|v| *v < 0.0) && st.g.iter().any(|v| *v >= 0.0);
-            let evidence = both_signs || !o.require_both_signs;
-            if best.is_none() && !(met && evidence) {
+            let stop_holds = self.stop_holds(criterion, &st);
+            if best.is_none() && !stop_holds {
                 return Ok(self.finish(
                     est,
                     st,
@@ -451,7 +399,7 @@ impl AkMcs {
                     pop,
                 ));
             }
-            if (met && evidence) || best.is_none() {
+            if stop_holds || best.is_none() {
                 // Accept only on a fresh fit and a full pass.
                 if !refit {
                     model = Gp::fit(&st.x, st.g.len(), d, &st.g, &gp_params)?;
@@ -511,25 +459,113 @@ impl AkMcs {
                     pop,
                 ));
             };
-            // Evaluate the chosen point and update the model.
-            let xi = pop.row(i).to_vec();
-            let gi = ls.eval_batch(&xi)?[0];
-            st.x.extend_from_slice(&xi);
-            st.g.push(gi);
-            st.in_design[i] = true;
-            st.sd[i] = 0.0;
-            let due = match o.refit {
-                Refit::Every => true,
-                Refit::Geometric { ratio } => st.g.len() as f64 >= ratio * st.n_at_fit as f64,
-            };
-            if due {
-                model = Gp::fit(&st.x, st.g.len(), d, &st.g, &gp_params)?;
-                st.n_at_fit = st.g.len();
-                refit = true;
-            } else {
-                model.add_point(&xi, gi)?;
-                refit = false;
+            refit = self.learn_point(ls, pop, i, &mut st, &mut model, &gp_params)?;
+        }
+    }
+
+    /// The working state after the initial design (`initial_x`, or `options.initial`
+    /// population rows drawn at random) has been evaluated.
+    fn initial_design<L: LimitState + ?Sized>(
+        &self,
+        ls: &L,
+        pop: &Population,
+        initial_x: Option<&[f64]>,
+    ) -> Result<State> {
+        let o = &self.options;
+        let d = ls.dim();
+        let n_pop = pop.len();
+        let mut st = State {
+            x: Vec::new(),
+            g: Vec::new(),
+            in_design: vec![false; n_pop],
+            mean: vec![0.0; n_pop],
+            sd: vec![0.0; n_pop],
+            active: Vec::new(),
+            n_at_fit: 0,
+        };
+        match initial_x {
+            Some(x0) => {
+                if x0.is_empty() || x0.len() % d != 0 {
+                    return Err(ReliabilityError::invalid(
+                        "initial design",
+                        format!("{} values", x0.len()),
+                        "must be a non-empty row-major matrix with dim columns",
+                    ));
+                }
+                st.g = ls.eval_batch(x0)?;
+                st.x = x0.to_vec();
             }
+            None => {
+                if o.initial < 2 || o.initial > n_pop {
+                    return Err(ReliabilityError::invalid(
+                        "initial",
+                        o.initial,
+                        "need 2 <= initial <= population size",
+                    ));
+                }
+                let mut rng = terrain_field::spec::stream_rng(o.seed, u64::MAX);
+                let mut idx = sample_indices(&mut rng, n_pop, o.initial).into_vec();
+                idx.sort_unstable();
+                for &i in &idx {
+                    st.x.extend_from_slice(pop.row(i));
+                    st.in_design[i] = true;
+                }
+                st.g = ls.eval_batch(&st.x)?;
+            }
+        }
+        if st.g.len() > o.max_calls {
+            return Err(ReliabilityError::invalid(
+                "max_calls",
+                o.max_calls,
+                "is smaller than the initial design",
+            ));
+        }
+        Ok(st)
+    }
+
+    /// Whether the stopping rule holds: the learning criterion is met and, when
+    /// `require_both_signs` is set, the design holds a failed and a safe point.
+    fn stop_holds(&self, criterion: f64, st: &State) -> bool {
+        let o = &self.options;
+        let met = match o.learning {
+            Learning::U => criterion >= o.u_stop,
+            Learning::Eff => criterion <= o.eff_stop,
+            Learning::Variance => o.variance_stop.is_some_and(|v| criterion <= v),
+        };
+        let both_signs = st.g.iter().any(|v| *v < 0.0) && st.g.iter().any(|v| *v >= 0.0);
+        let evidence = both_signs || !o.require_both_signs;
+        met && evidence
+    }
+
+    /// Evaluates population row `i` with the true model, adds it to the design and updates
+    /// `model` (a fresh fit when the refit schedule says so, else a one-row update). Returns
+    /// whether the hyperparameters were re-fitted.
+    fn learn_point<L: LimitState + ?Sized>(
+        &self,
+        ls: &L,
+        pop: &Population,
+        i: usize,
+        st: &mut State,
+        model: &mut Gp,
+        gp_params: &ValidGpParams,
+    ) -> Result<bool> {
+        let xi = pop.row(i).to_vec();
+        let gi = ls.eval_batch(&xi)?[0];
+        st.x.extend_from_slice(&xi);
+        st.g.push(gi);
+        st.in_design[i] = true;
+        st.sd[i] = 0.0;
+        let due = match self.options.refit {
+            Refit::Every => true,
+            Refit::Geometric { ratio } => st.g.len() as f64 >= ratio * st.n_at_fit as f64,
+        };
+        if due {
+            *model = Gp::fit(&st.x, st.g.len(), ls.dim(), &st.g, gp_params)?;
+            st.n_at_fit = st.g.len();
+            Ok(true)
+        } else {
+            model.add_point(&xi, gi)?;
+            Ok(false)
         }
     }
 

@@ -44,6 +44,9 @@ pub enum ReliabilityError {
         /// The model's message.
         message: String,
     },
+    /// From the common base (files, input schemas).
+    #[error(transparent)]
+    Core(#[from] ormp_core::CoreError),
     /// From the Gaussian-process layer.
     #[error(transparent)]
     Gp(#[from] surrogate_gp::GpError),

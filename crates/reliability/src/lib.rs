@@ -27,6 +27,7 @@
 
 pub mod akmcs;
 pub mod benchmarks;
+pub mod coords;
 mod error;
 pub mod limit_state;
 pub mod mc;
@@ -34,6 +35,7 @@ pub mod population;
 pub mod smr;
 
 pub use akmcs::{AkMcs, AkMcsOptions, AkMcsResult, Iteration, Learning, Refit, StopReason};
+pub use coords::CoordLimitState;
 pub use error::{ReliabilityError, Result};
 pub use limit_state::{FnLimitState, LimitState, SimulatorLimitState};
 pub use mc::Estimate;

@@ -149,31 +149,41 @@ impl<S: Simulator + ?Sized> LimitState for SimulatorLimitState<'_, S> {
         self.g_of(&y, x)
     }
 
-    /// One [`Simulator::eval_batch`] call (an external process gets the whole batch
-    /// pipelined).
+    /// One [`Simulator::eval_batch`] call on the flat rows (an external process gets the
+    /// whole batch pipelined).
     fn eval_batch(&self, x: &[f64]) -> Result<Vec<f64>> {
-        let d = self.dim();
-        let rows: Vec<Vec<f64>> = x.chunks(d).map(<[f64]>::to_vec).collect();
-        let ys = match self.sim.eval_batch(&rows) {
+        // Row lengths (at least 1: `new` checked that there is an output; a 0-input
+        // simulator has only empty batches).
+        let d = self.dim().max(1);
+        let m = self.sim.n_outputs().max(1);
+        let n = x.len() / d;
+        let ys = match self.sim.eval_batch(x) {
             Ok(ys) => ys,
             Err(batch_err) => {
                 // Name the failing input: re-evaluate one by one (error path only).
-                for row in &rows {
+                for row in x.chunks(d) {
                     if let Err(e) = self.sim.eval(row) {
                         return Err(ReliabilityError::Model {
-                            point: row.clone(),
+                            point: row.to_vec(),
                             message: e.to_string(),
                         });
                     }
                 }
                 return Err(ReliabilityError::Model {
                     point: Vec::new(),
-                    message: format!("in a batch of {} inputs: {batch_err}", rows.len()),
+                    message: format!("in a batch of {n} inputs: {batch_err}"),
                 });
             }
         };
-        ys.iter()
-            .zip(&rows)
+        if ys.len() != n * m {
+            return Err(ReliabilityError::DimensionMismatch {
+                what: "simulator batch outputs",
+                expected: n * m,
+                got: ys.len(),
+            });
+        }
+        ys.chunks(m)
+            .zip(x.chunks(d))
             .map(|(y, row)| self.g_of(y, row))
             .collect()
     }

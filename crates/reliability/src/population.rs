@@ -2,8 +2,8 @@
 //! marginals, row-major, generated in fixed-size chunks so that the result does not depend
 //! on the number of threads.
 //!
-//! *Seed scheme.* Chunk `k` (rows `k * CHUNK ..`) is drawn from ChaCha8 seeded with `seed`
-//! on stream `k` ([`terrain_field::spec::stream_rng`]); a population of `n` rows is a
+//! *Seed scheme.* Chunk `k` (rows `k * CHUNK ..`) is drawn from stream `k` of the seed's
+//! `population` domain (`ormp_core::streams`); a population of `n` rows is a
 //! prefix of the population of any larger `n` with the same seed, and [`Population::grow`]
 //! appends exactly the rows a larger first draw would have had.
 
@@ -31,7 +31,9 @@ fn draw<R: Rng + ?Sized>(m: &Marginal, rng: &mut R) -> f64 {
 
 /// The first `rows` rows (`rows <= CHUNK`) of chunk `k` of the population seeded `seed`.
 pub(crate) fn draw_chunk(marginals: &[Marginal], seed: u64, k: usize, rows: usize) -> Vec<f64> {
-    let mut rng = terrain_field::spec::stream_rng(seed, k as u64);
+    let mut rng = ormp_core::streams::Streams::new(seed)
+        .domain(ormp_core::streams::domains::POPULATION)
+        .stream(k as u64);
     draw_chunk_rng(marginals, &mut rng, rows)
 }
 

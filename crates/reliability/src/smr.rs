@@ -13,17 +13,21 @@
 //! (exact, not an approximation). With a continuous slope map (e.g. the maximum slope of a
 //! height map) every cell is its own combination.
 //!
-//! *Seeds.* Combination `(slope_id, soil_id)` draws from ChaCha8 stream
-//! `(slope_id as u32) << 32 | soil_id as u32` of the seed, so its samples do not depend on
-//! which other IDs the map holds or on the thread count. Per-cell maps use common random
-//! numbers: every cell of a soil ID uses the same soil samples (its stream with slope
-//! half `u32::MAX`).
+//! *Seeds.* Combination `(slope_id, soil_id)` draws from stream `(slope_id, soil_id)` of the
+//! seed's `smr-combo` domain (`ormp_core::streams`), so its samples do not depend on which
+//! other IDs the map holds or on the thread count. Per-cell maps use common random numbers:
+//! every cell of a soil ID uses the same soil samples (stream `soil_id` of `smr-soil`).
+//!
+//! *Extrapolation.* A surrogate is trusted only inside its training range; every estimate
+//! counts the samples that fall outside it ([`SmrCell::extrapolated`]).
 
 use mobility_sim::Simulator;
+use ormp_core::normal::cdf as norm_cdf;
+use ormp_core::schema::InputSchema;
+use ormp_core::streams::{DomainStreams, Streams, domains};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
-use statrs::function::erf::erfc;
-use surrogate_gp::{Gp, Marginal};
+use surrogate_gp::{Marginal, Surrogate};
 use terrain_field::Grid;
 use terrain_field::tables::StatsTable;
 
@@ -32,7 +36,7 @@ use crate::mc::Estimate;
 use crate::population::draw_chunk_rng;
 
 /// Names of the speed-model inputs, in order (those of the simulator).
-pub const SPEED_INPUTS: [&str; 7] = mobility_sim::simulator::TABLE_4_2_INPUTS;
+pub const SPEED_INPUTS: [&str; 7] = mobility_sim::inputs::TABLE_4_2_INPUTS;
 
 /// A model of the maximum attainable speed at rows of Table 4.2 inputs.
 pub trait SpeedModel: Sync {
@@ -42,82 +46,65 @@ pub trait SpeedModel: Sync {
     /// Means (and, if asked, standard deviations) of `V` at the rows of `x` (row-major).
     /// A deterministic model has standard deviation 0.
     fn predict(&self, x: &[f64], mean: &mut [f64], std: Option<&mut [f64]>) -> Result<()>;
-}
 
-/// A transform applied to one input column before it reaches a surrogate.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-pub enum InputTransform {
-    /// The value itself.
-    Identity,
-    /// `log10` of the value (for inputs spanning decades, such as `k_phi` and `k_c`).
-    Log10,
-}
-
-impl InputTransform {
-    /// Applies the transform. `Log10` of a non-positive value is NaN, which the GP rejects.
-    pub fn apply(self, v: f64) -> f64 {
-        match self {
-            InputTransform::Identity => v,
-            InputTransform::Log10 => {
-                if v > 0.0 {
-                    v.log10()
-                } else {
-                    f64::NAN
-                }
-            }
-        }
+    /// How many rows of `x` lie outside the model's validity range (a surrogate's training
+    /// range); 0 for a physics model.
+    fn outside(&self, x: &[f64]) -> usize {
+        let _ = x;
+        0
     }
 }
 
-/// A Gaussian-process speed surrogate trained on transformed inputs.
+/// A speed surrogate file ([`Surrogate`]) as a speed model of raw Table 4.2 inputs: the
+/// file's own scales are applied, its offset added, and its inputs checked against the
+/// schema by name when it is built.
 #[derive(Debug, Clone)]
 pub struct GpSpeedModel {
-    /// The surrogate of `V` (in its training coordinates).
-    pub gp: Gp,
-    /// One transform per input column, from raw inputs to the GP's coordinates.
-    pub transforms: Vec<InputTransform>,
+    surrogate: Surrogate,
 }
 
 impl GpSpeedModel {
-    /// A model; `transforms` must have one entry per GP input.
-    pub fn new(gp: Gp, transforms: Vec<InputTransform>) -> Result<Self> {
-        if transforms.len() != gp.dim() {
-            return Err(ReliabilityError::DimensionMismatch {
-                what: "input transforms vs GP inputs",
-                expected: gp.dim(),
-                got: transforms.len(),
-            });
+    /// A model of `surrogate`, refused unless its inputs are `schema`'s, in order, and its
+    /// target is a speed (unit `m/s`, or no unit recorded).
+    pub fn new(surrogate: Surrogate, schema: &InputSchema) -> Result<Self> {
+        surrogate.expect_inputs("speed surrogate", &schema.names())?;
+        let unit = &surrogate.target().unit;
+        if !unit.is_empty() && unit != mobility_sim::inputs::MAX_SPEED_UNIT {
+            return Err(ReliabilityError::invalid(
+                "surrogate target",
+                format!("`{}` in {unit}", surrogate.target().name),
+                "a speed model predicts a speed in m/s",
+            ));
         }
-        Ok(GpSpeedModel { gp, transforms })
+        Ok(GpSpeedModel { surrogate })
     }
 
-    /// Raw rows to GP coordinates.
-    pub fn transform_rows(&self, x: &[f64]) -> Vec<f64> {
-        let d = self.transforms.len();
-        x.iter()
-            .enumerate()
-            .map(|(k, v)| self.transforms[k % d].apply(*v))
-            .collect()
+    /// The surrogate.
+    pub fn surrogate(&self) -> &Surrogate {
+        &self.surrogate
     }
 }
 
 impl SpeedModel for GpSpeedModel {
     fn dim(&self) -> usize {
-        self.transforms.len()
+        self.surrogate.dim()
     }
 
     fn predict(&self, x: &[f64], mean: &mut [f64], std: Option<&mut [f64]>) -> Result<()> {
-        let z = self.transform_rows(x);
         match std {
             Some(s) => {
-                self.gp.predict_into(&z, mean, s)?;
+                self.surrogate.predict_into(x, mean, Some(&mut *s))?;
                 for v in s.iter_mut() {
                     *v = v.max(0.0).sqrt();
                 }
             }
-            None => self.gp.predict_mean_into(&z, mean)?,
+            None => self.surrogate.predict_into(x, mean, None)?,
         }
         Ok(())
+    }
+
+    fn outside(&self, x: &[f64]) -> usize {
+        self.surrogate.outside_training(x).rows
     }
 }
 
@@ -147,10 +134,10 @@ impl<S: Simulator + ?Sized> SpeedModel for SimSpeedModel<'_, S> {
     }
 
     fn predict(&self, x: &[f64], mean: &mut [f64], std: Option<&mut [f64]>) -> Result<()> {
-        let d = self.dim();
-        let rows: Vec<Vec<f64>> = x.chunks(d).map(<[f64]>::to_vec).collect();
-        let ys = self.sim.eval_batch(&rows)?;
-        for ((m, y), row) in mean.iter_mut().zip(&ys).zip(&rows) {
+        let d = self.dim().max(1);
+        let n_out = self.sim.n_outputs().max(1);
+        let ys = self.sim.eval_batch(x)?;
+        for ((m, y), row) in mean.iter_mut().zip(ys.chunks(n_out)).zip(x.chunks(d)) {
             let v = y.get(self.output).copied().unwrap_or(f64::NAN);
             *m = crate::limit_state::checked("simulator speed", v, row)?;
         }
@@ -199,7 +186,8 @@ impl Default for SmrOptions {
 }
 
 impl SmrOptions {
-    fn check(&self) -> Result<()> {
+    /// Checks the options (finite threshold, at least one sample).
+    pub fn check(&self) -> Result<()> {
         if !self.threshold.is_finite() {
             return Err(ReliabilityError::invalid(
                 "threshold",
@@ -230,17 +218,18 @@ pub struct SmrCell {
     pub speed_at_mean: f64,
     /// Sample mean of the speed, `E[V]`.
     pub expected_speed: f64,
+    /// Samples outside the speed model's validity range (a surrogate extrapolating there).
+    pub extrapolated: usize,
 }
 
-/// Standard normal CDF.
-fn norm_cdf(x: f64) -> f64 {
-    0.5 * erfc(-x * std::f64::consts::FRAC_1_SQRT_2)
-}
-
-/// Draws `n` rows from `marginals` on `rng`'s stream, as one chunk sequence.
-fn draw_rows(marginals: &[Marginal], seed: u64, stream: u64, n: usize) -> Vec<f64> {
-    let mut rng = terrain_field::spec::stream_rng(seed, stream);
+/// Draws `n` rows from `marginals` on `rng`, as one chunk sequence.
+fn draw_rows(marginals: &[Marginal], mut rng: rand_chacha::ChaCha8Rng, n: usize) -> Vec<f64> {
     draw_chunk_rng(marginals, &mut rng, n)
+}
+
+/// The streams of the SMR samples of ID combinations.
+fn combo_streams(seed: u64) -> DomainStreams {
+    Streams::new(seed).domain(domains::SMR_COMBO)
 }
 
 /// SMR of one combination from rows already drawn.
@@ -283,16 +272,18 @@ fn smr_of_rows<M: SpeedModel + ?Sized>(
         ci95: (1.0 - est.ci95.1, 1.0 - est.ci95.0),
         speed_at_mean: at_mean[0],
         expected_speed: mu.iter().sum::<f64>() / n as f64,
+        extrapolated: model.outside(rows),
     })
 }
 
 /// SMR of one location whose inputs are independent with the given marginals (in the
-/// model's input order), from `opts.n_mcs` samples of stream `stream` of `opts.seed`.
+/// model's input order), from `opts.n_mcs` samples drawn on `rng` (e.g. a stream of
+/// `ormp_core::streams`).
 pub fn smr_point<M: SpeedModel + ?Sized>(
     model: &M,
     marginals: &[Marginal],
     opts: &SmrOptions,
-    stream: u64,
+    rng: rand_chacha::ChaCha8Rng,
 ) -> Result<SmrCell> {
     opts.check()?;
     crate::population::check_marginals(marginals)?;
@@ -303,7 +294,7 @@ pub fn smr_point<M: SpeedModel + ?Sized>(
             got: marginals.len(),
         });
     }
-    let rows = draw_rows(marginals, opts.seed, stream, opts.n_mcs);
+    let rows = draw_rows(marginals, rng, opts.n_mcs);
     let mean_row: Vec<f64> = marginals.iter().map(marginal_mean).collect();
     smr_of_rows(model, &rows, &mean_row, opts)
 }
@@ -378,11 +369,6 @@ fn normal_or_fixed(mean: f64, std: f64) -> Marginal {
     Marginal::Normal { mean, std }
 }
 
-/// SMR per ID combination of one combination (see the module docs for the stream).
-fn combo_stream(slope_id: i32, soil_id: i32) -> u64 {
-    ((slope_id as u32 as u64) << 32) | soil_id as u32 as u64
-}
-
 /// SMR of one ID combination (stream of the module docs).
 pub fn smr_for_ids<M: SpeedModel + ?Sized>(
     model: &M,
@@ -392,7 +378,12 @@ pub fn smr_for_ids<M: SpeedModel + ?Sized>(
     opts: &SmrOptions,
 ) -> Result<SmrCell> {
     let m = id_marginals(table, slope_id, soil_id)?;
-    smr_point(model, &m, opts, combo_stream(slope_id, soil_id))
+    smr_point(
+        model,
+        &m,
+        opts,
+        combo_streams(opts.seed).stream2(slope_id, soil_id),
+    )
 }
 
 /// The raw input rows (`opts.n_mcs x 7`, model input order) that [`smr_for_ids`] draws
@@ -408,8 +399,7 @@ pub fn combo_samples(
     let m = id_marginals(table, slope_id, soil_id)?;
     Ok(draw_rows(
         &m,
-        opts.seed,
-        combo_stream(slope_id, soil_id),
+        combo_streams(opts.seed).stream2(slope_id, soil_id),
         opts.n_mcs,
     ))
 }
@@ -520,7 +510,10 @@ pub fn smr_map_with_slope<M: SpeedModel + ?Sized>(
     let mut samples = Vec::with_capacity(soil_list.len());
     for &id in &soil_list {
         let m = soil_marginals(table, id)?;
-        let rows = draw_rows(&m, opts.seed, combo_stream(-1, id), opts.n_mcs);
+        let rng = Streams::new(opts.seed)
+            .domain(domains::SMR_SOIL)
+            .stream(id as u32 as u64);
+        let rows = draw_rows(&m, rng, opts.n_mcs);
         let mean_row: Vec<f64> = m.iter().map(marginal_mean).collect();
         samples.push((rows, mean_row));
     }
@@ -601,11 +594,4 @@ pub fn go_no_go(smr: &Grid<f64>, r_t: f64) -> Result<Grid<u8>> {
             NO_GO
         }
     }))
-}
-
-/// The input transforms for a speed surrogate of the Table 4.2 inputs: `log10` for `k_phi`
-/// and `k_c` (they span nine and ten decades), the others unchanged.
-pub fn table_4_2_transforms() -> Vec<InputTransform> {
-    use InputTransform::{Identity as I, Log10 as L};
-    vec![I, L, L, I, I, I, I]
 }

@@ -4,18 +4,16 @@
 use mobility_sim::{MaxSpeedSimulator, SpeedMethod, Vehicle};
 use reliability::mc::{Estimate, monte_carlo, monte_carlo_population, monte_carlo_until_cov};
 use reliability::smr::{
-    GO, GpSpeedModel, InputTransform, NO_DATA, NO_GO, SimSpeedModel, SmrMode, SmrOptions,
-    SpeedModel, go_no_go, smr_for_ids, smr_map_by_id, smr_map_with_slope, smr_point,
-    worst_case_smr_map,
+    GO, GpSpeedModel, NO_DATA, NO_GO, SimSpeedModel, SmrMode, SmrOptions, SpeedModel, go_no_go,
+    smr_for_ids, smr_map_by_id, smr_map_with_slope, smr_point, worst_case_smr_map,
 };
 use reliability::{AkMcs, AkMcsOptions, FnLimitState, Population, Result, SimulatorLimitState};
-use statrs::function::erf::erfc;
 use surrogate_gp::Marginal;
 use terrain_field::tables::builtin::table_4_3;
 use terrain_field::{GeoRef, Grid};
 
 fn norm_cdf(x: f64) -> f64 {
-    0.5 * erfc(-x / 2f64.sqrt())
+    ormp_core::normal::cdf(x)
 }
 
 /// `g = beta - (x1 + x2) / sqrt 2` with standard normal inputs: `Pf = Phi(-beta)` exactly.
@@ -172,7 +170,12 @@ fn smr_of_a_linear_model_matches_the_closed_form() {
         seed: 4,
         mode: SmrMode::Mean,
     };
-    let c = smr_point(&model, &normals(ms, ss, mk, sk), &opts, 0).expect("smr");
+    let rng = || {
+        ormp_core::streams::Streams::new(4)
+            .domain(ormp_core::streams::domains::SMR_COMBO)
+            .stream(0)
+    };
+    let c = smr_point(&model, &normals(ms, ss, mk, sk), &opts, rng()).expect("smr");
     let se = (exact * (1.0 - exact) / 2e5).sqrt();
     assert!((c.smr - exact).abs() < 4.0 * se, "{} vs {exact}", c.smr);
     assert!(c.ci95.0 <= c.smr && c.smr <= c.ci95.1);
@@ -186,7 +189,7 @@ fn smr_of_a_linear_model_matches_the_closed_form() {
             mode: SmrMode::Predictive,
             ..opts
         },
-        0,
+        rng(),
     )
     .expect("smr");
     let exact_p = norm_cdf((mv - e) / (sv * sv + model.sigma * model.sigma).sqrt());
@@ -381,7 +384,19 @@ fn smr_from_akmcs_surrogate_equals_simulator_frequency() {
         truth.pf
     );
     // Its GP as a speed model of g (threshold 0) on the direct run's samples.
-    let gp_model = GpSpeedModel::new(res.model, vec![InputTransform::Identity; 7]).expect("model");
+    // The GP was trained on raw inputs: describe them with Table 4.2's names, linear scales.
+    let mut schema = mobility_sim::inputs::table_4_2();
+    schema
+        .inputs
+        .iter_mut()
+        .for_each(|i| i.scale = ormp_core::schema::Scale::Linear);
+    let target = surrogate_gp::Target {
+        name: "g".into(),
+        unit: String::new(),
+        offset: 0.0,
+    };
+    let surrogate = surrogate_gp::Surrogate::new(res.model, &schema.inputs, target).expect("file");
+    let gp_model = GpSpeedModel::new(surrogate, &schema).expect("model");
     let via_gp = smr_for_ids(
         &gp_model,
         &table,

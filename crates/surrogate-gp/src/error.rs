@@ -1,8 +1,6 @@
 //! The error type of `surrogate-gp`: one enum whose variants name the parameter, row, column
 //! or matrix size at fault.
 
-use std::path::PathBuf;
-
 /// Result alias used throughout `surrogate-gp`.
 pub type Result<T, E = GpError> = std::result::Result<T, E>;
 
@@ -95,30 +93,9 @@ pub enum GpError {
         /// What is wrong.
         reason: String,
     },
-    /// A RON text that does not deserialise into a model.
-    #[error("{path}:{line}:{column}: {message}")]
-    Ron {
-        /// The file being parsed (`<memory>` for in-memory text).
-        path: PathBuf,
-        /// 1-based line of the fault.
-        line: usize,
-        /// 1-based column of the fault.
-        column: usize,
-        /// The RON parser's message.
-        message: String,
-    },
-    /// Serialising a model to RON failed.
-    #[error("RON serialisation failed: {0}")]
-    RonWrite(#[from] ron::Error),
-    /// An I/O failure while reading or writing `path`.
-    #[error("{path}: {source}")]
-    Io {
-        /// The file being read or written.
-        path: PathBuf,
-        /// The underlying I/O error.
-        #[source]
-        source: std::io::Error,
-    },
+    /// A file, RON or input-schema failure from the common base (file, line and column).
+    #[error(transparent)]
+    Core(#[from] ormp_core::CoreError),
 }
 
 impl GpError {

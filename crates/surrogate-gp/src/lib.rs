@@ -25,7 +25,10 @@
 //! - **Active learning**: [`Gp::add_point`] grows the Cholesky factor by one row (`O(n^2)`).
 //! - **Persistence**: [`Gp::to_ron`] / [`Gp::from_ron`], [`Gp::save`] / [`Gp::load`].
 //! - **Designs** ([`doe`]): Latin hypercubes ([`lhs`], [`lhs_maximin`]) and transforms to
-//!   uniform, log-uniform and normal marginals ([`transform`], [`inverse_normal_cdf`]).
+//!   uniform, log-uniform and normal marginals ([`transform`]); they live in `ormp-core`
+//!   (the workspace's one LHS) and are re-exported here.
+//! - **Model files** ([`surrogate`]): a GP with the names, units, scales and training
+//!   bounds of its inputs and the name and unit of its target.
 //!
 //! ```
 //! use surrogate_gp::{Gp, GpParams, KernelKind, Trend, lhs};
@@ -47,7 +50,7 @@
 //! # Ok::<(), surrogate_gp::GpError>(())
 //! ```
 
-pub mod doe;
+pub use ormp_core::doe;
 mod error;
 mod fit;
 mod kernel;
@@ -56,13 +59,15 @@ mod model;
 mod params;
 mod scaling;
 mod simd;
+pub mod surrogate;
 mod trend;
 
-pub use doe::{Marginal, inverse_normal_cdf, lhs, lhs_maximin, min_distance, transform};
+pub use doe::{Marginal, lhs, lhs_maximin, min_distance, transform};
 pub use error::{GpError, Result};
 pub use fit::{FitReport, RestartReport};
 pub use kernel::KernelKind;
 pub use model::{AddOutcome, Gp, Hyperparameters, PredictScratch, Prediction};
 pub use params::{GpParams, Noise, ValidGpParams};
 pub use scaling::{InputScaling, OutputScaler, Scaler};
+pub use surrogate::{SURROGATE_FORMAT, SURROGATE_VERSION, Surrogate, SurrogateInput, Target};
 pub use trend::Trend;

@@ -336,29 +336,7 @@ pub(crate) fn grad_col(
     })
 }
 
-/// Clears the "dirty upper vector state" that faer 0.24's hand-written x86 kernels leave
-/// behind (they return without `vzeroupper`); on Intel cores every later legacy-SSE
-/// instruction on that thread would then pay a merge penalty (the `terrain-field` team
-/// measured scalar loops running about 20x slower). Running any compiler-generated AVX
-/// function fixes it, because LLVM ends such functions with `vzeroupper`. Call it after every
-/// faer routine that may use those kernels, on the thread that ran it.
-#[inline]
-pub(crate) fn clear_upper_simd_state() {
-    struct Touch<'a>(&'a mut [f64]);
-    impl WithSimd for Touch<'_> {
-        type Output = ();
-        #[inline(always)]
-        fn with_simd<S: Simd>(self, simd: S) {
-            let (head, _) = S::as_mut_simd_f64s(self.0);
-            for v in head {
-                *v = simd.add_f64s(*v, *v);
-            }
-        }
-    }
-    let mut buf = std::hint::black_box([1.0f64; 16]);
-    Arch::new().dispatch(Touch(&mut buf));
-    std::hint::black_box(&buf);
-}
+pub(crate) use ormp_core::simd::clear_upper_simd_state;
 
 #[cfg(test)]
 mod tests {

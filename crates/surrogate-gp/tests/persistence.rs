@@ -82,7 +82,7 @@ fn save_and_load_through_a_file_and_serde() {
     );
     assert!(matches!(
         Gp::load(&dir.path().join("missing.ron")),
-        Err(GpError::Io { .. })
+        Err(GpError::Core(ormp_core::CoreError::Io { .. }))
     ));
 }
 
@@ -122,7 +122,7 @@ fn a_model_grown_by_add_point_reloads_to_rounding() {
 #[test]
 fn malformed_and_inconsistent_text_is_rejected() {
     match Gp::from_ron("(format_version: 1,\n hyperparameters: oops") {
-        Err(GpError::Ron { line, .. }) => assert!(line >= 1),
+        Err(GpError::Core(ormp_core::CoreError::Ron { line, .. })) => assert!(line >= 1),
         other => panic!("expected a RON error, got {other:?}"),
     }
     let gp = model(KernelKind::SquaredExponentialArd, Trend::Constant);

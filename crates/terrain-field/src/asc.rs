@@ -14,7 +14,7 @@ use crate::grid::{GeoRef, Grid};
 /// Reads an ESRI ASCII grid from `path`.
 pub fn read_asc(path: impl AsRef<Path>) -> Result<Grid<f64>> {
     let path = path.as_ref();
-    let text = std::fs::read_to_string(path).map_err(|source| FieldError::Io {
+    let text = std::fs::read_to_string(path).map_err(|source| ormp_core::CoreError::Io {
         path: path.to_path_buf(),
         source,
     })?;
@@ -24,9 +24,12 @@ pub fn read_asc(path: impl AsRef<Path>) -> Result<Grid<f64>> {
 /// Writes `grid` to `path` as an ESRI ASCII grid.
 pub fn write_asc(path: impl AsRef<Path>, grid: &Grid<f64>) -> Result<()> {
     let path = path.as_ref();
-    std::fs::write(path, format_asc(grid)).map_err(|source| FieldError::Io {
-        path: path.to_path_buf(),
-        source,
+    std::fs::write(path, format_asc(grid)).map_err(|source| {
+        ormp_core::CoreError::Io {
+            path: path.to_path_buf(),
+            source,
+        }
+        .into()
     })
 }
 
@@ -57,13 +60,28 @@ pub fn format_asc(grid: &Grid<f64>) -> String {
 
 /// Parses ESRI ASCII grid text; `path` only labels error messages.
 pub fn parse_asc(text: &str, path: &Path) -> Result<Grid<f64>> {
-    let err = |line: usize, message: String| FieldError::Parse {
+    let mut lines = text.lines().enumerate().map(|(i, l)| (i + 1, l)).peekable();
+    let (ncols, nrows, geo) = parse_header(&mut lines, path)?;
+    let data = parse_data(lines, ncols, nrows, text, path)?;
+    Grid::from_vec(ncols, nrows, geo, data)
+}
+
+/// A parse error of `path` at 1-based `line`.
+fn parse_error(path: &Path, line: usize, message: String) -> FieldError {
+    FieldError::Parse {
         path: path.to_path_buf(),
         line,
         message,
-    };
-    let mut lines = text.lines().enumerate().map(|(i, l)| (i + 1, l)).peekable();
+    }
+}
 
+/// Reads the header lines (numbered from 1) up to the first data row, which is left in
+/// `lines`; returns `(ncols, nrows, georeference)`.
+fn parse_header<'a, I: Iterator<Item = (usize, &'a str)>>(
+    lines: &mut std::iter::Peekable<I>,
+    path: &Path,
+) -> Result<(usize, usize, GeoRef)> {
+    let err = |line, message| parse_error(path, line, message);
     let mut ncols = None;
     let mut nrows = None;
     let mut xll = None;
@@ -161,7 +179,20 @@ pub fn parse_asc(text: &str, path: &Path) -> Result<Grid<f64>> {
         cellsize,
         nodata,
     };
+    Ok((ncols, nrows, geo))
+}
 
+/// Reads the `nrows` data rows of `ncols` values (northern row first) from the numbered
+/// `lines` after the header, into row-major data with row 0 at the south; `text` is the
+/// whole file, for the line number of a missing row.
+fn parse_data<'a>(
+    lines: impl Iterator<Item = (usize, &'a str)>,
+    ncols: usize,
+    nrows: usize,
+    text: &str,
+    path: &Path,
+) -> Result<Vec<f64>> {
+    let err = |line, message| parse_error(path, line, message);
     let mut data = vec![0.0; ncols * nrows];
     let mut file_row = 0usize;
     for (lineno, line) in lines {
@@ -214,7 +245,7 @@ pub fn parse_asc(text: &str, path: &Path) -> Result<Grid<f64>> {
             format!("file ends after {file_row} data rows, expected nrows = {nrows}"),
         ));
     }
-    Grid::from_vec(ncols, nrows, geo, data)
+    Ok(data)
 }
 
 /// Reads an integer ID map (soil or slope IDs) from an `.asc` file; NODATA cells become
@@ -223,6 +254,26 @@ pub fn read_id_asc(path: impl AsRef<Path>, nodata_id: i32) -> Result<Grid<i32>> 
     let path = path.as_ref();
     let g = read_asc(path)?;
     ids_from_grid(&g, nodata_id, path)
+}
+
+/// Reads an integer ID map whose NODATA cells keep the file's own `NODATA_value` (which
+/// must then be an integer), so that an ID grid and the `f64` grids computed from it share
+/// one NODATA value and [`Grid::is_nodata`] recognises it. This is the reader every front end
+/// uses for slope- and soil-ID maps.
+pub fn read_id_map(path: impl AsRef<Path>) -> Result<Grid<i32>> {
+    let path = path.as_ref();
+    let g = read_asc(path)?;
+    let nodata = g.geo().nodata;
+    if nodata.fract() != 0.0 || nodata.abs() >= i32::MAX as f64 {
+        return Err(FieldError::Parse {
+            path: PathBuf::from(path),
+            line: 6,
+            message: format!(
+                "NODATA_value {nodata} is not an integer; an ID map needs an integer NODATA"
+            ),
+        });
+    }
+    ids_from_grid(&g, nodata as i32, path)
 }
 
 fn ids_from_grid(g: &Grid<f64>, nodata_id: i32, path: &Path) -> Result<Grid<i32>> {
@@ -368,5 +419,18 @@ mod tests {
     fn missing_file_names_the_path() {
         let e = read_asc("/nonexistent/dir/x.asc").expect_err("missing");
         assert!(e.to_string().contains("/nonexistent/dir/x.asc"), "{e}");
+    }
+
+    #[test]
+    fn id_maps_keep_the_files_integer_nodata() {
+        let dir = tempfile::tempdir().expect("tempdir");
+        let path = dir.path().join("ids.asc");
+        std::fs::write(&path, GOOD).expect("write");
+        let ids = read_id_map(&path).expect("ids");
+        assert_eq!(ids.data(), &[4, 5, -9999, 1, 2, 3]);
+        assert_eq!(f64::from(ids.data()[2]), ids.geo().nodata);
+        std::fs::write(&path, GOOD.replace("-9999", "-0.5")).expect("write");
+        let e = read_id_map(&path).expect_err("fractional NODATA");
+        assert!(e.to_string().contains("not an integer"), "{e}");
     }
 }

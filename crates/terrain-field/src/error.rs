@@ -9,15 +9,9 @@ pub type Result<T, E = FieldError> = std::result::Result<T, E>;
 /// Everything that can go wrong in `terrain-field`.
 #[derive(Debug, thiserror::Error)]
 pub enum FieldError {
-    /// An I/O failure while reading or writing `path`.
-    #[error("{path}: {source}")]
-    Io {
-        /// The file being read or written.
-        path: PathBuf,
-        /// The underlying I/O error.
-        #[source]
-        source: std::io::Error,
-    },
+    /// A file or RON failure from the common base (file, line and column).
+    #[error(transparent)]
+    Core(#[from] ormp_core::CoreError),
     /// A syntax or content error in a text file, at a 1-based line.
     #[error("{path}:{line}: {message}")]
     Parse {
@@ -26,18 +20,6 @@ pub enum FieldError {
         /// 1-based line number of the fault.
         line: usize,
         /// What is wrong there.
-        message: String,
-    },
-    /// A RON file that does not deserialise into the expected type.
-    #[error("{path}:{line}:{column}: {message}")]
-    Ron {
-        /// The file being parsed.
-        path: PathBuf,
-        /// 1-based line of the fault.
-        line: usize,
-        /// 1-based column of the fault.
-        column: usize,
-        /// The RON parser's message.
         message: String,
     },
     /// A parameter outside its valid range (`name = value`, and why).

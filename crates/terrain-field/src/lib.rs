@@ -23,7 +23,6 @@ pub mod grid;
 pub mod kernel;
 pub mod kl;
 pub mod piecewise;
-pub mod ron_io;
 pub mod sampler;
 pub mod slope;
 pub mod spec;

@@ -23,8 +23,8 @@ use serde::{Deserialize, Serialize};
 use crate::error::{FieldError, Result};
 use crate::grid::{GeoRef, Grid};
 use crate::kernel::Kernel;
-use crate::ron_io::{parse_ron, read_ron};
 use crate::sampler::{GridMethod, GridSampler};
+use ormp_core::ron_io::{parse_ron, read_ron};
 
 /// A regular grid: shape, cell size and lower-left corner.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -207,7 +207,8 @@ mod tests {
         let e = FieldSpec::from_ron_str(&SPEC.replace("mean: 5.0, ", ""), Path::new("s.ron"))
             .expect_err("missing");
         assert!(
-            matches!(e, FieldError::Ron { .. }) && e.to_string().contains("mean"),
+            matches!(e, FieldError::Core(ormp_core::CoreError::Ron { .. }))
+                && e.to_string().contains("mean"),
             "{e}"
         );
     }

@@ -9,7 +9,7 @@ use std::path::Path;
 use serde::{Deserialize, Serialize};
 
 use crate::error::{FieldError, Result};
-use crate::ron_io::{parse_ron, read_ron};
+use ormp_core::ron_io::{parse_ron, read_ron};
 
 /// Unit in which a table's correlation lengths are written.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -185,99 +185,12 @@ impl StatsTable {
     }
 }
 
-/// Sampling scale of a bounded input.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-pub enum Scale {
-    /// Uniform between the bounds.
-    Linear,
-    /// Uniform in `log10` between the bounds (both must be positive).
-    Log,
-}
-
-/// Bounds of one simulator input.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct InputBound {
-    /// Machine name.
-    pub name: String,
-    /// Unit.
-    pub unit: String,
-    /// Lower bound.
-    pub lower: f64,
-    /// Upper bound.
-    pub upper: f64,
-    /// Sampling scale.
-    pub scale: Scale,
-}
-
-impl InputBound {
-    /// Maps `u` in [0, 1] to the input range on this bound's scale.
-    pub fn from_unit(&self, u: f64) -> f64 {
-        match self.scale {
-            Scale::Linear => self.lower + u * (self.upper - self.lower),
-            Scale::Log => {
-                10f64.powf(self.lower.log10() + u * (self.upper.log10() - self.lower.log10()))
-            }
-        }
-    }
-}
-
-/// Input bounds of the mobility simulator (Table 4.2).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct BoundsTable {
-    /// Which table of the dissertation this is.
-    pub table: String,
-    /// The inputs in simulator order.
-    pub inputs: Vec<InputBound>,
-}
-
-impl BoundsTable {
-    /// Parses and validates bounds from RON text.
-    pub fn from_ron_str(text: &str, path: &Path) -> Result<Self> {
-        let t: BoundsTable = parse_ron(text, path)?;
-        t.check()?;
-        Ok(t)
-    }
-    /// Reads and validates bounds from a RON file.
-    pub fn load(path: impl AsRef<Path>) -> Result<Self> {
-        let t: BoundsTable = read_ron(path)?;
-        t.check()?;
-        Ok(t)
-    }
-    /// The bound called `name`.
-    pub fn get(&self, name: &str) -> Option<&InputBound> {
-        self.inputs.iter().find(|b| b.name == name)
-    }
-    /// Validates that every bound is finite, ordered and positive on a log scale.
-    pub fn check(&self) -> Result<()> {
-        for b in &self.inputs {
-            let place = format!("{}.{}", self.table, b.name);
-            if !(b.lower.is_finite() && b.upper.is_finite() && b.lower < b.upper) {
-                return Err(FieldError::invalid(
-                    format!("{place}.lower/upper"),
-                    format!("{} / {}", b.lower, b.upper),
-                    "need finite lower < upper",
-                ));
-            }
-            if b.scale == Scale::Log && b.lower <= 0.0 {
-                return Err(FieldError::invalid(
-                    format!("{place}.lower"),
-                    b.lower,
-                    "a log-scale bound must be > 0",
-                ));
-            }
-        }
-        Ok(())
-    }
-}
-
 /// The dissertation's tables compiled into the library.
 pub mod builtin {
     use super::*;
 
     /// RON text of Table 3.1.
     pub const TABLE_3_1: &str = include_str!("../../../fixtures/tables/table_3_1.ron");
-    /// RON text of Table 4.2.
-    pub const TABLE_4_2: &str = include_str!("../../../fixtures/tables/table_4_2.ron");
     /// RON text of Table 4.3.
     pub const TABLE_4_3: &str = include_str!("../../../fixtures/tables/table_4_3.ron");
     /// RON text of Table 5.1.
@@ -287,11 +200,6 @@ pub mod builtin {
     pub fn table_3_1() -> StatsTable {
         StatsTable::from_ron_str(TABLE_3_1, Path::new("fixtures/tables/table_3_1.ron"))
             .expect("the compiled-in Table 3.1 is valid (tested)")
-    }
-    /// Table 4.2: simulator input bounds, labels corrected.
-    pub fn table_4_2() -> BoundsTable {
-        BoundsTable::from_ron_str(TABLE_4_2, Path::new("fixtures/tables/table_4_2.ron"))
-            .expect("the compiled-in Table 4.2 is valid (tested)")
     }
     /// Table 4.3: slope and soil statistics of the Ch. 4 map.
     pub fn table_4_3() -> StatsTable {
@@ -342,27 +250,6 @@ mod tests {
             t31.soil.stat(9, "bulk_density").expect("9").lengths,
             Some((26.0, 24.0))
         );
-
-        let t42 = table_4_2();
-        let names: Vec<_> = t42.inputs.iter().map(|b| b.name.as_str()).collect();
-        assert_eq!(
-            names,
-            [
-                "slope",
-                "k_phi",
-                "k_c",
-                "n",
-                "cohesion",
-                "friction_angle",
-                "janosi_k"
-            ]
-        );
-        let phi = t42.get("friction_angle").expect("phi");
-        assert_eq!((phi.lower, phi.upper), (22.5, 37.5));
-        let k = t42.get("janosi_k").expect("K");
-        assert_eq!((k.lower, k.upper), (0.001, 0.05));
-        assert_eq!(t42.get("cohesion").expect("c").upper, 1000.0);
-        assert_eq!(t42.get("k_c").expect("k_c").upper, 1e10);
 
         let t43 = table_4_3();
         assert_eq!(
@@ -423,16 +310,6 @@ mod tests {
     }
 
     #[test]
-    fn log_bounds_map_unit_interval() {
-        let t = table_4_2();
-        let kc = t.get("k_c").expect("k_c");
-        assert!((kc.from_unit(0.5) - 1e5).abs() < 1e-6);
-        assert_eq!(kc.from_unit(0.0), 1.0);
-        let s = t.get("slope").expect("slope");
-        assert_eq!(s.from_unit(0.5), 22.5);
-    }
-
-    #[test]
     fn invalid_tables_name_the_place() {
         let bad_std = TABLE_4_3.replacen("(mean: 39.0, std: 1.0", "(mean: 39.0, std: -1.0", 1);
         let e = StatsTable::from_ron_str(&bad_std, Path::new("t.ron")).expect_err("negative std");
@@ -458,13 +335,12 @@ mod tests {
         let e =
             StatsTable::from_ron_str("(table: \"x\", length_unit: Furlongs)", Path::new("t.ron"))
                 .expect_err("enum");
-        assert!(matches!(e, FieldError::Ron { line: 1, .. }), "{e}");
-
-        let e = BoundsTable::from_ron_str(
-            &TABLE_4_2.replace("lower: 1.0, upper: 1e9", "lower: 0.0, upper: 1e9"),
-            Path::new("b.ron"),
-        )
-        .expect_err("log from zero");
-        assert!(e.to_string().contains("k_phi"), "{e}");
+        assert!(
+            matches!(
+                e,
+                FieldError::Core(ormp_core::CoreError::Ron { line: 1, .. })
+            ),
+            "{e}"
+        );
     }
 }

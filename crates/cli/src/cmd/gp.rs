@@ -1,27 +1,25 @@
 //! `ormp gp ...`: Gaussian-process (Kriging) surrogates from CSV tables: fit a model by
 //! maximum likelihood and save it, predict the mean and standard deviation at new points.
 //!
-//! *Model file.* One RON file, `(inputs: [..], target: "..", model: (..))`: the input column
-//! names in model order, the target name, and the `surrogate-gp` model itself (its own
-//! serialised form, as [`Gp::to_ron`] writes it). `gp predict` picks the input columns of its
-//! table by these names. A bare model written by [`Gp::save`] carries no names and is refused
-//! by `gp predict` with a message saying so.
+//! *Model file.* A `surrogate_gp::Surrogate` as RON: format and version, per input its name,
+//! unit, scale (`linear` or `log10`, the GP sees `log10` of a log10 input) and training
+//! range, the target's name and unit, and the GP. `gp predict` and `smr-map` pick their input
+//! columns by these names, apply the stored scales and warn when a query leaves the training
+//! range.
 
 use std::collections::HashSet;
 use std::path::{Path, PathBuf};
 
 use anyhow::{Context as _, bail};
 use clap::{Args, Subcommand, ValueEnum};
-use serde::{Deserialize, Serialize};
+use ormp_core::schema::{InputSpec, Scale};
+use ormp_core::table::NumTable;
 use serde_json::json;
-use surrogate_gp::{Gp, GpParams, KernelKind, Trend};
+use surrogate_gp::{Gp, GpParams, KernelKind, Surrogate, Target, Trend};
 
 use crate::output::emit_json;
 
-const MODEL_FILE_HELP: &str = "The model file is one RON file `(inputs: [\"a\", ...], target: \"y\", \
-model: (...))`: the input column names in model order, the target column name, and the \
-surrogate-gp model in its own RON form (Gp::to_ron). `gp predict` selects its input columns \
-by these names.";
+const MODEL_FILE_HELP: &str = "The model file (RON) records, per input, its name, unit, scale (linear or log10) and training range, the target's name and unit, and the GP. By default an input named as in Table 4.2 (slope_deg, k_phi, k_c, n, cohesion, friction_angle, janosi_k) takes that table's unit and scale (k_phi and k_c log10); --transform overrides. `gp predict` and `smr-map` select their input columns by name, apply the stored scales, and warn when query points leave the training range (a GP extrapolates badly).";
 
 #[derive(Debug, Subcommand)]
 pub enum GpCmd {
@@ -80,6 +78,14 @@ pub struct FitArgs {
     /// in file order).
     #[arg(long, value_name = "A,B,...")]
     inputs: Option<String>,
+    /// Per-input scales `NAME=log10|linear,...` (the GP sees log10 of a log10 input), or
+    /// `none` for every input linear. Inputs not listed keep their default: the Table 4.2
+    /// scale for its seven inputs (k_phi and k_c log10), linear otherwise.
+    #[arg(long, value_name = "A=log10,...|none")]
+    transform: Option<String>,
+    /// Unit of the target (default: m/s for `max_speed`, else none).
+    #[arg(long, value_name = "UNIT")]
+    target_unit: Option<String>,
     /// Correlation kernel.
     #[arg(long, value_enum, default_value = "rbf-ard")]
     kernel: KernelArg,
@@ -111,109 +117,10 @@ pub struct PredictArgs {
     out: PathBuf,
 }
 
-/// The file `gp fit` writes and `gp predict` reads.
-#[derive(Serialize, Deserialize)]
-pub(crate) struct ModelFile {
-    /// Input column names, in model order.
-    pub(crate) inputs: Vec<String>,
-    /// Target column name.
-    pub(crate) target: String,
-    /// The fitted model.
-    pub(crate) model: Gp,
-}
-
 pub fn run(cmd: GpCmd) -> anyhow::Result<()> {
     match cmd {
         GpCmd::Fit(a) => fit(a),
         GpCmd::Predict(a) => predict(a),
-    }
-}
-
-/// A CSV table with a header row, read as text.
-struct Table {
-    path: PathBuf,
-    headers: Vec<String>,
-    /// `(line, cells)` per data row, `line` 1-based in the file.
-    rows: Vec<(u64, csv::StringRecord)>,
-}
-
-impl Table {
-    fn read(path: &Path) -> anyhow::Result<Table> {
-        let mut r = csv::Reader::from_path(path)
-            .with_context(|| format!("cannot read {}", path.display()))?;
-        let headers: Vec<String> = r
-            .headers()
-            .with_context(|| format!("{}: cannot read the header row", path.display()))?
-            .iter()
-            .map(|h| h.trim().to_string())
-            .collect();
-        if headers.iter().all(String::is_empty) {
-            bail!("{}: no header row (the file is empty)", path.display());
-        }
-        let mut seen = HashSet::new();
-        for h in &headers {
-            if h.is_empty() {
-                bail!("{}:1: a column has an empty name", path.display());
-            }
-            if !seen.insert(h.as_str()) {
-                bail!("{}:1: column `{h}` appears twice", path.display());
-            }
-        }
-        let mut rows = Vec::new();
-        for (k, rec) in r.records().enumerate() {
-            let rec = rec.with_context(|| format!("{}: malformed row", path.display()))?;
-            let line = rec.position().map_or(k as u64 + 2, csv::Position::line);
-            rows.push((line, rec));
-        }
-        Ok(Table {
-            path: path.to_path_buf(),
-            headers,
-            rows,
-        })
-    }
-
-    /// Index of column `name`.
-    fn column(&self, name: &str) -> anyhow::Result<usize> {
-        self.headers
-            .iter()
-            .position(|h| h == name)
-            .with_context(|| {
-                format!(
-                    "{}: no column `{name}` (the header has {})",
-                    self.path.display(),
-                    self.headers
-                        .iter()
-                        .map(|h| format!("`{h}`"))
-                        .collect::<Vec<_>>()
-                        .join(", ")
-                )
-            })
-    }
-
-    /// The columns `cols` of every row, row-major, as finite numbers; a bad cell is named by
-    /// file, line and column.
-    fn numbers(&self, cols: &[usize]) -> anyhow::Result<Vec<f64>> {
-        let mut out = Vec::with_capacity(self.rows.len() * cols.len());
-        for (line, rec) in &self.rows {
-            for &c in cols {
-                let name = &self.headers[c];
-                let t = rec.get(c).unwrap_or("").trim();
-                let v: f64 = t.parse().map_err(|_| {
-                    anyhow::anyhow!(
-                        "{}:{line}: column `{name}`: `{t}` is not a number",
-                        self.path.display()
-                    )
-                })?;
-                if !v.is_finite() {
-                    bail!(
-                        "{}:{line}: column `{name}`: `{t}` is not a finite number",
-                        self.path.display()
-                    );
-                }
-                out.push(v);
-            }
-        }
-        Ok(out)
     }
 }
 
@@ -228,8 +135,76 @@ fn duplicate_rows(x: &[f64], d: usize) -> usize {
         .count()
 }
 
+/// The input specs (name, unit, scale) of the columns `names`: Table 4.2's unit and scale
+/// for its inputs, linear otherwise, then the `--transform` overrides.
+fn input_specs(names: &[String], transform: Option<&str>) -> anyhow::Result<Vec<InputSpec>> {
+    let schema = mobility_sim::inputs::table_4_2();
+    let mut specs: Vec<InputSpec> = names
+        .iter()
+        .map(|n| {
+            let known = schema.get(n);
+            InputSpec {
+                name: n.clone(),
+                unit: known.map_or_else(String::new, |k| k.unit.clone()),
+                lower: 0.0,
+                upper: 0.0,
+                scale: known.map_or(Scale::Linear, |k| k.scale),
+            }
+        })
+        .collect();
+    let Some(text) = transform else {
+        return Ok(specs);
+    };
+    if text.trim().eq_ignore_ascii_case("none") {
+        specs.iter_mut().for_each(|s| s.scale = Scale::Linear);
+        return Ok(specs);
+    }
+    let mut seen = HashSet::new();
+    for item in text.split(',') {
+        let Some((name, scale)) = item.split_once('=') else {
+            bail!("--transform `{text}`: `{item}` is not NAME=log10 or NAME=linear");
+        };
+        let (name, scale_text) = (name.trim(), scale.trim());
+        let Some(scale) = Scale::parse(scale_text) else {
+            bail!("--transform `{text}`: `{scale_text}` is not log10 or linear");
+        };
+        if !seen.insert(name) {
+            bail!("--transform `{text}`: `{name}` appears twice");
+        }
+        let Some(spec) = specs.iter_mut().find(|s| s.name == name) else {
+            bail!(
+                "--transform `{text}`: `{name}` is not an input of the model (inputs: {})",
+                names.join(",")
+            );
+        };
+        spec.scale = scale;
+    }
+    Ok(specs)
+}
+
+/// Warns (once, on stderr) when rows of `x` leave the model's training range.
+pub(crate) fn warn_outside(model: &Surrogate, x: &[f64], what: &str) -> usize {
+    let out = model.outside_training(x);
+    if let Some((row, k)) = out.first {
+        let d = model.dim();
+        let inp = &model.inputs()[k];
+        eprintln!(
+            "warning: {} of {} {what} lie outside the model's training range (first: row {}, \
+             `{}` = {} outside [{}, {}]); a Gaussian process extrapolates badly there",
+            out.rows,
+            x.len() / d.max(1),
+            row + 1,
+            inp.name,
+            x[row * d + k],
+            inp.train_lower,
+            inp.train_upper
+        );
+    }
+    out.rows
+}
+
 fn fit(a: FitArgs) -> anyhow::Result<()> {
-    let table = Table::read(&a.train)?;
+    let table = NumTable::read(&a.train)?;
     let target_col = table.column(&a.target)?;
     let input_cols: Vec<usize> = match &a.inputs {
         Some(list) => {
@@ -250,7 +225,7 @@ fn fit(a: FitArgs) -> anyhow::Result<()> {
             }
             cols
         }
-        None => (0..table.headers.len())
+        None => (0..table.headers().len())
             .filter(|&c| c != target_col)
             .collect(),
     };
@@ -263,11 +238,29 @@ fn fit(a: FitArgs) -> anyhow::Result<()> {
     }
     let inputs: Vec<String> = input_cols
         .iter()
-        .map(|&c| table.headers[c].clone())
+        .map(|&c| table.headers()[c].clone())
         .collect();
-    let (n, d) = (table.rows.len(), inputs.len());
+    let specs = input_specs(&inputs, a.transform.as_deref())?;
+    let (n, d) = (table.len(), inputs.len());
     let x = table.numbers(&input_cols)?;
     let y = table.numbers(&[target_col])?;
+    for (k, v) in x.iter().enumerate() {
+        let s = &specs[k % d];
+        if s.scale == Scale::Log10 && !(*v > 0.0) {
+            bail!(
+                "{}: row {}: `{}` = {v} is not positive, so it has no log10 (use --transform {}=linear)",
+                a.train.display(),
+                k / d + 1,
+                s.name,
+                s.name
+            );
+        }
+    }
+    let z = ormp_core::schema::InputSchema {
+        table: a.train.display().to_string(),
+        inputs: specs.clone(),
+    }
+    .to_coords(&x);
     let params = GpParams {
         kernel: match a.kernel {
             KernelArg::RbfArd => KernelKind::SquaredExponentialArd,
@@ -282,30 +275,39 @@ fn fit(a: FitArgs) -> anyhow::Result<()> {
         ..GpParams::default()
     };
     let valid = params.check()?;
-    let gp = Gp::fit(&x, n, d, &y, &valid).with_context(|| {
+    let gp = Gp::fit(&z, n, d, &y, &valid).with_context(|| {
         format!(
             "cannot fit a Gaussian process to {} (target `{}`)",
             a.train.display(),
             a.target
         )
     })?;
-    let file = ModelFile {
-        inputs: inputs.clone(),
-        target: a.target.clone(),
-        model: gp,
+    let unit = a.target_unit.clone().unwrap_or_else(|| {
+        if a.target == mobility_sim::inputs::MAX_SPEED {
+            mobility_sim::inputs::MAX_SPEED_UNIT.to_string()
+        } else {
+            String::new()
+        }
+    });
+    let target = Target {
+        name: a.target.clone(),
+        unit,
+        offset: 0.0,
     };
-    let text = ron::ser::to_string_pretty(&file, ron::ser::PrettyConfig::default())
-        .context("cannot serialise the model to RON")?;
+    let model = Surrogate::new(gp, &specs, target)?;
     if let Some(dir) = a.out.parent().filter(|d| !d.as_os_str().is_empty()) {
         std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
     }
-    std::fs::write(&a.out, text + "\n")
-        .with_context(|| format!("cannot write {}", a.out.display()))?;
-    let gp = &file.model;
+    model.save(&a.out)?;
+    let gp = model.gp();
     let lengths: serde_json::Map<String, serde_json::Value> = inputs
         .iter()
         .cloned()
         .zip(gp.length_scales().into_iter().map(serde_json::Value::from))
+        .collect();
+    let scales: serde_json::Map<String, serde_json::Value> = specs
+        .iter()
+        .map(|s| (s.name.clone(), json!(s.scale.name())))
         .collect();
     let optimizer = gp.fit_report().map(|r| {
         json!({
@@ -322,14 +324,16 @@ fn fit(a: FitArgs) -> anyhow::Result<()> {
             "n": n,
             "d": d,
             "inputs": inputs,
-            "target": a.target,
+            "scales": scales,
+            "target": model.target(),
+            "training_range": model.inputs(),
             "duplicate_input_rows": duplicate_rows(&x, d),
             "kernel": a.kernel.name(),
             "trend": a.trend.name(),
             "restarts": a.restarts,
             "seed": a.seed,
             "log_marginal_likelihood": gp.log_likelihood(),
-            "length_scales": lengths,
+            "length_scales_in_gp_coordinates": lengths,
             "process_variance": gp.process_variance(),
             "noise_variance": gp.noise_variance(),
             "trend_coefficients": gp.trend_coefficients(),
@@ -341,57 +345,29 @@ fn fit(a: FitArgs) -> anyhow::Result<()> {
 }
 
 /// Reads a model file written by `gp fit`.
-pub(crate) fn load_model(path: &Path) -> anyhow::Result<ModelFile> {
-    let text =
-        std::fs::read_to_string(path).with_context(|| format!("cannot read {}", path.display()))?;
-    match ron::from_str::<ModelFile>(&text) {
-        Ok(m) => Ok(m),
-        Err(e) => {
-            if Gp::from_ron(&text).is_ok() {
-                bail!(
-                    "{}: a bare surrogate-gp model without input column names; \
-                     `ormp gp predict` needs a model file written by `ormp gp fit`",
-                    path.display()
-                );
-            }
-            bail!(
-                "{}:{}:{}: not a model file written by `ormp gp fit`: {}",
-                path.display(),
-                e.span.start.line,
-                e.span.start.col,
-                e.code
-            )
-        }
-    }
+pub(crate) fn load_model(path: &Path) -> anyhow::Result<Surrogate> {
+    Ok(Surrogate::load(path)?)
 }
 
 fn predict(a: PredictArgs) -> anyhow::Result<()> {
     let m = load_model(&a.model)?;
-    if m.inputs.len() != m.model.dim() {
-        bail!(
-            "{}: {} input names for a model of {} inputs",
-            a.model.display(),
-            m.inputs.len(),
-            m.model.dim()
-        );
-    }
-    let table = Table::read(&a.x)?;
-    let cols = m
-        .inputs
+    let table = NumTable::read(&a.x)?;
+    let names = m.input_names();
+    let cols = names
         .iter()
         .map(|name| {
             table.column(name).with_context(|| {
                 format!(
                     "the model {} needs input columns {}",
                     a.model.display(),
-                    m.inputs.join(",")
+                    names.join(",")
                 )
             })
         })
         .collect::<anyhow::Result<Vec<usize>>>()?;
     let x = table.numbers(&cols)?;
-    let pred = m
-        .model
+    let outside = warn_outside(&m, &x, "query rows");
+    let (mean, var) = m
         .predict(&x)
         .with_context(|| format!("cannot predict at the rows of {}", a.x.display()))?;
     if let Some(dir) = a.out.parent().filter(|d| !d.as_os_str().is_empty()) {
@@ -400,19 +376,20 @@ fn predict(a: PredictArgs) -> anyhow::Result<()> {
     let mut w = csv::Writer::from_path(&a.out)
         .with_context(|| format!("cannot write {}", a.out.display()))?;
     w.write_record(["mean", "std"])?;
-    for (mean, std) in pred.mean.iter().zip(pred.std()) {
-        w.write_record([format!("{mean}"), format!("{std}")])?;
+    for (mu, v) in mean.iter().zip(&var) {
+        w.write_record([format!("{mu}"), format!("{}", v.max(0.0).sqrt())])?;
     }
     w.flush()
         .with_context(|| format!("cannot write {}", a.out.display()))?;
     emit_json(
         &json!({
-            "n": pred.mean.len(),
+            "n": mean.len(),
             "model": a.model.display().to_string(),
             "x": a.x.display().to_string(),
             "out": a.out.display().to_string(),
-            "inputs": m.inputs,
-            "target": m.target,
+            "inputs": names,
+            "target": m.target(),
+            "rows_outside_training_range": outside,
         }),
         None,
     )

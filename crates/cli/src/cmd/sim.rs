@@ -9,7 +9,7 @@ use clap::{Args, Subcommand, ValueEnum};
 use mobility_sim::sampling::{TABLE_4_2_DOMAIN, latin_hypercube};
 use mobility_sim::simulator::{MaxSpeedSimulator, SpeedMethod, TABLE_4_2_INPUTS};
 use mobility_sim::speed::time_domain::TimeDomainOptions;
-use mobility_sim::{Simulator, Soil, Vehicle};
+use mobility_sim::{Soil, Vehicle};
 use serde_json::json;
 
 use crate::output::emit_json;
@@ -117,7 +117,8 @@ pub struct SweepArgs {
     /// Seed of the design.
     #[arg(long, default_value_t = 0)]
     seed: u64,
-    /// Output CSV: the seven inputs and `max_speed`.
+    /// Output CSV: the seven inputs, `max_speed` and `immobility` (the reason the vehicle
+    /// cannot move, e.g. `no_breakaway`; empty when mobile).
     #[arg(long)]
     out: PathBuf,
 }
@@ -182,7 +183,7 @@ fn speed(a: SpeedArgs) -> anyhow::Result<()> {
         "slope_deg": a.slope,
         "soil": soil,
         "max_speed": report.speed(),
-        "immobility": report.immobility().map(|r| format!("{r:?}")),
+        "immobility": report.immobility().map(|r| r.name()),
     });
     emit_json(&value, a.out.as_deref())
 }
@@ -200,6 +201,7 @@ fn sweep(a: SweepArgs) -> anyhow::Result<()> {
         .with_context(|| format!("cannot write {}", a.out.display()))?;
     let mut header: Vec<String> = TABLE_4_2_INPUTS.iter().map(|s| s.to_string()).collect();
     header.push("max_speed".into());
+    header.push("immobility".into());
     w.write_record(&header)?;
     let bar = indicatif::ProgressBar::new(a.n as u64).with_message("simulations");
     bar.set_style(
@@ -211,13 +213,18 @@ fn sweep(a: SweepArgs) -> anyhow::Result<()> {
     let mut immobile = 0usize;
     // Chunks keep the progress bar moving; the batch evaluation is deterministic.
     for chunk in xs.chunks(64) {
-        let ys = sim.eval_batch(chunk)?;
-        for (x, y) in chunk.iter().zip(ys) {
-            if y[0] == 0.0 {
+        let reports = sim.run_batch(&chunk.concat())?;
+        for (x, r) in chunk.iter().zip(reports) {
+            let v = r.speed();
+            if !v.is_finite() {
+                bail!("non-finite speed {v} for input {x:?}");
+            }
+            if v == 0.0 {
                 immobile += 1;
             }
             let mut rec: Vec<String> = x.iter().map(|v| format!("{v}")).collect();
-            rec.push(format!("{}", y[0]));
+            rec.push(format!("{v}"));
+            rec.push(r.immobility().map_or("", |i| i.name()).to_string());
             w.write_record(&rec)?;
         }
         bar.inc(chunk.len() as u64);

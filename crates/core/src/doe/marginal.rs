@@ -97,7 +97,11 @@ impl Marginal {
 /// entry outside `[0, 1]` ([`CoreError::InvalidParameter`] named `design`).
 pub fn transform(u: &[f64], n: usize, d: usize, marginals: &[Marginal]) -> Result<Vec<f64>> {
     if marginals.len() != d {
-        return Err(CoreError::dims("marginals per design column", d, marginals.len()));
+        return Err(CoreError::dims(
+            "marginals per design column",
+            d,
+            marginals.len(),
+        ));
     }
     if u.len() != n * d {
         return Err(CoreError::dims("design length n * d", n * d, u.len()));

@@ -23,7 +23,7 @@ use std::time::{Duration, Instant};
 
 use serde::{Deserialize, Serialize};
 
-use super::Simulator;
+use super::{Simulator, batch_rows};
 use crate::error::{Result, SimError};
 
 /// How to start and talk to an external simulator.
@@ -395,9 +395,15 @@ impl Simulator for ExternalSimulator {
             .ok_or_else(|| SimError::numerical("external simulator", "no reply"))
     }
 
-    /// One pipelined exchange with the process (the process may evaluate in parallel).
-    fn eval_batch(&self, xs: &[Vec<f64>]) -> Result<Vec<Vec<f64>>> {
-        let refs: Vec<&[f64]> = xs.iter().map(Vec::as_slice).collect();
-        self.request(&refs)
+    /// One pipelined exchange with the process (the process may evaluate in parallel):
+    /// every row of the flat row-major batch `x` is sent before any reply is read.
+    fn eval_batch(&self, x: &[f64]) -> Result<Vec<f64>> {
+        let d = batch_rows(self, x)?;
+        let rows: Vec<&[f64]> = if d == 0 {
+            Vec::new()
+        } else {
+            x.chunks(d).collect()
+        };
+        Ok(self.request(&rows)?.concat())
     }
 }

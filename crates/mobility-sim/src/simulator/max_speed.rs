@@ -1,7 +1,9 @@
 //! [`MaxSpeedSimulator`]: the maximum attainable speed of one vehicle as a function of the
 //! Table 4.2 inputs `x = [slope_deg, k_phi, k_c, n, c, phi_deg, K]`, output `y = [V m/s]`.
 
-use super::Simulator;
+use rayon::prelude::*;
+
+use super::{Simulator, batch_rows};
 use crate::error::{Result, SimError};
 use crate::powertrain::Powertrain;
 use crate::soil::Soil;
@@ -128,6 +130,17 @@ impl MaxSpeedSimulator {
         }
         let soil = Soil::from_inputs(&x[1..], 1)?;
         self.run(x[0], &soil)
+    }
+
+    /// Full results for a flat row-major batch of Table 4.2 input vectors (the
+    /// [`Simulator`] batch convention), in parallel, in row order: the reports behind
+    /// [`Simulator::eval_batch`], with the reason for each immobility. The first error in
+    /// row order is returned.
+    pub fn run_batch(&self, x: &[f64]) -> Result<Vec<SpeedReport>> {
+        let d = batch_rows(self, x)?;
+        let out: Vec<Result<SpeedReport>> =
+            x.par_chunks(d).map(|row| self.run_inputs(row)).collect();
+        out.into_iter().collect()
     }
 }
 

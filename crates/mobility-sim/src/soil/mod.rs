@@ -7,7 +7,7 @@ use std::path::Path;
 use serde::{Deserialize, Serialize};
 
 use crate::error::{Result, SimError};
-use crate::ron_io::read_ron_file;
+use ormp_core::ron_io::read_ron;
 
 /// Names of the six soil entries of a Table 4.2 input vector, after the slope.
 pub const SOIL_INPUT_NAMES: [&str; 6] = [
@@ -87,7 +87,7 @@ impl Soil {
     /// Reads and validates a soil RON file.
     pub fn from_ron_file(path: impl AsRef<Path>) -> Result<Self> {
         let path = path.as_ref();
-        let soil: Soil = read_ron_file(path)?;
+        let soil: Soil = read_ron(path)?;
         soil.validate(path)?;
         Ok(soil)
     }
@@ -95,7 +95,7 @@ impl Soil {
     /// Parses and validates soil RON text; `path` only labels errors.
     pub fn from_ron_str(text: &str, path: impl AsRef<Path>) -> Result<Self> {
         let path = path.as_ref();
-        let soil: Soil = crate::ron_io::parse_ron(text, path)?;
+        let soil: Soil = ormp_core::ron_io::parse_ron(text, path)?;
         soil.validate(path)?;
         Ok(soil)
     }

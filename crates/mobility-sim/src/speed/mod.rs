@@ -21,7 +21,7 @@
 //!   front axle unloads (tip-over), or the vehicle cannot break away from rest: with the
 //!   weakest driven wheel spinning at full slip (or the engine at stall, whichever gives
 //!   less torque) the drawbar pull does not exceed the resistance. A vehicle held at rest
-//!   does not roll back (speed is clamped at 0).
+//!   does not roll back (speed is clamped at 0). The reason is an [`Immobility`].
 
 mod joint;
 pub mod quasi_static;
@@ -38,7 +38,10 @@ use crate::vehicle::Vehicle;
 pub const GRAVITY: f64 = 9.806_65;
 
 /// Why a vehicle cannot move.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+///
+/// Serialised (reports, JSON) as its [`Immobility::name`], e.g. `"no_breakaway"`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
 pub enum Immobility {
     /// A wheel sinks beyond the ground clearance (or its radius).
     Bottomed,
@@ -48,6 +51,46 @@ pub enum Immobility {
     NoBreakaway,
     /// The engine cannot supply the torque the steady state needs.
     EngineLimited,
+    /// No wheel state carries even a vanishing drive torque at these loads: the
+    /// quasi-static traction balance ([`quasi_static`]) found no reachable driven-wheel
+    /// torque while its bracket shrank to zero (the wheels are at full slip or bottom out
+    /// at any torque).
+    ///
+    /// Reported by the quasi-static solver only. The time-domain solver may disagree at
+    /// such points and find a positive speed (e.g. 5.31 m/s for the HMMWV at slope 4.48 deg,
+    /// `k_phi` 32236, `k_c` 102836, `n` 0.866, `c` 315 Pa, `phi` 31.0 deg, `K` 0.0096 m):
+    /// a known discrepancy of the wheel model, tracked as a separate issue.
+    NoTractionState,
+}
+
+impl Immobility {
+    /// Every variant, in declaration order.
+    pub const ALL: [Immobility; 5] = [
+        Immobility::Bottomed,
+        Immobility::TipOver,
+        Immobility::NoBreakaway,
+        Immobility::EngineLimited,
+        Immobility::NoTractionState,
+    ];
+
+    /// A short, stable snake_case name for CSV and JSON (`"bottomed"`, `"tip_over"`,
+    /// `"no_breakaway"`, `"engine_limited"`, `"no_traction_state"`); the same string serde
+    /// writes.
+    pub fn name(self) -> &'static str {
+        match self {
+            Immobility::Bottomed => "bottomed",
+            Immobility::TipOver => "tip_over",
+            Immobility::NoBreakaway => "no_breakaway",
+            Immobility::EngineLimited => "engine_limited",
+            Immobility::NoTractionState => "no_traction_state",
+        }
+    }
+}
+
+impl std::fmt::Display for Immobility {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
 }
 
 /// One speed problem: a vehicle on one soil at one slope, with per-axle wheel models.
@@ -135,5 +178,34 @@ impl<'a> SpeedProblem<'a> {
     /// Per-wheel torque (N m) from gearbox-output torque `t_out`.
     pub fn wheel_torque_from_output(&self, t_out: f64) -> f64 {
         t_out / (self.powertrain.final_drive * self.vehicle.driven_wheels() as f64)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::Immobility;
+
+    #[test]
+    fn immobility_names_are_stable_and_match_serde() {
+        let names: Vec<&str> = Immobility::ALL.iter().map(|r| r.name()).collect();
+        assert_eq!(
+            names,
+            [
+                "bottomed",
+                "tip_over",
+                "no_breakaway",
+                "engine_limited",
+                "no_traction_state"
+            ]
+        );
+        for r in Immobility::ALL {
+            let json = serde_json::to_string(&r).expect("serialises");
+            assert_eq!(json, format!("\"{}\"", r.name()));
+            assert_eq!(
+                serde_json::from_str::<Immobility>(&json).expect("parses"),
+                r
+            );
+            assert_eq!(r.to_string(), r.name());
+        }
     }
 }

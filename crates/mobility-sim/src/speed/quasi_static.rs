@@ -9,7 +9,9 @@
 //!    where `F` is grade, rolling and aerodynamic resistance; Newton steps on `T` with
 //!    `dPhi/dT = sum 2 (dDP/di)/(dT/di)`, safeguarded by the bracket `[0, T_start]`
 //!    (`Phi(T_start) > 0`). Each `DP_k(T)` is an exact Wong-Reece (or flexible-tyre) state
-//!    at vertical equilibrium.
+//!    at vertical equilibrium. When no torque in the bracket has such a state, down to a
+//!    bracket collapsed to zero, the vehicle is immobile
+//!    ([`Immobility::NoTractionState`]; the time-domain solver may disagree there).
 //! 3. Engine: the gearbox output speed at which the full-throttle envelope (best gear) falls
 //!    to the required output torque; vehicle speed from the wheel slips,
 //!    `V = r omega (1 - i)`.
@@ -52,6 +54,16 @@ impl QuasiStaticSolution {
             wheel_torque: 0.0,
         }
     }
+}
+
+/// Why [`equilibrium`] found no balance at fixed loads.
+enum NoBalance {
+    /// An undriven wheel has no state at zero torque (reported as engine-limited, as the
+    /// other failures of the speed map).
+    Unreachable,
+    /// No driven-wheel torque is reachable at all: the bracket on the torque collapsed to
+    /// zero without a single wheel state ([`Immobility::NoTractionState`]).
+    NoTractionState,
 }
 
 /// Traction equilibrium at fixed loads: the common driven-wheel torque and wheel states.
@@ -373,34 +385,39 @@ pub fn solve_with(p: &SpeedProblem, fast: bool) -> Result<QuasiStaticSolution> {
             wheel_torque: js.torque,
         });
     }
-    // 2-4. Equilibrium and speed, iterated on the drag.
+    // 2-4. Equilibrium and speed, iterated on the drag. `Err(reason)`: immobile.
     let mut warm = start;
-    let map = |v: f64, warm: &mut [WheelState; 2]| -> Result<Option<(f64, Equilibrium, usize)>> {
+    type Step = std::result::Result<(f64, Equilibrium, usize), Immobility>;
+    let map = |v: f64, warm: &mut [WheelState; 2]| -> Result<Step> {
         let drag = p.vehicle.aero_drag(v);
         let loads = p.wheel_loads(0.0, drag);
         if !(loads[0] > 0.0) {
-            return Ok(None);
+            return Ok(Err(Immobility::EngineLimited));
         }
         let f = p.external_resistance(loads, drag);
-        let Some(eq) = equilibrium(p, loads, f, t_start, warm)? else {
-            return Ok(None);
+        let eq = match equilibrium(p, loads, f, t_start, warm)? {
+            Ok(eq) => eq,
+            Err(NoBalance::Unreachable) => return Ok(Err(Immobility::EngineLimited)),
+            Err(NoBalance::NoTractionState) => return Ok(Err(Immobility::NoTractionState)),
         };
         *warm = eq.states;
         let Some((vel, gear)) = speed_for(p, &eq) else {
-            return Ok(None);
+            return Ok(Err(Immobility::EngineLimited));
         };
-        Ok(Some((vel, eq, gear)))
+        Ok(Ok((vel, eq, gear)))
     };
-    let Some((mut v1, mut eq, mut gear)) = map(0.0, &mut warm)? else {
-        return Ok(QuasiStaticSolution::immobile(Immobility::EngineLimited));
+    let (mut v1, mut eq, mut gear) = match map(0.0, &mut warm)? {
+        Ok(step) => step,
+        Err(reason) => return Ok(QuasiStaticSolution::immobile(reason)),
     };
     if p.vehicle.aero_drag(1.0) > 0.0 && v1 > 0.0 {
         // Secant on h(V) = S(V) - V, starting from V0 = 0, V1 = S(0).
         let (mut va, mut ha) = (0.0, v1);
         let mut vb = v1;
         for _ in 0..60 {
-            let Some((s, e, g)) = map(vb, &mut warm)? else {
-                return Ok(QuasiStaticSolution::immobile(Immobility::EngineLimited));
+            let (s, e, g) = match map(vb, &mut warm)? {
+                Ok(step) => step,
+                Err(reason) => return Ok(QuasiStaticSolution::immobile(reason)),
             };
             let hb = s - vb;
             eq = e;
@@ -505,13 +522,16 @@ fn capped_speed(
 
 /// Traction equilibrium at fixed `loads` and resistance `f`, with the driven-wheel torque in
 /// `[0, t_hi]`; `warm` holds the previous states (the breakaway states on the first call).
+///
+/// [`NoBalance::NoTractionState`] when no torque is reachable even as the bracket shrinks to
+/// zero; an error only for a genuine non-convergence (a bracket that did not collapse to 0).
 fn equilibrium(
     p: &SpeedProblem,
     loads: [f64; 2],
     f: f64,
     t_hi: f64,
     warm: &[WheelState; 2],
-) -> Result<Option<Equilibrium>> {
+) -> Result<std::result::Result<Equilibrium, NoBalance>> {
     let driven = p.driven();
     // Undriven axles: towed at zero torque.
     let mut states = *warm;
@@ -519,7 +539,7 @@ fn equilibrium(
         if !driven[k] {
             match p.wheels[k].at_torque(loads[k], 0.0, Some(&warm[k])) {
                 Some(s) => states[k] = s,
-                None => return Ok(None),
+                None => return Ok(Err(NoBalance::Unreachable)),
             }
         }
     }
@@ -555,9 +575,9 @@ fn equilibrium(
             t = 0.5 * (lo + hi);
             continue;
         };
-        if phi.abs() <= tol_f || hi - lo <= 1e-13 * t_hi {
+        if phi.abs() <= tol_f || hi - lo <= COLLAPSED * t_hi {
             let capped = phi < -tol_f && t >= t_hi * (1.0 - 1e-9);
-            return Ok(Some(Equilibrium {
+            return Ok(Ok(Equilibrium {
                 torque: t,
                 states,
                 capped,
@@ -575,11 +595,20 @@ fn equilibrium(
             0.5 * (lo + hi)
         };
     }
+    // Every torque tried down to ~0 was unreachable (each failure halves `hi`): no wheel
+    // state carries even a vanishing drive torque at these loads.
+    if hi <= COLLAPSED * t_hi {
+        return Ok(Err(NoBalance::NoTractionState));
+    }
     Err(SimError::numerical(
         "traction balance",
         format!("no convergence on torque in [{lo}, {hi}]"),
     ))
 }
+
+/// Relative width (of `t_hi`) below which the torque bracket of [`equilibrium`] counts as
+/// collapsed to zero: the convergence tolerance of the bracket.
+const COLLAPSED: f64 = 1e-13;
 
 /// Vehicle speed and gear at which the engine delivers the equilibrium torque.
 fn speed_for(p: &SpeedProblem, eq: &Equilibrium) -> Option<(f64, usize)> {

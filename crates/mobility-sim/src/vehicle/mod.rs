@@ -12,7 +12,7 @@ use std::path::Path;
 use serde::{Deserialize, Serialize};
 
 use crate::error::Result;
-use crate::ron_io::{parse_ron, read_ron_file};
+use ormp_core::ron_io::{parse_ron, read_ron};
 
 /// The HMMWV fixture, compiled in so the default vehicle exists on a fresh machine.
 pub const HMMWV_RON: &str = include_str!("../../../../fixtures/vehicles/hmmwv.ron");
@@ -214,7 +214,7 @@ impl Vehicle {
     /// Reads and validates a vehicle RON file.
     pub fn from_ron_file(path: impl AsRef<Path>) -> Result<Self> {
         let path = path.as_ref();
-        let v: Vehicle = read_ron_file(path)?;
+        let v: Vehicle = read_ron(path)?;
         v.validate(path)?;
         Ok(v)
     }

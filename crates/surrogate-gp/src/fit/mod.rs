@@ -5,12 +5,12 @@
 pub(crate) mod lbfgs;
 pub(crate) mod likelihood;
 
-use crate::doe::lhs;
 use crate::error::Result;
 use crate::params::{Noise, ValidGpParams};
 use lbfgs::{LbfgsOptions, Objective, minimize};
 use likelihood::{Layout, LikWorkspace, TrainSet, log_lik_gradient, log_lik_value};
-use rand::SeedableRng;
+use ormp_core::doe::lhs;
+use ormp_core::streams::{Streams, domains};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
@@ -190,7 +190,7 @@ fn intersect(a: (f64, f64), b: (f64, f64)) -> (f64, f64) {
 }
 
 /// Start 0 at the centre of the (log) start box, starts `1..k` an LHS of it drawn from
-/// `ChaCha8Rng::seed_from_u64(seed)`.
+/// the seed's `gp-starts` stream (`ormp_core::streams`).
 fn start_points(k: usize, lo: &[f64], hi: &[f64], seed: u64) -> Vec<Vec<f64>> {
     let dim = lo.len();
     let mut starts = vec![
@@ -199,7 +199,7 @@ fn start_points(k: usize, lo: &[f64], hi: &[f64], seed: u64) -> Vec<Vec<f64>> {
             .collect::<Vec<f64>>(),
     ];
     if k > 1 {
-        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+        let mut rng = Streams::new(seed).domain(domains::GP_STARTS).stream(0);
         let design = lhs(k - 1, dim, &mut rng);
         for row in design.chunks_exact(dim.max(1)).take(k - 1) {
             starts.push((0..dim).map(|i| lo[i] + row[i] * (hi[i] - lo[i])).collect());

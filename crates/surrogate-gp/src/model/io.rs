@@ -8,8 +8,11 @@
 
 use super::{Gp, Hyperparameters};
 use crate::error::{GpError, Result};
+#[cfg(doc)]
+use ormp_core::CoreError;
+use ormp_core::ron_io;
 use serde::{Deserialize, Serialize};
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 /// Format version written by this crate.
 const FORMAT_VERSION: u32 = 1;
@@ -96,44 +99,23 @@ impl<'de> Deserialize<'de> for Gp {
 impl Gp {
     /// The model as pretty-printed RON.
     pub fn to_ron(&self) -> Result<String> {
-        Ok(ron::ser::to_string_pretty(
-            &GpFileRef::from(self),
-            ron::ser::PrettyConfig::default(),
-        )?)
+        Ok(ron_io::to_ron_string(&GpFileRef::from(self))?)
     }
 
     /// A model from RON text written by [`Gp::to_ron`]; errors carry line and column
-    /// ([`GpError::Ron`]) or say what is inconsistent ([`GpError::InvalidModel`]).
+    /// ([`CoreError::Ron`] inside [`GpError::Core`]) or say what is inconsistent
+    /// ([`GpError::InvalidModel`]).
     pub fn from_ron(text: &str) -> Result<Gp> {
-        from_ron_at(text, Path::new("<memory>"))
+        Gp::try_from(ron_io::parse_ron::<GpFile>(text, Path::new("<memory>"))?)
     }
 
     /// Writes [`Gp::to_ron`] to `path`.
     pub fn save(&self, path: &Path) -> Result<()> {
-        let text = self.to_ron()?;
-        std::fs::write(path, text).map_err(|source| GpError::Io {
-            path: path.to_path_buf(),
-            source,
-        })
+        Ok(ron_io::write_ron(path, &GpFileRef::from(self))?)
     }
 
     /// Reads a model written by [`Gp::save`].
     pub fn load(path: &Path) -> Result<Gp> {
-        let text = std::fs::read_to_string(path).map_err(|source| GpError::Io {
-            path: path.to_path_buf(),
-            source,
-        })?;
-        from_ron_at(&text, path)
+        Gp::try_from(ron_io::read_ron::<GpFile>(path)?)
     }
-}
-
-/// Parses `text` (from `path`, for messages).
-fn from_ron_at(text: &str, path: &Path) -> Result<Gp> {
-    let f: GpFile = ron::from_str(text).map_err(|e| GpError::Ron {
-        path: PathBuf::from(path),
-        line: e.span.start.line,
-        column: e.span.start.col,
-        message: e.code.to_string(),
-    })?;
-    Gp::try_from(f)
 }

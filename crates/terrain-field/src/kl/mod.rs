@@ -21,14 +21,14 @@
 //! assert_eq!(y.len(), 50);
 //! ```
 
+pub(crate) mod kron;
 pub(crate) mod krylov;
 pub(crate) mod linalg;
 
 use crate::error::{FieldError, Result};
 use crate::kernel::Kernel;
-use crate::sampler::check_grid;
-use crate::sampler::kronecker::{Eigen1d, eigen_1d, select_pairs, synthesize};
 use faer::Mat;
+use kron::{Eigen1d, check_grid, eigen_1d, select_pairs, synthesize};
 use rand::Rng;
 use rand_distr::StandardNormal;
 

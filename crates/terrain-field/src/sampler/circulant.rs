@@ -7,9 +7,9 @@
 //! clamped to zero. The change this makes to any covariance entry is at most
 //! [`CirculantSampler::clamped_mass`]. Cost per realization: `O(mx my log(mx my))`.
 
-use super::check_grid;
 use crate::error::{FieldError, Result};
 use crate::kernel::Kernel;
+use crate::kl::kron::check_grid;
 use rand::Rng;
 use rand_distr::StandardNormal;
 use rayon::prelude::*;

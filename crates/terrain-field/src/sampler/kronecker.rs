@@ -6,100 +6,12 @@
 //! realization (`O(nx ny (kx + ky))`, with `kx`, `ky` the retained 1-D terms). Nothing of size
 //! `(nx ny)^2` is ever formed.
 
-use super::check_grid;
 use crate::error::{FieldError, Result};
-use crate::kernel::{Kernel, Kernel1d};
-use crate::kl::linalg::{matmul_rows, sym_eigen_desc};
-use faer::{Mat, MatMut, MatRef};
+use crate::kernel::Kernel;
+use crate::kl::kron::{Eigen1d, check_grid, eigen_1d, select_pairs, synthesize};
+use faer::Mat;
 use rand::Rng;
 use rand_distr::StandardNormal;
-
-/// Numerical-zero level of a 1-D eigenvalue, relative to the largest one, per matrix row:
-/// eigenvalues below `ZERO_REL * n * lambda_max` are rounding noise of the eigensolver (they
-/// may come out slightly negative) and are dropped. Dropping them changes every implied
-/// covariance entry by at most that level (about `3.6e-12 lambda_max` for `n = 1000`).
-pub(crate) const ZERO_REL: f64 = 16.0 * f64::EPSILON;
-
-/// An eigenvalue this negative (relative to the largest) means the kernel is not positive
-/// semi-definite on the grid; that is an error rather than noise.
-const NEG_REL: f64 = 1e-6;
-
-/// Positive eigenpairs of a 1-D correlation matrix, in descending order.
-#[derive(Debug, Clone)]
-pub(crate) struct Eigen1d {
-    /// Eigenvalues above the numerical-zero level, descending.
-    pub values: Vec<f64>,
-    /// Matching eigenvectors as columns, `n x values.len()`.
-    pub vectors: Mat<f64>,
-}
-
-/// Eigenpairs of the `n x n` matrix `k(|i - j| h)`; `axis` names the axis in messages.
-pub(crate) fn eigen_1d(n: usize, spacing: f64, k: &Kernel1d, axis: &str) -> Result<Eigen1d> {
-    let c = Mat::from_fn(n, n, |i, j| k.corr((i as f64 - j as f64) * spacing));
-    let (values, vectors) = sym_eigen_desc(c.as_ref())?;
-    let lmax = values[0];
-    let lmin = values[n - 1];
-    if lmin < -NEG_REL * lmax {
-        return Err(FieldError::Numerical {
-            what: format!("1-D correlation matrix along {axis}"),
-            message: format!(
-                "eigenvalue {lmin:e} < 0 (largest {lmax:e}): kernel not positive semi-definite"
-            ),
-        });
-    }
-    let zero = ZERO_REL * n as f64 * lmax;
-    let keep = values.iter().take_while(|&&v| v > zero).count().max(1);
-    Ok(Eigen1d {
-        values: values[..keep].to_vec(),
-        vectors: vectors.subcols(0, keep).to_owned(),
-    })
-}
-
-/// The retained Kronecker terms `(iy, jx)` with eigenvalue `ey[iy] * ex[jx]`, sorted by
-/// descending eigenvalue, for an energy fraction of `trace = nx * ny` (and at most
-/// `max_terms` terms). Returns the terms and the retained energy (absolute).
-pub(crate) fn select_pairs(
-    ex: &[f64],
-    ey: &[f64],
-    energy: f64,
-    trace: f64,
-    max_terms: usize,
-) -> (Vec<(usize, usize)>, f64) {
-    let mut all: Vec<(f64, usize, usize)> = Vec::with_capacity(ex.len() * ey.len());
-    for (iy, &a) in ey.iter().enumerate() {
-        for (jx, &b) in ex.iter().enumerate() {
-            all.push((a * b, iy, jx));
-        }
-    }
-    // Ties broken by index so the order is fully deterministic.
-    all.sort_by(|p, q| q.0.total_cmp(&p.0).then(p.1.cmp(&q.1)).then(p.2.cmp(&q.2)));
-    let target = energy * trace;
-    let mut sum = 0.0;
-    let mut pairs = Vec::new();
-    for &(v, iy, jx) in &all {
-        if pairs.len() >= max_terms || (energy < 1.0 && sum >= target) {
-            break;
-        }
-        sum += v;
-        pairs.push((iy, jx));
-    }
-    (pairs, sum)
-}
-
-/// `out` (row-major `ny x nx`, row = y) `= Uy S Ux^T`, computed as the column-major
-/// `nx x ny` matrix `Ux S^T Uy^T`. `s` is `ky x kx`; `ux` is `nx x kx`, `uy` is `ny x ky`.
-pub(crate) fn synthesize(
-    ux: MatRef<'_, f64>,
-    uy: MatRef<'_, f64>,
-    s: MatRef<'_, f64>,
-    out: &mut [f64],
-) {
-    let (nx, ny) = (ux.nrows(), uy.nrows());
-    let mut g = Mat::<f64>::zeros(nx, s.nrows());
-    matmul_rows(g.as_mut(), ux, s.transpose());
-    let dst = MatMut::from_column_major_slice_mut(out, nx, ny);
-    matmul_rows(dst, g.as_ref(), uy.transpose());
-}
 
 /// Exact (or energy-truncated) sampler for a separable kernel on a regular grid
 /// (Eq. 2.2 / 3.6 with the Kronecker structure of the correlation matrix).
@@ -307,7 +219,7 @@ impl KroneckerSampler {
 #[allow(clippy::unwrap_used)] // In tests a panic is the failure report.
 mod tests {
     use super::*;
-    use crate::kl::linalg::corr_matrix;
+    use crate::kl::linalg::{corr_matrix, sym_eigen_desc};
 
     fn grid_points(nx: usize, ny: usize, h: f64) -> Vec<[f64; 2]> {
         (0..nx * ny)

@@ -25,6 +25,7 @@ pub use kronecker::KroneckerSampler;
 use crate::error::{FieldError, Result};
 use crate::grid::Grid;
 use crate::kernel::Kernel;
+use crate::kl::kron::check_grid;
 use crate::kl::{KlExpansion, KlMethod, KlOptions};
 use rand::Rng;
 
@@ -35,31 +36,6 @@ pub const AUTO_KRONECKER_MAX_SIDE: usize = 2048;
 /// Largest number of cells for which [`GridMethod::Auto`] falls back to a dense KL when the
 /// circulant embedding fails.
 pub const AUTO_DENSE_MAX_CELLS: usize = 2500;
-
-pub(crate) fn check_grid(nx: usize, ny: usize, spacing: f64) -> Result<()> {
-    if nx == 0 {
-        return Err(FieldError::invalid(
-            "nx",
-            nx,
-            "the grid needs at least one column",
-        ));
-    }
-    if ny == 0 {
-        return Err(FieldError::invalid(
-            "ny",
-            ny,
-            "the grid needs at least one row",
-        ));
-    }
-    if !(spacing.is_finite() && spacing > 0.0) {
-        return Err(FieldError::invalid(
-            "spacing",
-            spacing,
-            "the cell size must be positive and finite",
-        ));
-    }
-    Ok(())
-}
 
 /// Which exact sampler a [`GridSampler`] uses.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]

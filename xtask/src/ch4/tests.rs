@@ -1,0 +1,91 @@
+//! Tests of the `ch4` study.
+
+use super::*;
+use mobility_sim::Simulator;
+use mobility_sim::Vehicle;
+use mobility_sim::simulator::{MaxSpeedSimulator, SpeedMethod};
+use terrain_field::Grid;
+
+#[test]
+fn tiny_ch4_study_writes_every_output_and_checks_against_the_simulator() {
+    let dir = tempfile::tempdir().expect("tmp");
+    let report = run(&Ch4Config::tiny(5), dir.path()).expect("study runs");
+    let outputs = report["outputs"].as_array().expect("list");
+    for o in outputs
+        .iter()
+        .map(|o| o.as_str().expect("name").to_string())
+        .chain(["manifest.json".into(), "summary.json".into()])
+    {
+        let p = dir.path().join(&o);
+        assert!(
+            std::fs::metadata(&p).expect("exists").len() > 50,
+            "{}",
+            p.display()
+        );
+    }
+    // Nested GO maps (also checked in `run`), re-read from the .asc files.
+    let mut prev: Option<Grid<f64>> = None;
+    for rt in [0.8, 0.9, 0.95] {
+        let g =
+            terrain_field::asc::read_asc(dir.path().join(format!("fig_4_18_go_no_go_rt{rt}.asc")))
+                .expect("asc");
+        assert_eq!((g.ncols(), g.nrows()), (60, 60));
+        if let Some(p) = &prev {
+            for (a, b) in p.data().iter().zip(g.data()) {
+                assert!(*b != 1.0 || *a == 1.0, "not nested at R_t = {rt}");
+            }
+        }
+        prev = Some(g);
+    }
+    // Surrogate SMR (after map refinement) vs simulator SMR per combination. The two
+    // come from independent samples of 200 each, so their difference has a standard
+    // error of at most sqrt(2 * 0.25 / 200) = 0.05 on top of the surrogate's
+    // misclassification: 0.15 is three standard errors. On the steep slope IDs 1-4 the
+    // HMMWV is immobile on every Table 4.3 soil and both must say exactly so.
+    let mut rdr = csv::Reader::from_path(dir.path().join("combos.csv")).expect("csv");
+    let mut n = 0;
+    for rec in rdr.records() {
+        let rec = rec.expect("row");
+        let slope_id: i32 = rec[0].parse().expect("slope_id");
+        let gp: f64 = rec[3].parse().expect("smr_gp");
+        let sim: f64 = rec[4].parse().expect("smr_sim");
+        let (lo, hi): (f64, f64) = (rec[5].parse().expect("lo"), rec[6].parse().expect("hi"));
+        assert!(lo <= sim && sim <= hi, "{rec:?}");
+        assert!((0.0..=1.0).contains(&gp), "{rec:?}");
+        assert!((gp - sim).abs() <= 0.15, "{rec:?}");
+        if slope_id <= 4 {
+            assert_eq!(sim, 0.0, "immobile on steep slopes: {rec:?}");
+        }
+        n += 1;
+    }
+    assert!(n >= 6, "{n} combinations");
+    // AK-MCS Pf vs the population's true Pf.
+    let truth = report["pf_true"]["pf"].as_f64().expect("pf");
+    let cov = report["pf_true"]["cov"].as_f64().expect("cov");
+    let pf = report["methods"][0]["pf"].as_f64().expect("pf");
+    assert!(
+        (pf - truth).abs() <= (0.1 * truth).max(3.0 * cov * truth),
+        "AK-MCS {pf} vs {truth}"
+    );
+    let manifest: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(dir.path().join("manifest.json")).expect("manifest"),
+    )
+    .expect("json");
+    assert_eq!(manifest["config"]["seed"], 5);
+    assert!(manifest["timings"]["total_s"].as_f64().expect("t") > 0.0);
+}
+
+#[test]
+fn coordinate_limit_state_maps_back_to_raw_units() {
+    let sim = MaxSpeedSimulator::new(Vehicle::hmmwv().expect("hmmwv"), SpeedMethod::QuasiStatic)
+        .expect("sim");
+    let raw_ls = reliability::SimulatorLimitState::new(&sim, 0, 2.0).expect("ls");
+    let schema = Ch4Config::tiny(1).schema().expect("schema");
+    let ls = reliability::CoordLimitState::new(&raw_ls, schema.clone()).expect("coords");
+    let z = [10.0, 8.0, 7.5, 2.2, 500.0, 30.0, 0.03];
+    let raw = schema.to_values(&z);
+    assert_eq!(raw[0], 10.0);
+    assert!((raw[1] - 1e8).abs() < 1e-3 && (raw[2] - 10f64.powf(7.5)).abs() < 1e-3);
+    let v = sim.eval(&raw).expect("eval")[0];
+    assert!((reliability::LimitState::eval(&ls, &z).expect("g") - (v - 2.0)).abs() < 1e-12);
+}
