@@ -70,15 +70,8 @@ fn read_prediction(path: &Path) -> Vec<(f64, f64)> {
 
 /// Loads the model inside a `gp fit` file with the library's own deserialiser.
 fn load_wrapped(path: &Path) -> (Vec<String>, String, Gp) {
-    #[derive(serde::Deserialize)]
-    struct ModelFile {
-        inputs: Vec<String>,
-        target: String,
-        model: Gp,
-    }
-    let text = std::fs::read_to_string(path).expect("read model");
-    let m: ModelFile = ron::from_str(&text).expect("model file parses");
-    (m.inputs, m.target, m.model)
+    let m = surrogate_gp::Surrogate::load(path).expect("model file parses");
+    (m.input_names(), m.target().name.clone(), m.gp().clone())
 }
 
 /// Training table with an extra, unused column between the inputs, and the fitted model.
@@ -140,7 +133,7 @@ fn gp_fit_then_predict_reproduces_a_smooth_function() {
     assert_eq!(v["n"].as_u64(), Some(40));
     assert_eq!(v["d"].as_u64(), Some(2));
     assert_eq!(v["inputs"], serde_json::json!(["x0", "x1"]));
-    assert_eq!(v["target"], "y");
+    assert_eq!(v["target"]["name"], "y");
     assert_eq!(v["kernel"], "rbf-ard");
     assert_eq!(v["trend"], "constant");
     assert_eq!(v["restarts"].as_u64(), Some(4));
@@ -154,7 +147,9 @@ fn gp_fit_then_predict_reproduces_a_smooth_function() {
             .is_finite()
     );
     for name in ["x0", "x1"] {
-        let l = v["length_scales"][name].as_f64().expect("length scale");
+        let l = v["length_scales_in_gp_coordinates"][name]
+            .as_f64()
+            .expect("length scale");
         assert!(l > 0.0 && l.is_finite(), "{name}: {l}");
     }
     assert!(v["process_variance"].as_f64().expect("s2") > 0.0);
@@ -252,7 +247,9 @@ fn gp_fit_json_matches_the_library_and_the_saved_model() {
         );
         let ls = gp.length_scales();
         for (k, name) in ["x0", "x1"].iter().enumerate() {
-            let l = v["length_scales"][name].as_f64().expect("l");
+            let l = v["length_scales_in_gp_coordinates"][name]
+                .as_f64()
+                .expect("l");
             assert!((ls[k] - l).abs() <= 1e-9 * l, "{name}: {} vs {l}", ls[k]);
         }
         let beta: Vec<f64> = v["trend_coefficients"]
@@ -596,7 +593,7 @@ fn gp_predict_bad_inputs_name_the_problem() {
     let err = predict(&dir.join("none.ron"), &xq);
     assert!(err.contains("none.ron"), "{err}");
     let junk = dir.join("junk.ron");
-    std::fs::write(&junk, "(inputs: [\"x0\"],\n target: 3)").expect("write");
+    std::fs::write(&junk, "(format: \"ormp-surrogate\",\n version: x)").expect("write");
     let err = predict(&junk, &xq);
     assert!(err.contains("junk.ron:2:"), "{err}");
     let (_, _, gp) = load_wrapped(&t.model);
@@ -604,7 +601,7 @@ fn gp_predict_bad_inputs_name_the_problem() {
     gp.save(&bare).expect("save");
     let err = predict(&bare, &xq);
     assert!(
-        err.contains("bare.ron") && err.contains("without input column names"),
+        err.contains("bare.ron") && err.contains("not an ORMP surrogate file"),
         "{err}"
     );
 
@@ -633,4 +630,108 @@ fn gp_predict_bad_inputs_name_the_problem() {
         "{err}"
     );
     assert!(!out.exists(), "no prediction is written on failure");
+}
+
+/// `gp fit` on an input spanning decades (`k_phi`, log10 by the Table 4.2 default), then
+/// `gp predict` on raw values: the predictions equal the GP's own on `log10` coordinates
+/// computed here by hand, so the stored transform is applied exactly once.
+#[test]
+fn gp_fit_then_predict_round_trips_log_transformed_inputs() {
+    let tmp = tempfile::tempdir().expect("tmp");
+    let dir = tmp.path();
+    let rows: Vec<Vec<f64>> = (0..30)
+        .map(|i| {
+            let lk = 1.0 + 7.0 * (i as f64 + 0.5) / 30.0;
+            let n = 0.8 + 1.2 * ((i * 7) % 30) as f64 / 30.0;
+            vec![10f64.powf(lk), n, (lk * 0.7).sin() + n * n]
+        })
+        .collect();
+    let train = dir.join("train.csv");
+    write_csv(&train, "k_phi,n,y", &rows);
+    let model = dir.join("m.ron");
+    let fit = json(&ormp(&[
+        "gp",
+        "fit",
+        "--train",
+        s(&train),
+        "--target",
+        "y",
+        "--seed",
+        "3",
+        "--out",
+        s(&model),
+    ]));
+    assert_eq!(fit["scales"]["k_phi"], "log10");
+    assert_eq!(fit["scales"]["n"], "linear");
+    let xq = dir.join("xq.csv");
+    let q: Vec<Vec<f64>> = vec![vec![3.0e3, 1.1], vec![2.5e6, 1.9], vec![40.0, 0.9]];
+    write_csv(&xq, "k_phi,n", &q);
+    let out = dir.join("p.csv");
+    let pred = json(&ormp(&[
+        "gp",
+        "predict",
+        "--model",
+        s(&model),
+        "--x",
+        s(&xq),
+        "--out",
+        s(&out),
+    ]));
+    assert_eq!(pred["rows_outside_training_range"], 0);
+    let cli = read_prediction(&out);
+    let (_, _, gp) = load_wrapped(&model);
+    for (row, (m, sd)) in q.iter().zip(&cli) {
+        let (mu, var) = gp.predict_one(&[row[0].log10(), row[1]]).expect("gp");
+        assert!((m - mu).abs() <= 1e-12 * mu.abs().max(1.0), "{m} vs {mu}");
+        assert!((sd - var.max(0.0).sqrt()).abs() <= 1e-12, "{sd} vs {var}");
+    }
+    // Extrapolation is counted: k_phi = 1e12 lies beyond the training range.
+    write_csv(&xq, "k_phi,n", &[vec![1e12, 1.0]]);
+    let pred = json(&ormp(&[
+        "gp",
+        "predict",
+        "--model",
+        s(&model),
+        "--x",
+        s(&xq),
+        "--out",
+        s(&out),
+    ]));
+    assert_eq!(pred["rows_outside_training_range"], 1);
+}
+
+/// `smr-map --model` refuses a surrogate whose inputs are not the Table 4.2 inputs, naming
+/// the mismatch.
+#[test]
+fn smr_map_refuses_a_model_trained_on_other_inputs() {
+    let t = fit_smooth("rbf-ard", "constant");
+    let ids = t.dir.join("ids.asc");
+    std::fs::write(
+        &ids,
+        "ncols 2\nnrows 1\nxllcorner 0\nyllcorner 0\ncellsize 1\nNODATA_value -9999\n1 2\n",
+    )
+    .expect("write");
+    let err = fails(&[
+        "smr-map",
+        "--model",
+        s(&t.model),
+        "--slope-ids",
+        s(&ids),
+        "--soil-ids",
+        s(&ids),
+        "--n-mcs",
+        "10",
+        "--out",
+        s(&t.dir.join("smr")),
+    ]);
+    assert!(
+        err.contains("inputs do not match")
+            && err.contains("slope_deg")
+            && err.contains("first difference at input 0: expected `slope_deg`, got `x0`"),
+        "{err}"
+    );
+    assert!(
+        !t.dir.join("smr").exists(),
+        "nothing is written for a refused model"
+    );
 }
