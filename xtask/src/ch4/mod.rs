@@ -434,8 +434,28 @@ fn map_stage(
     outputs.push("combos_gp.csv".into());
     tm.smr_gp_s = t.elapsed().as_secs_f64();
 
-    // Simulator-direct SMR per combination.
     let t = Instant::now();
+    let combos = simulator_combos(cfg, sim, &table, &product, &smr_pred, &smr_stage1, smr_opts)?;
+    tm.smr_sim_s = t.elapsed().as_secs_f64();
+    write_combos_csv(&dir.join("combos.csv"), &combos)?;
+    outputs.push("combos.csv".to_string());
+    Ok(MapStage {
+        refined,
+        product,
+        combos,
+    })
+}
+
+/// Simulator-direct SMR per combination, beside the surrogate's three estimates.
+fn simulator_combos(
+    cfg: &Ch4Config,
+    sim: &MaxSpeedSimulator,
+    table: &terrain_field::tables::StatsTable,
+    product: &SmrMapProduct,
+    smr_pred: &reliability::smr::SmrMaps,
+    smr_stage1: &reliability::smr::SmrMaps,
+    smr_opts: SmrOptions,
+) -> anyhow::Result<Vec<Combo>> {
     let sim_model = SimSpeedModel::new(sim, 0)?;
     let sim_opts = SmrOptions {
         n_mcs: cfg.sim_n_mcs,
@@ -450,7 +470,7 @@ fn map_stage(
         .zip(&smr_pred.combos)
         .zip(&smr_stage1.combos)
     {
-        let sim_cell = smr_for_ids(&sim_model, &table, s, g, &sim_opts)?;
+        let sim_cell = smr_for_ids(&sim_model, table, s, g, &sim_opts)?;
         combos.push(Combo {
             slope_id: s,
             soil_id: g,
@@ -463,14 +483,7 @@ fn map_stage(
         pb.inc(1);
     }
     pb.finish_and_clear();
-    tm.smr_sim_s = t.elapsed().as_secs_f64();
-    write_combos_csv(&dir.join("combos.csv"), &combos)?;
-    outputs.push("combos.csv".to_string());
-    Ok(MapStage {
-        refined,
-        product,
-        combos,
-    })
+    Ok(combos)
 }
 
 /// Runs the study into `dir`; returns the summary (also written to `summary.json`).
