@@ -9,17 +9,11 @@ fn workspace_is_tidy() {
         .parent()
         .expect("xtask lives inside the workspace");
     let violations = xtask::tidy::check_tree(root);
-    for v in &violations {
-        eprintln!("{v}");
-    }
+    let listing: Vec<String> = violations.iter().map(ToString::to_string).collect();
     assert!(
         violations.is_empty(),
         "{} tidy violation(s):\n{}",
         violations.len(),
-        violations
-            .iter()
-            .map(ToString::to_string)
-            .collect::<Vec<_>>()
-            .join("\n")
+        listing.join("\n")
     );
 }
