@@ -437,7 +437,7 @@ fn gp_fit_bad_cells_name_file_line_and_column() {
     let ragged = write_table(dir, "ragged.csv", "a,b,y\n0,0,1\n0.5,2\n");
     let err = fit_fails(&ragged, &model, &[]);
     assert!(
-        err.contains("ragged.csv") && err.contains("line: 3"),
+        err.contains("ragged.csv:3") && err.contains("2 cells where the header has 3"),
         "{err}"
     );
     assert!(!model.exists(), "no model is written on failure");
@@ -464,7 +464,10 @@ fn gp_fit_too_few_rows_or_a_flat_target_say_why() {
     );
     let header_only = write_table(dir, "header.csv", "a,b,y\n");
     let err = fit_fails(&header_only, &model, &[]);
-    assert!(err.contains("0 training points given"), "{err}");
+    assert!(
+        err.contains("header.csv:1") && err.contains("no data rows below the header"),
+        "{err}"
+    );
 
     // Constant target: the library refuses, and says why.
     let flat = write_table(dir, "flat.csv", "a,b,y\n0,0,2\n0.5,1,2\n1,0.25,2\n");
@@ -683,7 +686,13 @@ fn gp_fit_then_predict_round_trips_log_transformed_inputs() {
     for (row, (m, sd)) in q.iter().zip(&cli) {
         let (mu, var) = gp.predict_one(&[row[0].log10(), row[1]]).expect("gp");
         assert!((m - mu).abs() <= 1e-12 * mu.abs().max(1.0), "{m} vs {mu}");
-        assert!((sd - var.max(0.0).sqrt()).abs() <= 1e-12, "{sd} vs {var}");
+        // Variances agree to rounding of the kernel sums, relative to the process variance
+        // (a variance near 0 loses digits to cancellation, so compare variances, not sds).
+        let s2 = gp.process_variance();
+        assert!(
+            (sd * sd - var.max(0.0)).abs() <= 1e-10 * s2,
+            "{sd}^2 vs {var}"
+        );
     }
     // Extrapolation is counted: k_phi = 1e12 lies beyond the training range.
     write_csv(&xq, "k_phi,n", &[vec![1e12, 1.0]]);

@@ -152,7 +152,8 @@ fn mcs_with_the_echo_sim_model_counts_exactly_the_slow_points() {
     let text = std::fs::read_to_string(&sweep).expect("sweep csv");
     let mut lines = text.lines();
     let header: Vec<&str> = lines.next().expect("header").split(',').collect();
-    assert_eq!(header.len(), 8);
+    assert_eq!(header.len(), 9);
+    assert_eq!(header[8], "immobility");
     let mut pop = header[..7].join(",") + "\n";
     let mut slow = 0usize;
     let mut n = 0usize;
@@ -327,12 +328,16 @@ fn smr_map_with_the_simulator_is_consistent_across_outputs() {
     let mut lines = text.lines();
     assert_eq!(
         lines.next(),
-        Some("slope_id,soil_id,cells,smr,ci_lo,ci_hi,speed_at_mean,expected_speed")
+        Some(
+            "slope_id,soil_id,cells,smr,ci_lo,ci_hi,speed_at_mean,expected_speed,extrapolated_samples"
+        )
     );
     let mut rows: BTreeMap<(i32, i32), (usize, f64)> = BTreeMap::new();
     for line in lines.filter(|l| !l.is_empty()) {
         let c: Vec<&str> = line.split(',').collect();
-        assert_eq!(c.len(), 8);
+        assert_eq!(c.len(), 9);
+        // The simulator itself never extrapolates.
+        assert_eq!(c[8], "0", "{line}");
         let key = (c[0].parse().expect("slope"), c[1].parse().expect("soil"));
         let cells: usize = c[2].parse().expect("cells");
         let smr_v: f64 = c[3].parse().expect("smr");

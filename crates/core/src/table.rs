@@ -126,6 +126,14 @@ impl NumTable {
         Ok(out)
     }
 
+    /// Whether no cell of column `c` reads as a number (an empty or text column, such as a
+    /// sweep's `immobility` reasons): such a column is not data for a numeric model.
+    pub fn is_text_column(&self, c: usize) -> bool {
+        self.rows
+            .iter()
+            .all(|(_, rec)| rec.get(c).is_none_or(|t| t.parse::<f64>().is_err()))
+    }
+
     /// The columns named `names`, row-major, as finite numbers.
     pub fn select(&self, names: &[&str]) -> Result<Vec<f64>> {
         self.numbers(&self.columns(names)?)

@@ -74,8 +74,8 @@ pub struct FitArgs {
     /// Name of the target (response) column.
     #[arg(long)]
     target: String,
-    /// Input columns, comma separated, in model order (default: every column but the target,
-    /// in file order).
+    /// Input columns, comma separated, in model order (default: every column but the target
+    /// and text-only columns such as a sweep's `immobility`, in file order).
     #[arg(long, value_name = "A,B,...")]
     inputs: Option<String>,
     /// Per-input scales `NAME=log10|linear,...` (the GP sees log10 of a log10 input), or
@@ -226,7 +226,7 @@ fn fit(a: FitArgs) -> anyhow::Result<()> {
             cols
         }
         None => (0..table.headers().len())
-            .filter(|&c| c != target_col)
+            .filter(|&c| c != target_col && !table.is_text_column(c))
             .collect(),
     };
     if input_cols.is_empty() {

@@ -159,7 +159,8 @@ pub fn run(a: SmrMapArgs) -> anyhow::Result<()> {
         options,
         targets,
     }
-    .check()?;
+    .check()
+    .with_context(|| format!("{slope_source} and --soil-ids {}", a.soil_ids.display()))?;
     // Load the model before creating the output directory, so a bad model leaves nothing.
     let schema = mobility_sim::inputs::table_4_2();
     let sim;
