@@ -6,7 +6,7 @@
 //! regular grids ([`sampler`]), piecewise fields per slope/soil ID (Eqs. 3.10-3.16;
 //! [`piecewise`]), conditional fields given observations (Eqs. 3.36-3.38; [`conditional`]),
 //! slope from a height map (Fig. 1.3, Sec. 5.2.4.2; [`slope`]), ESRI ASCII raster I/O
-//! ([`asc`]) and seeded synthetic maps for the case studies ([`synth`]).
+//! ([`asc`]) and building blocks of seeded synthetic maps ([`synth`]).
 //!
 //! ```
 //! use terrain_field::{Grid, GeoRef};

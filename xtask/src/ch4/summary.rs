@@ -110,11 +110,6 @@ pub(crate) fn human_summary(cfg: &Ch4Config, s: &serde_json::Value, combos: &[Co
             .unwrap_or(f64::NAN),
     );
     let _ = writeln!(o, "GO cells of {}: {}", s["cells"], s["go_cells"]);
-    let _ = writeln!(
-        o,
-        "simulator evaluations immobile (speed 0) by cause: {}",
-        s["simulator_immobility"]
-    );
     let _ = writeln!(o, "finding: {}", s["finding"].as_str().unwrap_or(""));
     let _ = writeln!(o, "timings (s): {}", s["timings"]);
     o

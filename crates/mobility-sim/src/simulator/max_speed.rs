@@ -13,17 +13,7 @@ use crate::speed::{Immobility, SpeedProblem};
 use crate::terramechanics::wong_reece::WongReeceOptions;
 use crate::vehicle::Vehicle;
 
-/// Input names of Table 4.2 in the simulator's order (the dissertation's shifted labels
-/// corrected: `c` 0-1000 Pa, `phi` 22.5-37.5 deg, `K` 0.001-0.05 m).
-pub const TABLE_4_2_INPUTS: [&str; 7] = [
-    "slope_deg",
-    "k_phi",
-    "k_c",
-    "n",
-    "cohesion",
-    "friction_angle",
-    "janosi_k",
-];
+pub use crate::inputs::TABLE_4_2_INPUTS;
 
 /// How the maximum speed is computed.
 #[derive(Debug, Clone, Copy, PartialEq)]
