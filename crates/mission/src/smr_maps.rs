@@ -222,3 +222,51 @@ pub fn check_nested(maps: &[GoNoGoMap]) -> Result<()> {
     }
     Ok(())
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use terrain_field::GeoRef;
+
+    fn go(r_t: f64, cells: Vec<u8>) -> GoNoGoMap {
+        let grid = Grid::from_vec(cells.len(), 1, GeoRef::with_cellsize(1.0), cells).expect("grid");
+        GoNoGoMap {
+            r_t,
+            go_cells: 0,
+            no_go_cells: 0,
+            grid,
+        }
+    }
+
+    #[test]
+    fn go_sets_must_shrink_as_the_target_rises() {
+        let lo = go(0.8, vec![GO, GO, NO_GO]);
+        let hi = go(0.9, vec![GO, NO_GO, NO_GO]);
+        assert!(check_nested(&[hi.clone(), lo.clone()]).is_ok());
+        let bad = go(0.95, vec![NO_GO, NO_GO, GO]);
+        let e = check_nested(&[lo, hi, bad]).expect_err("not nested");
+        assert!(
+            e.to_string().contains("cell 2") && e.to_string().contains("0.95"),
+            "{e}"
+        );
+    }
+
+    #[test]
+    fn jobs_with_mismatched_maps_or_bad_targets_are_refused() {
+        let geo = GeoRef::with_cellsize(1.0);
+        let ids = |n: usize| Grid::from_vec(n, 1, geo, vec![1; n]).expect("grid");
+        let job = |slope: Grid<i32>, targets: Vec<f64>| SmrMapJob {
+            slope: SlopeInput::Ids(slope),
+            soil_ids: ids(3),
+            table: terrain_field::tables::builtin::table_4_3(),
+            options: SmrOptions::default(),
+            targets,
+        };
+        assert!(job(ids(3), vec![0.8, 0.9]).check().is_ok());
+        let e = job(ids(2), vec![0.8]).check().expect_err("size");
+        assert!(e.to_string().contains("3 x 1 cells vs 2 x 1"), "{e}");
+        for bad in [vec![], vec![1.5], vec![0.8, 0.8]] {
+            assert!(job(ids(3), bad.clone()).check().is_err(), "{bad:?}");
+        }
+    }
+}
