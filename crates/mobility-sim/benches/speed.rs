@@ -7,7 +7,7 @@ use std::hint::black_box;
 use std::time::Duration;
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use mobility_sim::sampling::{TABLE_4_2_DOMAIN, latin_hypercube};
+use mobility_sim::inputs::sweep_rows;
 use mobility_sim::speed::time_domain::TimeDomainOptions;
 use mobility_sim::{MaxSpeedSimulator, Simulator, SpeedMethod, Vehicle};
 
@@ -35,7 +35,7 @@ fn speed(c: &mut Criterion) {
         eprintln!("cannot build the HMMWV simulators");
         return;
     };
-    let all = latin_hypercube(256, &TABLE_4_2_DOMAIN, 2024);
+    let all = sweep_rows(256, 2024);
     let mobile: Vec<Vec<f64>> = all
         .iter()
         .filter(|x| qs.eval(x).is_ok_and(|y| y[0] > 0.0))

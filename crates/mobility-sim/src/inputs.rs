@@ -34,6 +34,16 @@ pub fn table_4_2() -> InputSchema {
         .expect("the compiled-in Table 4.2 schema is valid (tested)")
 }
 
+/// `n` rows of a Latin hypercube over the Table 4.2 schema (uniform in each input's scale,
+/// log-uniform `k_phi` and `k_c`), drawn from the seed's `sweep` stream: the design of
+/// `ormp sim sweep` and of the simulator tests. Rows as vectors, for per-row use.
+pub fn sweep_rows(n: usize, seed: u64) -> Vec<Vec<f64>> {
+    use ormp_core::streams::{Streams, domains};
+    let schema = table_4_2();
+    let x = schema.latin_hypercube(n, &mut Streams::new(seed).domain(domains::SWEEP).stream(0));
+    x.chunks(schema.dim()).map(<[f64]>::to_vec).collect()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -34,7 +34,7 @@
 //!   [`MaxSpeedSimulator`] and the subprocess adapter
 //!   [`simulator::external::ExternalSimulator`] (JSON lines; `echo-sim` is a reference
 //!   implementation).
-//! * [`sampling`]: a seeded Latin hypercube over the Table 4.2 domain; [`numeric`]: the small
+//! * [`inputs`]: the Table 4.2 input schema and its seeded sweep design; [`numeric`]: the small
 //!   numerical kernels (Gauss-Legendre, Brent, interpolation, dense solves).
 //!
 //! ## Example
@@ -64,7 +64,6 @@ pub mod inputs;
 pub mod numeric;
 pub mod powertrain;
 pub mod ride;
-pub mod sampling;
 pub mod simulator;
 pub mod soil;
 pub mod speed;

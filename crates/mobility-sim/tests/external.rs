@@ -4,7 +4,7 @@
 
 use std::time::{Duration, Instant};
 
-use mobility_sim::sampling::{TABLE_4_2_DOMAIN, latin_hypercube};
+use mobility_sim::inputs::sweep_rows;
 use mobility_sim::simulator::external::{ExternalOptions, ExternalSimulator};
 use mobility_sim::{MaxSpeedSimulator, SimError, Simulator, SpeedMethod, Vehicle};
 
@@ -20,7 +20,7 @@ fn replies_match_the_built_in_model() {
     let local =
         MaxSpeedSimulator::new(Vehicle::hmmwv().expect("fixture"), SpeedMethod::QuasiStatic)
             .expect("sim");
-    let xs = latin_hypercube(40, &TABLE_4_2_DOMAIN, 3);
+    let xs = sweep_rows(40, 3);
     let flat = xs.concat();
     let remote = ext.eval_batch(&flat).expect("batch");
     let here = local.eval_batch(&flat).expect("local batch");
@@ -54,7 +54,7 @@ fn replies_match_the_built_in_model() {
 #[test]
 fn garbled_line_is_a_protocol_error() {
     let ext = echo(&["--mode", "garbage", "--after", "2"]);
-    let xs = latin_hypercube(3, &TABLE_4_2_DOMAIN, 1);
+    let xs = sweep_rows(3, 1);
     ext.eval(&xs[0]).expect("first is fine");
     ext.eval(&xs[1]).expect("second is fine");
     let e = ext.eval(&xs[2]).expect_err("garbage");
@@ -68,7 +68,7 @@ fn garbled_line_is_a_protocol_error() {
 #[test]
 fn dead_process_is_an_error_naming_the_command_and_status() {
     let ext = echo(&["--mode", "die"]);
-    let x = latin_hypercube(1, &TABLE_4_2_DOMAIN, 1).remove(0);
+    let x = sweep_rows(1, 1).remove(0);
     let e = ext.eval(&x).expect_err("dies");
     match &e {
         SimError::ExternalDied { status, id, .. } => {
@@ -86,7 +86,7 @@ fn hung_process_times_out_and_is_killed() {
     let opts = ExternalOptions::new(env!("CARGO_BIN_EXE_echo-sim"), &["--mode", "hang"], 7, 1)
         .with_timeout(Duration::from_millis(300));
     let ext = ExternalSimulator::spawn(opts).expect("spawn");
-    let x = latin_hypercube(1, &TABLE_4_2_DOMAIN, 1).remove(0);
+    let x = sweep_rows(1, 1).remove(0);
     let t0 = Instant::now();
     let e = ext.eval(&x).expect_err("hangs");
     assert!(
@@ -99,7 +99,7 @@ fn hung_process_times_out_and_is_killed() {
 
 #[test]
 fn wrong_ids_and_output_counts_are_protocol_errors() {
-    let x = latin_hypercube(1, &TABLE_4_2_DOMAIN, 1).remove(0);
+    let x = sweep_rows(1, 1).remove(0);
     let e = echo(&["--mode", "wrong-id"])
         .eval(&x)
         .expect_err("wrong id");

@@ -3,7 +3,7 @@
 //! gradeability on firm ground matches its published figure, and the model stays finite and
 //! non-negative at the corners of the domain.
 
-use mobility_sim::sampling::{TABLE_4_2_DOMAIN, latin_hypercube};
+use mobility_sim::inputs::sweep_rows;
 use mobility_sim::simulator::SpeedReport;
 use mobility_sim::speed::time_domain::TimeDomainOptions;
 use mobility_sim::speed::{Immobility, SpeedProblem, quasi_static};
@@ -25,7 +25,7 @@ fn simulators(v: Vehicle) -> (MaxSpeedSimulator, MaxSpeedSimulator) {
 #[test]
 fn time_domain_agrees_with_quasi_static_over_200_lhs_samples() {
     let (qs, td) = simulators(Vehicle::hmmwv().expect("fixture"));
-    let xs = latin_hypercube(200, &TABLE_4_2_DOMAIN, 4_2);
+    let xs = sweep_rows(200, 4_2);
     let flat = xs.concat();
     let a = qs.eval_batch(&flat).expect("quasi-static");
     let b = td.eval_batch(&flat).expect("time domain");
@@ -212,14 +212,15 @@ fn immobility_reasons() {
 #[test]
 fn finite_and_non_negative_at_every_corner_of_the_domain() {
     let (qs, td) = simulators(Vehicle::hmmwv().expect("fixture"));
+    let schema = mobility_sim::inputs::table_4_2();
     let corners: Vec<Vec<f64>> = (0..128u32)
         .map(|m| {
             (0..7)
                 .map(|d| {
                     if m & (1 << d) != 0 {
-                        TABLE_4_2_DOMAIN[d].upper
+                        schema.inputs[d].upper
                     } else {
-                        TABLE_4_2_DOMAIN[d].lower
+                        schema.inputs[d].lower
                     }
                 })
                 .collect()
@@ -239,7 +240,7 @@ fn finite_and_non_negative_at_every_corner_of_the_domain() {
 #[test]
 fn batch_evaluation_is_deterministic() {
     let (qs, _) = simulators(Vehicle::hmmwv().expect("fixture"));
-    let xs = latin_hypercube(64, &TABLE_4_2_DOMAIN, 7);
+    let xs = sweep_rows(64, 7);
     let flat = xs.concat();
     let batch = qs.eval_batch(&flat).expect("batch");
     // Flat row-major outputs: one speed per row, bit-identical to the serial loop.
@@ -282,7 +283,7 @@ fn joint_newton_fast_path_matches_the_bracketed_solver() {
     let v = Vehicle::hmmwv().expect("fixture");
     let pt = mobility_sim::powertrain::Powertrain::new(&v).expect("powertrain");
     let mut compared = 0;
-    for x in latin_hypercube(120, &TABLE_4_2_DOMAIN, 11) {
+    for x in sweep_rows(120, 11) {
         let soil = Soil::from_inputs(&x[1..], 1).expect("valid");
         let p =
             SpeedProblem::new(&v, &pt, &soil, x[0], WongReeceOptions::default()).expect("problem");
@@ -304,7 +305,7 @@ fn joint_newton_fast_path_matches_the_bracketed_solver() {
 fn gator_rear_drive_direct_coupling_agrees_too() {
     let (qs, td) = simulators(Vehicle::gator().expect("fixture"));
     let mut mobile = 0;
-    for x in latin_hypercube(60, &TABLE_4_2_DOMAIN, 5) {
+    for x in sweep_rows(60, 5) {
         let (a, b) = (qs.eval(&x).expect("qs")[0], td.eval(&x).expect("td")[0]);
         if a == 0.0 || b == 0.0 {
             assert!(a == 0.0 && b == 0.0, "{x:?}: {a} {b}");

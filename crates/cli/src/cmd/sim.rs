@@ -6,7 +6,7 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{Context as _, bail};
 use clap::{Args, Subcommand, ValueEnum};
-use mobility_sim::sampling::{TABLE_4_2_DOMAIN, latin_hypercube};
+use mobility_sim::inputs::sweep_rows;
 use mobility_sim::simulator::{MaxSpeedSimulator, SpeedMethod, TABLE_4_2_INPUTS};
 use mobility_sim::speed::time_domain::TimeDomainOptions;
 use mobility_sim::{Soil, Vehicle};
@@ -193,7 +193,7 @@ fn sweep(a: SweepArgs) -> anyhow::Result<()> {
         bail!("--n must be at least 1");
     }
     let sim = simulator(&a.vehicle)?;
-    let xs = latin_hypercube(a.n, &TABLE_4_2_DOMAIN, a.seed);
+    let xs = sweep_rows(a.n, a.seed);
     if let Some(dir) = a.out.parent().filter(|d| !d.as_os_str().is_empty()) {
         std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
     }
