@@ -52,7 +52,7 @@ use terrain_field::asc::id_grid_to_f64;
 pub use config::{Ch4Config, DISSERTATION_ITERATIONS};
 pub use output::Combo;
 use output::{
-    bar, categorical, gp_summary, rel_err, save_grid, spinner, write_combos_csv, write_history_csv,
+    bar, gp_summary, rel_err, spinner, write_combos_csv, write_history_csv,
     write_relative_error_csv,
 };
 
@@ -308,7 +308,6 @@ fn map_stage(
     let schema = ls.schema();
     let maps = crate::synth::ch4_maps(cfg.cellsize, cfg.seed)?;
     let table = terrain_field::tables::builtin::table_4_3();
-    let ids_style = |title: &str, label: &str| categorical(title, label, Default::default());
     for (stem, grid, title, label) in [
         (
             "ch4_slope_ids",
@@ -323,13 +322,23 @@ fn map_stage(
             "soil ID",
         ),
     ] {
-        save_grid(
+        let legend = ormp_viz::LegendKind::Categorical {
+            labels: Default::default(),
+        };
+        let f = mission::write::write_raster(
             dir,
             stem,
             &id_grid_to_f64(grid),
-            &ids_style(title, label),
-            outputs,
+            title,
+            label,
+            legend,
+            600,
         )?;
+        for p in std::iter::once(&f.asc).chain(f.png.as_ref()) {
+            if let Some(name) = p.file_name() {
+                outputs.push(name.to_string_lossy().into_owned());
+            }
+        }
     }
     let smr_opts = SmrOptions {
         threshold: cfg.threshold,

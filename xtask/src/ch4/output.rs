@@ -1,17 +1,12 @@
 //! Progress bars, figures and CSV tables of the `ch4` study.
 
-use std::collections::BTreeMap;
 use std::path::Path;
 use std::time::Duration;
 
-use anyhow::Context as _;
 use indicatif::{ProgressBar, ProgressStyle};
-use ormp_viz::{Category, LegendKind, RasterStyle, render_raster};
 use reliability::Iteration;
 use reliability::smr::SmrCell;
 use surrogate_gp::Gp;
-use terrain_field::Grid;
-use terrain_field::asc::write_asc;
 
 pub(crate) fn bar(len: u64, what: &str) -> ProgressBar {
     let pb = ProgressBar::new(len);
@@ -41,34 +36,6 @@ pub(crate) fn rel_err(pf: f64, truth: f64) -> f64 {
         (pf - truth).abs() / truth
     } else {
         f64::NAN
-    }
-}
-
-pub(crate) fn save_grid(
-    dir: &Path,
-    stem: &str,
-    g: &Grid<f64>,
-    style: &RasterStyle,
-    outputs: &mut Vec<String>,
-) -> anyhow::Result<()> {
-    write_asc(dir.join(format!("{stem}.asc")), g)?;
-    render_raster(g, style, &dir.join(format!("{stem}.png")))
-        .with_context(|| format!("rendering {stem}"))?;
-    outputs.push(format!("{stem}.asc"));
-    outputs.push(format!("{stem}.png"));
-    Ok(())
-}
-
-pub(crate) fn categorical(
-    title: &str,
-    label: &str,
-    labels: BTreeMap<i64, Category>,
-) -> RasterStyle {
-    RasterStyle {
-        title: title.into(),
-        value_label: label.into(),
-        legend: LegendKind::Categorical { labels },
-        max_side_px: 600,
     }
 }
 

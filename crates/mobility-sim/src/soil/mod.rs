@@ -9,15 +9,12 @@ use serde::{Deserialize, Serialize};
 use crate::error::{Result, SimError};
 use ormp_core::ron_io::read_ron;
 
-/// Names of the six soil entries of a Table 4.2 input vector, after the slope.
-pub const SOIL_INPUT_NAMES: [&str; 6] = [
-    "k_phi",
-    "k_c",
-    "n",
-    "cohesion",
-    "friction_angle",
-    "janosi_k",
-];
+/// Names of the six soil entries of a Table 4.2 input vector, after the slope (taken from
+/// [`crate::inputs::TABLE_4_2_INPUTS`]).
+pub const SOIL_INPUT_NAMES: [&str; 6] = {
+    let t = crate::inputs::TABLE_4_2_INPUTS;
+    [t[1], t[2], t[3], t[4], t[5], t[6]]
+};
 
 /// One soil: the six SCM parameters of Table 4.1 / 4.2 (`Bekker_Kphi`, `Bekker_Kc`,
 /// `Bekker_n`, `Mohr_cohesion`, `Mohr_friction`, `Janosi_shear`).
