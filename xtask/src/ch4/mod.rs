@@ -308,38 +308,7 @@ fn map_stage(
     let schema = ls.schema();
     let maps = crate::synth::ch4_maps(cfg.cellsize, cfg.seed)?;
     let table = terrain_field::tables::builtin::table_4_3();
-    for (stem, grid, title, label) in [
-        (
-            "ch4_slope_ids",
-            &maps.slope_ids,
-            "Ch. 4 slope IDs (cf. Fig. 4.14a)",
-            "slope ID",
-        ),
-        (
-            "ch4_soil_ids",
-            &maps.soil_ids,
-            "Ch. 4 soil IDs (cf. Fig. 4.14b)",
-            "soil ID",
-        ),
-    ] {
-        let legend = ormp_viz::LegendKind::Categorical {
-            labels: Default::default(),
-        };
-        let f = mission::write::write_raster(
-            dir,
-            stem,
-            &id_grid_to_f64(grid),
-            title,
-            label,
-            legend,
-            600,
-        )?;
-        for p in std::iter::once(&f.asc).chain(f.png.as_ref()) {
-            if let Some(name) = p.file_name() {
-                outputs.push(name.to_string_lossy().into_owned());
-            }
-        }
-    }
+    write_id_maps(&maps, dir, outputs)?;
     let smr_opts = SmrOptions {
         threshold: cfg.threshold,
         n_mcs: cfg.smr_n_mcs,
@@ -434,11 +403,7 @@ fn map_stage(
         .into_iter()
         .chain(files.go_nogo.iter().map(|g| &g.file))
     {
-        for p in std::iter::once(&f.asc).chain(f.png.as_ref()) {
-            if let Some(name) = p.file_name() {
-                outputs.push(name.to_string_lossy().into_owned());
-            }
-        }
+        push_names(f, outputs);
     }
     outputs.push("combos_gp.csv".into());
     tm.smr_gp_s = t.elapsed().as_secs_f64();
@@ -453,6 +418,52 @@ fn map_stage(
         product,
         combos,
     })
+}
+
+/// The slope and soil ID maps (Fig. 4.14) as ASCII grids and figures.
+fn write_id_maps(
+    maps: &crate::synth::Ch4Maps,
+    dir: &Path,
+    outputs: &mut Vec<String>,
+) -> anyhow::Result<()> {
+    for (stem, grid, title, label) in [
+        (
+            "ch4_slope_ids",
+            &maps.slope_ids,
+            "Ch. 4 slope IDs (cf. Fig. 4.14a)",
+            "slope ID",
+        ),
+        (
+            "ch4_soil_ids",
+            &maps.soil_ids,
+            "Ch. 4 soil IDs (cf. Fig. 4.14b)",
+            "soil ID",
+        ),
+    ] {
+        let legend = ormp_viz::LegendKind::Categorical {
+            labels: Default::default(),
+        };
+        let f = mission::write::write_raster(
+            dir,
+            stem,
+            &id_grid_to_f64(grid),
+            title,
+            label,
+            legend,
+            600,
+        )?;
+        push_names(&f, outputs);
+    }
+    Ok(())
+}
+
+/// Records the file names of one written raster (grid and, if drawn, figure).
+fn push_names(f: &mission::write::RasterFile, outputs: &mut Vec<String>) {
+    for p in std::iter::once(&f.asc).chain(f.png.as_ref()) {
+        if let Some(name) = p.file_name() {
+            outputs.push(name.to_string_lossy().into_owned());
+        }
+    }
 }
 
 /// Simulator-direct SMR per combination, beside the surrogate's three estimates.
