@@ -42,7 +42,7 @@ pub fn run_case_study(
             } else {
                 ch4::Ch4Config::full(seed)
             };
-            ch4::run(&cfg, &root.join("ch4"))
+            Ok(serde_json::to_value(ch4::run(&cfg, &root.join("ch4"))?)?)
         }
         other => bail!("unknown case study `{other}`; available: maps, ch4"),
     }

@@ -10,6 +10,7 @@ use std::collections::BTreeMap;
 use std::path::Path;
 
 use anyhow::Context as _;
+use ormp_core::streams::{Streams, domains};
 use ormp_viz::{Category, LegendKind, RasterStyle, render_raster};
 use serde::Serialize;
 use terrain_field::Grid;
@@ -138,7 +139,10 @@ pub fn run(cfg: &MapsConfig, dir: &Path) -> anyhow::Result<serde_json::Value> {
 
     // One realization of Table 3.1's piecewise fields (Eqs. 3.10-3.16) over the ID maps:
     // slope over the slope IDs, cohesive strength over the soil IDs; water stays NODATA.
-    let mut rng = terrain_field::spec::stream_rng(cfg.seed, 100);
+    // Stream 100 of the synth-maps domain: apart from the map layers' streams (0-10).
+    let mut rng = Streams::new(cfg.seed)
+        .domain(domains::SYNTH_MAPS)
+        .stream(100);
     let t31 = terrain_field::tables::builtin::table_3_1();
     let opts = PiecewiseOptions::default();
     for (which, ids, param, stem, title, label) in [

@@ -4,13 +4,14 @@
 //! ([`quantise`]), soil IDs by the argmax of one independent smooth field per soil
 //! ([`argmax_classes`]). Every generator takes a seed and is deterministic.
 
+use ormp_core::streams::{Streams, domains};
 use serde::{Deserialize, Serialize};
 use terrain_field::kl::scale;
-use terrain_field::spec::stream_rng;
 use terrain_field::synth::{argmax_classes, quantise, smooth_field, smooth_sampler};
 use terrain_field::{FieldError, GeoRef, Grid, Result};
 
-/// `n` independent smooth fields (streams `stream0..stream0 + n` of `seed`) classed by argmax.
+/// `n` independent smooth fields (streams `stream0..stream0 + n` of the synth-maps domain of
+/// `seed`) classed by argmax.
 fn soil_classes(
     ncols: usize,
     nrows: usize,
@@ -21,8 +22,9 @@ fn soil_classes(
     stream0: u64,
 ) -> Result<Vec<i32>> {
     let sampler = smooth_sampler(ncols, nrows, cellsize, length)?;
+    let streams = Streams::new(seed).domain(domains::SYNTH_MAPS);
     let fields: Vec<Vec<f64>> = (0..n as u64)
-        .map(|k| sampler.sample(&mut stream_rng(seed, stream0 + k)))
+        .map(|k| sampler.sample(&mut streams.stream(stream0 + k)))
         .collect();
     argmax_classes(&fields, 1)
 }

@@ -14,13 +14,14 @@ use ormp_core::streams::{Streams, domains};
 use reliability::mc::monte_carlo_population;
 use reliability::smr::{SmrOptions, combo_samples};
 use reliability::{AkMcs, AkMcsOptions, AkMcsResult, Estimate, Iteration, LimitState, Population};
+use serde::Serialize;
 use terrain_field::Grid;
 use terrain_field::tables::StatsTable;
 
 use crate::error::{MissionError, Result};
 
 /// Options of map refinement.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct RefineOptions {
     /// SMR samples per ID combination in the refinement population.
     pub n_mcs: usize,
@@ -43,6 +44,8 @@ pub struct Refined {
     /// The limit state evaluated over the whole refinement population (the reference for
     /// the refined surrogate's Pf there).
     pub reference: Estimate,
+    /// The second stage's AK-MCS options as run (`max_calls` set from the first stage).
+    pub akmcs: AkMcsOptions,
 }
 
 /// The distinct `(slope ID, soil ID)` pairs of two ID maps (NODATA cells skipped), sorted.
@@ -117,11 +120,12 @@ pub fn refine_on_map<L: LimitState + ?Sized>(
         ..opts.akmcs.clone()
     };
     let design = stage1.model.train_x().to_vec();
-    let result = AkMcs::new(ak).run_with_design(ls, &mut pop, &design, observer)?;
+    let result = AkMcs::new(ak.clone()).run_with_design(ls, &mut pop, &design, observer)?;
     let reference = monte_carlo_population(ls, &pop)?;
     Ok(Refined {
         result,
         population: pop.len(),
         reference,
+        akmcs: ak,
     })
 }

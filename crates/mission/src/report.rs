@@ -80,6 +80,10 @@ pub struct SmrMapReport {
     pub extrapolated_samples: usize,
     /// Combinations with such samples.
     pub extrapolated_combos: Vec<(i32, i32)>,
+    /// Samples whose side of the threshold the speed model is unsure of (`U < 2`).
+    pub uncertain_samples: usize,
+    /// Combinations whose SMR that doubt can move by more than the Monte Carlo error.
+    pub doubtful_combos: Vec<(i32, i32)>,
     /// GO/NO-GO counts per target.
     pub go_nogo: Vec<GoCounts>,
     /// Files written.
@@ -117,6 +121,8 @@ impl SmrMapReport {
                 .filter(|c| c.3.extrapolated > 0)
                 .map(|c| (c.0, c.1))
                 .collect(),
+            uncertain_samples: product.uncertain_samples(),
+            doubtful_combos: product.doubtful_combos(options.n_mcs),
             go_nogo: product.go_maps.iter().map(|g| g.counts()).collect(),
             files,
             combos: maps

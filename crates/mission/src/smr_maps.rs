@@ -166,6 +166,23 @@ impl SmrMapProduct {
     pub fn extrapolated_samples(&self) -> usize {
         self.maps.combos.iter().map(|c| c.3.extrapolated).sum()
     }
+
+    /// Samples (over all combinations) whose side of the threshold the speed model is unsure
+    /// of (`reliability::smr::SmrCell::uncertain`).
+    pub fn uncertain_samples(&self) -> usize {
+        self.maps.combos.iter().map(|c| c.3.uncertain).sum()
+    }
+
+    /// Combinations whose SMR the model's own doubt can move by more than the Monte Carlo
+    /// error (`SmrCell::doubt_exceeds_sampling_error` with `n_mcs` samples each).
+    pub fn doubtful_combos(&self, n_mcs: usize) -> Vec<(i32, i32)> {
+        self.maps
+            .combos
+            .iter()
+            .filter(|c| c.3.doubt_exceeds_sampling_error(n_mcs))
+            .map(|c| (c.0, c.1))
+            .collect()
+    }
 }
 
 /// Runs the job with `model`.

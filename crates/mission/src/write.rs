@@ -212,6 +212,7 @@ fn write_combos(path: &Path, p: &SmrMapProduct) -> std::result::Result<(), csv::
         "speed_at_mean",
         "expected_speed",
         "extrapolated_samples",
+        "uncertain_samples",
     ])?;
     for (slope, soil, cells, c) in &p.maps.combos {
         w.write_record([
@@ -224,6 +225,7 @@ fn write_combos(path: &Path, p: &SmrMapProduct) -> std::result::Result<(), csv::
             c.speed_at_mean.to_string(),
             c.expected_speed.to_string(),
             c.extrapolated.to_string(),
+            c.uncertain.to_string(),
         ])?;
     }
     w.flush()?;

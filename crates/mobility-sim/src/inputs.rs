@@ -38,8 +38,13 @@ pub fn table_4_2() -> InputSchema {
 /// log-uniform `k_phi` and `k_c`), drawn from the seed's `sweep` stream: the design of
 /// `ormp sim sweep` and of the simulator tests. Rows as vectors, for per-row use.
 pub fn sweep_rows(n: usize, seed: u64) -> Vec<Vec<f64>> {
+    sweep_rows_over(&table_4_2(), n, seed)
+}
+
+/// [`sweep_rows`] over another box of the same inputs (e.g. Table 4.2 with `n` widened to
+/// cover Table 4.3's soils, see [`InputSchema::with_bounds`]).
+pub fn sweep_rows_over(schema: &InputSchema, n: usize, seed: u64) -> Vec<Vec<f64>> {
     use ormp_core::streams::{Streams, domains};
-    let schema = table_4_2();
     let x = schema.latin_hypercube(n, &mut Streams::new(seed).domain(domains::SWEEP).stream(0));
     x.chunks(schema.dim()).map(<[f64]>::to_vec).collect()
 }

@@ -34,7 +34,9 @@ pub mod mc;
 pub mod population;
 pub mod smr;
 
-pub use akmcs::{AkMcs, AkMcsOptions, AkMcsResult, Iteration, Learning, Refit, StopReason};
+pub use akmcs::{
+    AkMcs, AkMcsOptions, AkMcsResult, Iteration, Learning, Refit, StopReason, ValidAkMcsOptions,
+};
 pub use coords::CoordLimitState;
 pub use error::{ReliabilityError, Result};
 pub use limit_state::{FnLimitState, LimitState, SimulatorLimitState};

@@ -136,11 +136,7 @@ impl ConditionalField {
         ];
         for (what, expected, got) in dims {
             if expected != got {
-                return Err(FieldError::DimensionMismatch {
-                    what: what.into(),
-                    expected,
-                    got,
-                });
+                return Err(FieldError::dims(what, expected, got));
             }
         }
         if let Some(i) = y_f.iter().position(|v| !v.is_finite()) {
@@ -236,6 +232,7 @@ impl ConditionalField {
 #[allow(clippy::unwrap_used)] // In tests a panic is the failure report.
 mod tests {
     use super::*;
+    use ormp_core::CoreError;
     use rand::SeedableRng;
     use rand_chacha::ChaCha8Rng;
 
@@ -331,21 +328,21 @@ mod tests {
         let o = ConditionOptions::default();
         let p = [[0.0, 0.0]];
         assert!(
-            matches!(ConditionalField::from_kernel(&k, 0.0, 0.0, &p, &[1.0], &p, &o), Err(FieldError::InvalidParameter { ref name, .. }) if name == "std")
+            matches!(ConditionalField::from_kernel(&k, 0.0, 0.0, &p, &[1.0], &p, &o), Err(FieldError::Core(CoreError::InvalidParameter { ref name, .. })) if name == "std")
         );
         assert!(matches!(
             ConditionalField::from_kernel(&k, 0.0, 1.0, &p, &[1.0, 2.0], &p, &o),
-            Err(FieldError::DimensionMismatch { .. })
+            Err(FieldError::Core(CoreError::DimensionMismatch { .. }))
         ));
         assert!(
-            matches!(ConditionalField::from_kernel(&k, 0.0, 1.0, &p, &[f64::NAN], &p, &o), Err(FieldError::InvalidParameter { ref name, .. }) if name == "y_f[0]")
+            matches!(ConditionalField::from_kernel(&k, 0.0, 1.0, &p, &[f64::NAN], &p, &o), Err(FieldError::Core(CoreError::InvalidParameter { ref name, .. })) if name == "y_f[0]")
         );
         let bad = ConditionOptions {
             noise_var: -1.0,
             ..o
         };
         assert!(
-            matches!(ConditionalField::from_kernel(&k, 0.0, 1.0, &p, &[1.0], &p, &bad), Err(FieldError::InvalidParameter { ref name, .. }) if name == "noise_var")
+            matches!(ConditionalField::from_kernel(&k, 0.0, 1.0, &p, &[1.0], &p, &bad), Err(FieldError::Core(CoreError::InvalidParameter { ref name, .. })) if name == "noise_var")
         );
         let bad = ConditionOptions {
             jitter: Jitter {
@@ -355,11 +352,11 @@ mod tests {
             ..o
         };
         assert!(
-            matches!(ConditionalField::from_kernel(&k, 0.0, 1.0, &p, &[1.0], &p, &bad), Err(FieldError::InvalidParameter { ref name, .. }) if name == "jitter.factor")
+            matches!(ConditionalField::from_kernel(&k, 0.0, 1.0, &p, &[1.0], &p, &bad), Err(FieldError::Core(CoreError::InvalidParameter { ref name, .. })) if name == "jitter.factor")
         );
         let badk = Kernel::SquaredExponential { lx: 1.0, ly: -2.0 };
         assert!(
-            matches!(ConditionalField::from_kernel(&badk, 0.0, 1.0, &p, &[1.0], &p, &o), Err(FieldError::InvalidParameter { ref name, .. }) if name == "ly")
+            matches!(ConditionalField::from_kernel(&badk, 0.0, 1.0, &p, &[1.0], &p, &o), Err(FieldError::Core(CoreError::InvalidParameter { ref name, .. })) if name == "ly")
         );
     }
 }

@@ -3,15 +3,20 @@
 
 use std::path::PathBuf;
 
+use ormp_core::CoreError;
+
 /// Result alias used throughout `terrain-field`.
 pub type Result<T, E = FieldError> = std::result::Result<T, E>;
 
 /// Everything that can go wrong in `terrain-field`.
 #[derive(Debug, thiserror::Error)]
 pub enum FieldError {
-    /// A file or RON failure from the common base (file, line and column).
+    /// An error of the common base: a file or RON failure (file, line and column), a
+    /// parameter outside its valid range ([`CoreError::InvalidParameter`]: name, value and
+    /// why; built by [`FieldError::invalid`]) or two sizes that must agree and do not
+    /// ([`CoreError::DimensionMismatch`]; built by [`FieldError::dims`]).
     #[error(transparent)]
-    Core(#[from] ormp_core::CoreError),
+    Core(#[from] CoreError),
     /// A syntax or content error in a text file, at a 1-based line.
     #[error("{path}:{line}: {message}")]
     Parse {
@@ -21,26 +26,6 @@ pub enum FieldError {
         line: usize,
         /// What is wrong there.
         message: String,
-    },
-    /// A parameter outside its valid range (`name = value`, and why).
-    #[error("invalid parameter `{name}` = {value}: {reason}")]
-    InvalidParameter {
-        /// Parameter name as the user wrote it.
-        name: String,
-        /// The offending value, formatted.
-        value: String,
-        /// Why it is rejected.
-        reason: String,
-    },
-    /// Two things that must agree in size do not.
-    #[error("size mismatch in {what}: expected {expected}, got {got}")]
-    DimensionMismatch {
-        /// What was being compared.
-        what: String,
-        /// The size that was required.
-        expected: usize,
-        /// The size that was given.
-        got: usize,
     },
     /// A covariance matrix that stays non-positive-definite after jitter escalation.
     #[error(
@@ -64,16 +49,19 @@ pub enum FieldError {
 }
 
 impl FieldError {
-    /// Shorthand for [`FieldError::InvalidParameter`].
+    /// A parameter outside its valid range: [`CoreError::InvalidParameter`] naming the
+    /// parameter as the user wrote it, the offending value and why it is rejected.
     pub fn invalid(
         name: impl Into<String>,
         value: impl std::fmt::Display,
         reason: impl Into<String>,
     ) -> Self {
-        FieldError::InvalidParameter {
-            name: name.into(),
-            value: value.to_string(),
-            reason: reason.into(),
-        }
+        FieldError::Core(CoreError::invalid(name, value, reason))
+    }
+
+    /// Two sizes that must agree and do not: [`CoreError::DimensionMismatch`] naming what
+    /// was compared, the required size and the given one.
+    pub fn dims(what: impl Into<String>, expected: usize, got: usize) -> Self {
+        FieldError::Core(CoreError::dims(what, expected, got))
     }
 }

@@ -68,11 +68,11 @@ impl<T> Grid<T> {
     pub fn from_vec(ncols: usize, nrows: usize, geo: GeoRef, data: Vec<T>) -> Result<Self> {
         check_shape(ncols, nrows, &geo)?;
         if data.len() != ncols * nrows {
-            return Err(FieldError::DimensionMismatch {
-                what: format!("grid data of {ncols} x {nrows} cells"),
-                expected: ncols * nrows,
-                got: data.len(),
-            });
+            return Err(FieldError::dims(
+                format!("grid data of {ncols} x {nrows} cells"),
+                ncols * nrows,
+                data.len(),
+            ));
         }
         Ok(Grid {
             ncols,
@@ -286,6 +286,7 @@ fn check_shape(ncols: usize, nrows: usize, geo: &GeoRef) -> Result<()> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use ormp_core::CoreError;
 
     fn plane() -> Grid<f64> {
         // v = 2x + 3y at cell centres, cellsize 0.5, origin (10, 20).
@@ -339,19 +340,19 @@ mod tests {
     fn shape_errors() {
         assert!(matches!(
             Grid::from_vec(2, 2, GeoRef::default(), vec![0.0; 3]),
-            Err(FieldError::DimensionMismatch {
+            Err(FieldError::Core(CoreError::DimensionMismatch {
                 expected: 4,
                 got: 3,
                 ..
-            })
+            }))
         ));
         assert!(matches!(
             Grid::filled(0, 2, GeoRef::default(), 0.0),
-            Err(FieldError::InvalidParameter { .. })
+            Err(FieldError::Core(CoreError::InvalidParameter { .. }))
         ));
         assert!(matches!(
             Grid::filled(2, 2, GeoRef::with_cellsize(-1.0), 0.0),
-            Err(FieldError::InvalidParameter { .. })
+            Err(FieldError::Core(CoreError::InvalidParameter { .. }))
         ));
     }
 }

@@ -175,7 +175,7 @@ impl Kernel {
     }
 
     /// Checks that both lengths are positive and finite. The error is
-    /// [`FieldError::InvalidParameter`] naming `lx` or `ly`.
+    /// [`CoreError::InvalidParameter`](ormp_core::CoreError::InvalidParameter) naming `lx` or `ly`.
     pub fn check(&self) -> Result<()> {
         let (lx, ly) = self.lengths();
         check_length("lx", lx)?;
@@ -243,6 +243,7 @@ fn scaled_distance(dx: f64, dy: f64, lx: f64, ly: f64) -> f64 {
 #[allow(clippy::unwrap_used)] // In tests a panic is the failure report.
 mod tests {
     use super::*;
+    use ormp_core::CoreError;
 
     fn all(lx: f64, ly: f64) -> [Kernel; 5] {
         [
@@ -303,15 +304,15 @@ mod tests {
         );
         assert!(matches!(
             Kernel::from_beta(0.0, 1.0),
-            Err(FieldError::InvalidParameter { ref name, .. }) if name == "beta1"
+            Err(FieldError::Core(CoreError::InvalidParameter { ref name, .. })) if name == "beta1"
         ));
         assert!(matches!(
             Kernel::from_beta(1.0, f64::NAN),
-            Err(FieldError::InvalidParameter { ref name, .. }) if name == "beta2"
+            Err(FieldError::Core(CoreError::InvalidParameter { ref name, .. })) if name == "beta2"
         ));
         assert!(matches!(
             Kernel::from_theta(-1.0),
-            Err(FieldError::InvalidParameter { ref name, .. }) if name == "theta_x"
+            Err(FieldError::Core(CoreError::InvalidParameter { ref name, .. })) if name == "theta_x"
         ));
     }
 
@@ -341,19 +342,23 @@ mod tests {
         for bad in [0.0, -1.0, f64::NAN, f64::INFINITY] {
             for k in all(bad, 1.0) {
                 match k.check() {
-                    Err(FieldError::InvalidParameter { name, .. }) => assert_eq!(name, "lx"),
+                    Err(FieldError::Core(CoreError::InvalidParameter { name, .. })) => {
+                        assert_eq!(name, "lx")
+                    }
                     other => panic!("{} lx={bad}: {other:?}", k.name()),
                 }
             }
             for k in all(1.0, bad) {
                 match k.check() {
-                    Err(FieldError::InvalidParameter { name, .. }) => assert_eq!(name, "ly"),
+                    Err(FieldError::Core(CoreError::InvalidParameter { name, .. })) => {
+                        assert_eq!(name, "ly")
+                    }
                     other => panic!("{} ly={bad}: {other:?}", k.name()),
                 }
             }
             assert!(matches!(
                 Kernel1d::Exponential { l: bad }.check(),
-                Err(FieldError::InvalidParameter { ref name, .. }) if name == "l"
+                Err(FieldError::Core(CoreError::InvalidParameter { ref name, .. })) if name == "l"
             ));
         }
         for k in all(1.0, 2.0) {

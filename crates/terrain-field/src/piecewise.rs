@@ -17,7 +17,8 @@
 //! or an error naming the first such point or cell with [`MissingId::Error`].
 //!
 //! Randomness: one `u64` is drawn from the caller's `rng` per realization; region `p` then uses
-//! the ChaCha8 stream `p` of that seed. Regions are sampled in parallel and the result does
+//! stream `p` (the ID's bits) of the `piecewise-field` domain of that seed
+//! ([`ormp_core::streams`]). Regions are sampled in parallel and the result does
 //! not depend on the number of threads or on which other regions exist.
 
 use crate::error::{FieldError, Result};
@@ -25,7 +26,9 @@ use crate::grid::Grid;
 use crate::kernel::Kernel;
 use crate::kl::{KlExpansion, KlOptions, check_points};
 use crate::sampler::{GridMethod, GridSampler};
-use rand::{Rng, SeedableRng};
+use ormp_core::CoreError;
+use ormp_core::streams::{Streams, domains};
+use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
 use std::collections::BTreeMap;
@@ -47,7 +50,7 @@ pub enum MissingId {
     /// The value there is `NaN` (e.g. water or an excluded area).
     #[default]
     Nan,
-    /// Preparing the field fails with [`FieldError::InvalidParameter`] naming the point/cell.
+    /// Preparing the field fails with [`CoreError::InvalidParameter`] naming the point/cell.
     Error,
 }
 
@@ -83,15 +86,17 @@ pub struct PiecewiseField {
     opts: PiecewiseOptions,
 }
 
-/// The ChaCha8 stream of region `id` (its bits, so every ID has its own stream).
+/// The stream of region `id` in the piecewise-field domain (its bits, so every ID has its
+/// own stream).
 fn stream_of(id: i32) -> u64 {
     u64::from(id as u32)
 }
 
+/// Region `id`'s generator for the realization drawn with seed `base`.
 fn region_rng(base: u64, id: i32) -> ChaCha8Rng {
-    let mut r = ChaCha8Rng::seed_from_u64(base);
-    r.set_stream(stream_of(id));
-    r
+    Streams::new(base)
+        .domain(domains::PIECEWISE_FIELD)
+        .stream(stream_of(id))
 }
 
 impl PiecewiseField {
@@ -125,15 +130,15 @@ impl PiecewiseField {
                 ));
             }
             p.kernel.check().map_err(|e| match e {
-                FieldError::InvalidParameter {
+                FieldError::Core(CoreError::InvalidParameter {
                     name,
                     value,
                     reason,
-                } => FieldError::InvalidParameter {
+                }) => FieldError::Core(CoreError::InvalidParameter {
                     name: format!("regions[{id}].kernel.{name}"),
                     value,
                     reason,
-                },
+                }),
                 other => other,
             })?;
             if map.insert(id, p).is_some() {
@@ -157,11 +162,11 @@ impl PiecewiseField {
     /// (Eqs. 3.10, 3.12): one dense KL per ID over that ID's points.
     pub fn prepare_points(&self, points: &[[f64; 2]], ids: &[i32]) -> Result<PointsField> {
         if ids.len() != points.len() {
-            return Err(FieldError::DimensionMismatch {
-                what: "IDs of the points".into(),
-                expected: points.len(),
-                got: ids.len(),
-            });
+            return Err(FieldError::dims(
+                "IDs of the points",
+                points.len(),
+                ids.len(),
+            ));
         }
         check_points(points)?;
         let mut groups: BTreeMap<i32, Vec<usize>> = BTreeMap::new();

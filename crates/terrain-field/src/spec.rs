@@ -15,8 +15,6 @@
 
 use std::path::Path;
 
-use rand::SeedableRng;
-use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
@@ -25,6 +23,7 @@ use crate::grid::{GeoRef, Grid};
 use crate::kernel::Kernel;
 use crate::sampler::{GridMethod, GridSampler};
 use ormp_core::ron_io::{parse_ron, read_ron};
+use ormp_core::streams::{Streams, domains};
 
 /// A regular grid: shape, cell size and lower-left corner.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -123,37 +122,33 @@ impl FieldSpec {
             self.method,
         )
     }
-    /// `n` realizations; realization `k` draws from ChaCha8 stream `k` of `seed`, so the
-    /// result does not depend on the thread count and realization `k` is the same whatever `n`.
+    /// `n` realizations; realization `k` draws from stream `k` of the
+    /// [`domains::FIELD_REALIZATION`] domain of `seed` ([`ormp_core::streams`]), so the result
+    /// does not depend on the thread count and realization `k` is the same whatever `n`.
     pub fn sample(&self, n: usize, seed: u64) -> Result<Vec<Grid<f64>>> {
         self.sample_range(&self.sampler()?, 0..n, seed)
     }
 
-    /// Realizations `range` (stream `k` of `seed` for realization `k`) from a prepared
-    /// `sampler` of this spec, in parallel; used to write long batches in bounded memory.
+    /// Realizations `range` (realization `k` from stream `k` of the field-realization domain
+    /// of `seed`, as in [`FieldSpec::sample`]) from a prepared `sampler` of this spec, in
+    /// parallel; used to write long batches in bounded memory.
     pub fn sample_range(
         &self,
         sampler: &GridSampler,
         range: std::ops::Range<usize>,
         seed: u64,
     ) -> Result<Vec<Grid<f64>>> {
+        let streams = Streams::new(seed).domain(domains::FIELD_REALIZATION);
         range
             .into_par_iter()
             .map(|k| {
-                let mut rng = stream_rng(seed, k as u64);
+                let mut rng = streams.stream(k as u64);
                 let mut z = sampler.sample(&mut rng);
                 crate::kl::scale(&mut z, self.mean, self.std);
                 Grid::from_vec(self.grid.ncols, self.grid.nrows, self.grid.geo(), z)
             })
             .collect()
     }
-}
-
-/// The random stream used for item `k` of a seeded batch: ChaCha8 seeded by `seed`, stream `k`.
-pub fn stream_rng(seed: u64, k: u64) -> ChaCha8Rng {
-    let mut rng = ChaCha8Rng::seed_from_u64(seed);
-    rng.set_stream(k);
-    rng
 }
 
 #[cfg(test)]

@@ -9,12 +9,12 @@
 //! are unordered categories, so each soil gets its own independent field and a cell takes the
 //! soil whose field is highest there ([`argmax_classes`]): any soil can border any other, and
 //! by symmetry each covers the same share in expectation. Every block is deterministic; the
-//! random ones take a seed and a stream.
+//! random ones take a seed and a stream of the `synth-maps` domain ([`ormp_core::streams`]).
 
 use crate::error::{FieldError, Result};
 use crate::kernel::Kernel;
 use crate::sampler::{GridMethod, GridSampler};
-use crate::spec::stream_rng;
+use ormp_core::streams::{Streams, domains};
 
 /// The exact sampler of a unit-variance field with an isotropic squared-exponential
 /// correlation of length `length` (m) on `ncols x nrows` cells of side `cellsize`.
@@ -32,7 +32,8 @@ pub fn smooth_sampler(
 }
 
 /// A smooth unit-variance field on `ncols x nrows` cells of side `cellsize` with an isotropic
-/// squared-exponential correlation of length `length` (m), from stream `stream` of `seed`.
+/// squared-exponential correlation of length `length` (m), from stream `stream` of the
+/// [`domains::SYNTH_MAPS`] domain of `seed` (one stream per map layer).
 pub fn smooth_field(
     ncols: usize,
     nrows: usize,
@@ -41,7 +42,10 @@ pub fn smooth_field(
     seed: u64,
     stream: u64,
 ) -> Result<Vec<f64>> {
-    Ok(smooth_sampler(ncols, nrows, cellsize, length)?.sample(&mut stream_rng(seed, stream)))
+    let mut rng = Streams::new(seed)
+        .domain(domains::SYNTH_MAPS)
+        .stream(stream);
+    Ok(smooth_sampler(ncols, nrows, cellsize, length)?.sample(&mut rng))
 }
 
 /// Quantises `values` into `n_classes` classes `first, first+1, ...` of equal area: class
@@ -79,11 +83,11 @@ pub fn argmax_classes(fields: &[Vec<f64>], first: i32) -> Result<Vec<i32>> {
         return Err(FieldError::invalid("fields", 0, "need at least one field"));
     };
     if let Some((k, f)) = fields.iter().enumerate().find(|(_, f)| f.len() != n) {
-        return Err(FieldError::DimensionMismatch {
-            what: format!("field {k} of the argmax"),
-            expected: n,
-            got: f.len(),
-        });
+        return Err(FieldError::dims(
+            format!("field {k} of the argmax"),
+            n,
+            f.len(),
+        ));
     }
     Ok((0..n)
         .map(|i| {

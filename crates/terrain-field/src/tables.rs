@@ -100,11 +100,11 @@ impl PropertyGroup {
             }
             seen.push(s.id);
             if s.values.len() != self.parameters.len() {
-                return Err(FieldError::DimensionMismatch {
-                    what: format!("{table}.{group} values of ID {}", s.id),
-                    expected: self.parameters.len(),
-                    got: s.values.len(),
-                });
+                return Err(FieldError::dims(
+                    format!("{table}.{group} values of ID {}", s.id),
+                    self.parameters.len(),
+                    s.values.len(),
+                ));
             }
             for (v, p) in s.values.iter().zip(&self.parameters) {
                 check_stat(v, &format!("{table}.{group}[id {}].{}", s.id, p.name))?;
@@ -217,6 +217,7 @@ pub mod builtin {
 mod tests {
     use super::builtin::*;
     use super::*;
+    use ormp_core::CoreError;
 
     fn stat(mean: f64, std: f64) -> (f64, f64) {
         (mean, std)
@@ -323,11 +324,11 @@ mod tests {
         assert!(
             matches!(
                 e,
-                FieldError::DimensionMismatch {
+                FieldError::Core(CoreError::DimensionMismatch {
                     expected: 6,
                     got: 5,
                     ..
-                }
+                })
             ),
             "{e}"
         );

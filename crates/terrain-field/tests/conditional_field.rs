@@ -8,6 +8,7 @@ mod common;
 
 use common::*;
 use faer::Mat;
+use ormp_core::CoreError;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use terrain_field::FieldError;
@@ -291,6 +292,6 @@ fn dimension_errors() {
         &ConditionOptions::default(),
     );
     assert!(
-        matches!(r, Err(FieldError::DimensionMismatch { ref what, expected: 2, got: 3 }) if what == "S_uf rows")
+        matches!(r, Err(FieldError::Core(CoreError::DimensionMismatch { ref what, expected: 2, got: 3 })) if what == "S_uf rows")
     );
 }

@@ -6,6 +6,7 @@
 mod common;
 
 use common::*;
+use ormp_core::CoreError;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use terrain_field::FieldError;
@@ -318,11 +319,11 @@ fn scaling_helpers_apply_mean_and_std() {
     assert!((w[3] - (1.0 + 2.0 * z[3])).abs() < 1e-12);
     assert!(matches!(
         terrain_field::kl::scale_pointwise(&mut w, &[1.0], &[2.0; 20]),
-        Err(FieldError::DimensionMismatch {
+        Err(FieldError::Core(CoreError::DimensionMismatch {
             expected: 20,
             got: 1,
             ..
-        })
+        }))
     ));
     let a = kl.sample_scaled(&mut ChaCha8Rng::seed_from_u64(1), 4.0, 0.5);
     let b = kl.sample(&mut ChaCha8Rng::seed_from_u64(1));
@@ -338,11 +339,11 @@ fn invalid_input_is_reported() {
         ly: f64::NAN,
     };
     assert!(
-        matches!(KlExpansion::new(&pts, &bad_k, &KlOptions::default()), Err(FieldError::InvalidParameter { ref name, .. }) if name == "ly")
+        matches!(KlExpansion::new(&pts, &bad_k, &KlOptions::default()), Err(FieldError::Core(CoreError::InvalidParameter { ref name, .. })) if name == "ly")
     );
     for e in [0.0, -0.1, 1.5, f64::NAN] {
         assert!(
-            matches!(KlExpansion::new(&pts, &k, &KlOptions::with_energy(e)), Err(FieldError::InvalidParameter { ref name, .. }) if name == "energy")
+            matches!(KlExpansion::new(&pts, &k, &KlOptions::with_energy(e)), Err(FieldError::Core(CoreError::InvalidParameter { ref name, .. })) if name == "energy")
         );
     }
     let opts = KlOptions {
@@ -350,23 +351,26 @@ fn invalid_input_is_reported() {
         ..KlOptions::default()
     };
     assert!(
-        matches!(KlExpansion::new(&pts, &k, &opts), Err(FieldError::InvalidParameter { ref name, .. }) if name == "max_terms")
+        matches!(KlExpansion::new(&pts, &k, &opts), Err(FieldError::Core(CoreError::InvalidParameter { ref name, .. })) if name == "max_terms")
     );
     assert!(
-        matches!(KlExpansion::new(&[], &k, &KlOptions::default()), Err(FieldError::InvalidParameter { ref name, .. }) if name == "points")
+        matches!(KlExpansion::new(&[], &k, &KlOptions::default()), Err(FieldError::Core(CoreError::InvalidParameter { ref name, .. })) if name == "points")
     );
     let mut p = pts.clone();
     p[4][1] = f64::INFINITY;
     assert!(
-        matches!(KlExpansion::new(&p, &k, &KlOptions::default()), Err(FieldError::InvalidParameter { ref name, .. }) if name == "points[4]")
+        matches!(KlExpansion::new(&p, &k, &KlOptions::default()), Err(FieldError::Core(CoreError::InvalidParameter { ref name, .. })) if name == "points[4]")
     );
     let kl = KlExpansion::new(&pts, &k, &KlOptions::default()).unwrap();
     assert!(matches!(
         kl.realize(&[0.0; 1000]),
-        Err(FieldError::DimensionMismatch { got: 1000, .. })
+        Err(FieldError::Core(CoreError::DimensionMismatch {
+            got: 1000,
+            ..
+        }))
     ));
     assert!(
-        matches!(KlExpansion::on_grid(3, 0, 1.0, &k, &KlOptions::default()), Err(FieldError::InvalidParameter { ref name, .. }) if name == "ny")
+        matches!(KlExpansion::on_grid(3, 0, 1.0, &k, &KlOptions::default()), Err(FieldError::Core(CoreError::InvalidParameter { ref name, .. })) if name == "ny")
     );
 }
 

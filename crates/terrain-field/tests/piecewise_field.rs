@@ -7,6 +7,7 @@
 mod common;
 
 use common::*;
+use ormp_core::CoreError;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use terrain_field::kernel::Kernel;
@@ -319,7 +320,7 @@ fn missing_ids_give_nan_or_a_named_error() {
     };
     let field = PiecewiseField::new(params(), strict).unwrap();
     match field.prepare_map(&map) {
-        Err(FieldError::InvalidParameter { name, value, .. }) => {
+        Err(FieldError::Core(CoreError::InvalidParameter { name, value, .. })) => {
             assert_eq!(name, "ids cell (col 12, row 14)");
             assert_eq!(value, "0");
         }
@@ -327,16 +328,18 @@ fn missing_ids_give_nan_or_a_named_error() {
     }
     let pts = [[0.0, 0.0], [1.0, 0.0], [2.0, 0.0]];
     match field.prepare_points(&pts, &[1, 5, 1]) {
-        Err(FieldError::InvalidParameter { name, .. }) => assert_eq!(name, "ids[1]"),
+        Err(FieldError::Core(CoreError::InvalidParameter { name, .. })) => {
+            assert_eq!(name, "ids[1]")
+        }
         other => panic!("{other:?}"),
     }
     assert!(matches!(
         field.prepare_points(&pts, &[1, 1]),
-        Err(FieldError::DimensionMismatch {
+        Err(FieldError::Core(CoreError::DimensionMismatch {
             expected: 3,
             got: 2,
             ..
-        })
+        }))
     ));
     // With the default policy the same inputs work and give NaN.
     let lenient = PiecewiseField::new(params(), PiecewiseOptions::default()).unwrap();
@@ -359,7 +362,7 @@ fn invalid_region_parameters_are_named() {
         },
     )];
     assert!(
-        matches!(PiecewiseField::new(bad_std, PiecewiseOptions::default()), Err(FieldError::InvalidParameter { ref name, .. }) if name == "regions[2].std")
+        matches!(PiecewiseField::new(bad_std, PiecewiseOptions::default()), Err(FieldError::Core(CoreError::InvalidParameter { ref name, .. })) if name == "regions[2].std")
     );
     let bad_mean = vec![(
         4,
@@ -370,7 +373,7 @@ fn invalid_region_parameters_are_named() {
         },
     )];
     assert!(
-        matches!(PiecewiseField::new(bad_mean, PiecewiseOptions::default()), Err(FieldError::InvalidParameter { ref name, .. }) if name == "regions[4].mean")
+        matches!(PiecewiseField::new(bad_mean, PiecewiseOptions::default()), Err(FieldError::Core(CoreError::InvalidParameter { ref name, .. })) if name == "regions[4].mean")
     );
     let bad_k = vec![(
         1,
@@ -381,7 +384,7 @@ fn invalid_region_parameters_are_named() {
         },
     )];
     assert!(
-        matches!(PiecewiseField::new(bad_k, PiecewiseOptions::default()), Err(FieldError::InvalidParameter { ref name, .. }) if name == "regions[1].kernel.lx")
+        matches!(PiecewiseField::new(bad_k, PiecewiseOptions::default()), Err(FieldError::Core(CoreError::InvalidParameter { ref name, .. })) if name == "regions[1].kernel.lx")
     );
     let dup = vec![
         (
@@ -402,14 +405,14 @@ fn invalid_region_parameters_are_named() {
         ),
     ];
     assert!(
-        matches!(PiecewiseField::new(dup, PiecewiseOptions::default()), Err(FieldError::InvalidParameter { ref name, .. }) if name == "regions")
+        matches!(PiecewiseField::new(dup, PiecewiseOptions::default()), Err(FieldError::Core(CoreError::InvalidParameter { ref name, .. })) if name == "regions")
     );
     let bad_e = PiecewiseOptions {
         energy: 0.0,
         ..PiecewiseOptions::default()
     };
     assert!(
-        matches!(PiecewiseField::new(params(), bad_e), Err(FieldError::InvalidParameter { ref name, .. }) if name == "energy")
+        matches!(PiecewiseField::new(params(), bad_e), Err(FieldError::Core(CoreError::InvalidParameter { ref name, .. })) if name == "energy")
     );
 }
 
@@ -481,7 +484,7 @@ fn multi_parameter_soils_share_the_id_map() {
     assert_within("independence of parameters", s.corr, 0.0, se_corr(0.0, n));
     assert!(matches!(
         PiecewiseSet::new(vec![("c".into(), cohesion.clone()), ("c".into(), cohesion)]),
-        Err(FieldError::InvalidParameter { .. })
+        Err(FieldError::Core(CoreError::InvalidParameter { .. }))
     ));
     // Paths work through the set as well.
     let pts = [[1.0, 1.0], [30.0, 1.0], [55.0, 1.0]];

@@ -22,6 +22,7 @@
 
 mod config;
 mod output;
+mod report;
 mod summary;
 #[cfg(test)]
 mod tests;
@@ -52,8 +53,12 @@ use terrain_field::asc::id_grid_to_f64;
 pub use config::{Ch4Config, DISSERTATION_ITERATIONS};
 pub use output::Combo;
 use output::{
-    bar, gp_summary, rel_err, spinner, write_combos_csv, write_history_csv,
-    write_relative_error_csv,
+    bar, rel_err, spinner, write_combos_csv, write_history_csv, write_relative_error_csv,
+};
+pub use report::Ch4Summary;
+use report::{
+    AkMcsSummary, Decisions, GoCells, GpSummary, ManifestExtra, MethodRow, OptionsUsed,
+    RefinementSummary, SimulatorUsed, SmrSummary,
 };
 
 /// Timings of the phases (s).
@@ -108,6 +113,7 @@ struct StageOne {
     glob: reliability::akmcs::GlobalResult,
     truth: reliability::Estimate,
     opts_u: AkMcsOptions,
+    opts_v: AkMcsOptions,
 }
 
 fn stage_one(
@@ -163,7 +169,7 @@ fn stage_one(
         pb.set_position(it.calls as u64);
         pb.set_message(format!("max sd {:.3}  Pf {:.5}", it.criterion, it.pf));
     };
-    let res_v = AkMcs::new(opts_v).run_with_design(ls, &mut pop, &x0, &mut obs)?;
+    let res_v = AkMcs::new(opts_v.clone()).run_with_design(ls, &mut pop, &x0, &mut obs)?;
     pb.finish_and_clear();
     tm.variance_s = t.elapsed().as_secs_f64();
 
@@ -179,6 +185,7 @@ fn stage_one(
         glob,
         truth,
         opts_u,
+        opts_v,
     })
 }
 
@@ -293,6 +300,9 @@ struct MapStage {
     refined: Refined,
     product: SmrMapProduct,
     combos: Vec<Combo>,
+    refine_opts: RefineOptions,
+    smr_opts: SmrOptions,
+    sim_opts: SmrOptions,
 }
 
 #[allow(clippy::too_many_arguments)]
@@ -409,7 +419,11 @@ fn map_stage(
     tm.smr_gp_s = t.elapsed().as_secs_f64();
 
     let t = Instant::now();
-    let combos = simulator_combos(cfg, sim, &table, &product, &smr_pred, &smr_stage1, smr_opts)?;
+    let sim_opts = SmrOptions {
+        n_mcs: cfg.sim_n_mcs,
+        ..smr_opts
+    };
+    let combos = simulator_combos(sim, &table, &product, &smr_pred, &smr_stage1, sim_opts)?;
     tm.smr_sim_s = t.elapsed().as_secs_f64();
     write_combos_csv(&dir.join("combos.csv"), &combos)?;
     outputs.push("combos.csv".to_string());
@@ -417,6 +431,9 @@ fn map_stage(
         refined,
         product,
         combos,
+        refine_opts,
+        smr_opts,
+        sim_opts,
     })
 }
 
@@ -468,19 +485,14 @@ fn push_names(f: &mission::write::RasterFile, outputs: &mut Vec<String>) {
 
 /// Simulator-direct SMR per combination, beside the surrogate's three estimates.
 fn simulator_combos(
-    cfg: &Ch4Config,
     sim: &MaxSpeedSimulator,
     table: &terrain_field::tables::StatsTable,
     product: &SmrMapProduct,
     smr_pred: &reliability::smr::SmrMaps,
     smr_stage1: &reliability::smr::SmrMaps,
-    smr_opts: SmrOptions,
+    sim_opts: SmrOptions,
 ) -> anyhow::Result<Vec<Combo>> {
     let sim_model = SimSpeedModel::new(sim, 0)?;
-    let sim_opts = SmrOptions {
-        n_mcs: cfg.sim_n_mcs,
-        ..smr_opts
-    };
     let pb = bar(product.maps.combos.len() as u64, "SMR (simulator)");
     let mut combos = Vec::with_capacity(product.maps.combos.len());
     for ((&(s, g, cells, gp_cell), pred), st1) in product
@@ -507,7 +519,7 @@ fn simulator_combos(
 }
 
 /// Runs the study into `dir`; returns the summary (also written to `summary.json`).
-pub fn run(cfg: &Ch4Config, dir: &Path) -> anyhow::Result<serde_json::Value> {
+pub fn run(cfg: &Ch4Config, dir: &Path) -> anyhow::Result<Ch4Summary> {
     std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
     let t_all = Instant::now();
     let mut tm = Timings::default();
@@ -521,7 +533,7 @@ pub fn run(cfg: &Ch4Config, dir: &Path) -> anyhow::Result<serde_json::Value> {
     let ms = map_stage(cfg, &ls, &sim, &s1, dir, &mut outputs, &mut tm)?;
     tm.total_s = t_all.elapsed().as_secs_f64();
 
-    let summary = summary_json(cfg, dir, &ls, &s1, &ms, &tm, &outputs);
+    let summary = summary(cfg, dir, &ls, &s1, &ms, &tm, &outputs);
     let mut outputs_all = outputs.clone();
     outputs_all.push("summary.json".into());
     outputs_all.push("summary.txt".into());
@@ -530,7 +542,24 @@ pub fn run(cfg: &Ch4Config, dir: &Path) -> anyhow::Result<serde_json::Value> {
         "ch4",
         cfg,
         &outputs_all,
-        serde_json::json!({ "timings": tm, "akmcs_options": format!("{:?}", s1.opts_u) }),
+        serde_json::to_value(ManifestExtra {
+            timings: tm,
+            options: OptionsUsed {
+                simulator: SimulatorUsed {
+                    vehicle: "hmmwv".into(),
+                    method: "quasi_static".into(),
+                },
+                gp: cfg.gp_params(),
+                akmcs_u: s1.opts_u.clone(),
+                akmcs_variance: s1.opts_v.clone(),
+                refine: RefineOptions {
+                    akmcs: ms.refined.akmcs.clone(),
+                    ..ms.refine_opts.clone()
+                },
+                smr_gp: ms.smr_opts,
+                smr_sim: ms.sim_opts,
+            },
+        })?,
     )?;
     std::fs::write(
         dir.join("summary.json"),
@@ -542,7 +571,7 @@ pub fn run(cfg: &Ch4Config, dir: &Path) -> anyhow::Result<serde_json::Value> {
     Ok(summary)
 }
 
-fn summary_json(
+fn summary(
     cfg: &Ch4Config,
     dir: &Path,
     ls: &CoordLimitState<'_, SimulatorLimitState<'_, MaxSpeedSimulator>>,
@@ -550,7 +579,7 @@ fn summary_json(
     ms: &MapStage,
     tm: &Timings,
     outputs: &[String],
-) -> serde_json::Value {
+) -> Ch4Summary {
     let pf_true = s1.truth.pf;
     let combos = &ms.combos;
     let max_diff = |f: &dyn Fn(&Combo) -> f64, steep_only: bool| {
@@ -568,86 +597,107 @@ fn summary_json(
         .iter()
         .copied()
         .fold(f64::INFINITY, f64::min);
-    let sim_go_combos: Vec<String> = combos
+    let sim_go_combos: Vec<(i32, i32)> = combos
         .iter()
         .filter(|c| c.sim.smr >= lowest)
-        .map(|c| format!("slope {} / soil {}", c.slope_id, c.soil_id))
+        .map(|c| (c.slope_id, c.soil_id))
+        .collect();
+    let listed: Vec<String> = sim_go_combos
+        .iter()
+        .map(|(a, b)| format!("slope {a} / soil {b}"))
         .collect();
     let finding = format!(
         "With ORMP's terramechanics the HMMWV cannot climb Table 4.3's steeper slope IDs \
          (26.5-39 deg) on any of its soils, so most of the map is NO-GO; the simulator-direct \
-         SMR reaches R_t = {lowest} only for {sim_go_combos:?}. The dissertation's Fig. 4.18 \
+         SMR reaches R_t = {lowest} only for [{}]. The dissertation's Fig. 4.18 \
          is mostly GO: the difference comes from the physics model, not the reliability \
          method. Surrogate vs simulator-direct SMR per ID combination: the first-stage GP \
          (AK-MCS over the Table 4.2 box, as in the dissertation) is off by up to \
          {max_abs_diff_stage1:.3}, since Table 4.3's soils sit at the box's edges; after map \
          refinement the maps' GP is off by up to {max_abs_diff:.3} over all combinations \
-         ({steep_diff:.3} over slope IDs 1-4)."
+         ({steep_diff:.3} over slope IDs 1-4).",
+        listed.join(", ")
     );
     let (res_u, res_r) = (&s1.res_u, &ms.refined.result);
-    let method = |name: &str, r: &reliability::Estimate, calls: usize| {
-        serde_json::json!({
-            "method": name, "calls": calls, "pf": r.pf, "cov": r.cov,
-            "rel_error": rel_err(r.pf, pf_true),
-        })
+    let method = |name: &str, r: &reliability::Estimate, calls: usize| MethodRow {
+        method: name.into(),
+        calls,
+        pf: r.pf,
+        cov: r.cov,
+        rel_error: rel_err(r.pf, pf_true),
     };
-    let go_cells: serde_json::Map<String, serde_json::Value> = ms
-        .product
-        .go_maps
-        .iter()
-        .map(|g| (format!("{}", g.r_t), serde_json::json!(g.go_cells)))
-        .collect();
     let schema = ls.schema();
-    serde_json::json!({
-        "dir": dir.display().to_string(),
-        "decisions": {
-            "inputs": schema.names(),
-            "gp_scales": schema.scales(),
-            "gp_box": schema.coord_marginals(),
-            "limit_state": format!("g = V - {} m/s, V from MaxSpeedSimulator (HMMWV, quasi-static)", cfg.threshold),
-            "deviation_n_upper": format!("upper bound of n widened from Table 4.2's 2.0 to {} (Table 4.3 has n = 1.8-2.8; no extrapolation)", cfg.n_upper),
-            "speed_model_of_maps": "the refined AK-MCS GP of g with offset e: a surrogate file of max_speed (m/s), log10 k_phi and k_c (gp_map_refined.ron)",
+    let names = schema.names();
+    Ch4Summary {
+        dir: dir.display().to_string(),
+        decisions: Decisions {
+            inputs: names.clone(),
+            gp_scales: schema.scales(),
+            gp_box: schema.coord_marginals(),
+            limit_state: format!(
+                "g = V - {} m/s, V from MaxSpeedSimulator (HMMWV, quasi-static)",
+                cfg.threshold
+            ),
+            deviation_n_upper: format!(
+                "upper bound of n widened from Table 4.2's 2.0 to {} (Table 4.3 has n = 1.8-2.8; no extrapolation)",
+                cfg.n_upper
+            ),
+            speed_model_of_maps: "the refined AK-MCS GP of g with offset e: a surrogate file of \
+                max_speed (m/s), log10 k_phi and k_c (gp_map_refined.ron)"
+                .into(),
         },
-        "akmcs_u": {
-            "calls": res_u.calls,
-            "added_points": res_u.calls - cfg.initial,
-            "stop": res_u.stop,
-            "first_calls_with_min_u_at_stop": res_u.history.iter().find(|it| it.criterion >= cfg.u_stop).map(|it| it.calls),
-            "dissertation_iterations": DISSERTATION_ITERATIONS,
-            "final_min_u": res_u.history.last().map(|it| it.criterion),
-            "gp": gp_summary(&res_u.model),
+        akmcs_u: AkMcsSummary {
+            calls: res_u.calls,
+            added_points: res_u.calls - cfg.initial,
+            stop: res_u.stop,
+            first_calls_with_min_u_at_stop: res_u
+                .history
+                .iter()
+                .find(|it| it.criterion >= cfg.u_stop)
+                .map(|it| it.calls),
+            dissertation_iterations: DISSERTATION_ITERATIONS,
+            final_min_u: res_u.history.last().map(|it| it.criterion),
+            gp: GpSummary::of(&res_u.model, &names),
         },
-        "map_refinement": {
-            "population": ms.refined.population,
-            "samples_per_combination": cfg.refine_n_mcs,
-            "calls_total": res_r.calls,
-            "added_calls": res_r.calls.saturating_sub(res_u.calls),
-            "stop": res_r.stop,
-            "final_min_u": res_r.history.last().map(|it| it.criterion),
-            "pf_map_population_surrogate": res_r.estimate.pf,
-            "pf_map_population_simulator": ms.refined.reference.pf,
-            "gp": gp_summary(&res_r.model),
+        map_refinement: RefinementSummary {
+            population: ms.refined.population,
+            samples_per_combination: cfg.refine_n_mcs,
+            calls_total: res_r.calls,
+            added_calls: res_r.calls.saturating_sub(res_u.calls),
+            stop: res_r.stop,
+            final_min_u: res_r.history.last().map(|it| it.criterion),
+            pf_map_population_surrogate: res_r.estimate.pf,
+            pf_map_population_simulator: ms.refined.reference.pf,
+            gp: GpSummary::of(&res_r.model, &names),
         },
-        "pf_true": { "pf": pf_true, "cov": s1.truth.cov, "ci95": s1.truth.ci95, "calls": s1.truth.n },
-        "methods": [
+        pf_true: s1.truth,
+        methods: vec![
             method("AK-MCS U", &res_u.estimate, res_u.calls),
             method("variance minimisation", &s1.res_v.estimate, s1.res_v.calls),
             method("global surrogate", &s1.glob.estimate, s1.glob.calls),
         ],
-        "smr": {
-            "combinations": combos.len(),
-            "max_abs_diff_gp_vs_sim": max_abs_diff,
-            "max_abs_diff_stage1_gp_vs_sim": max_abs_diff_stage1,
-            "max_abs_diff_gp_vs_sim_slope_ids_1_4": steep_diff,
-            "simulator_combos_at_lowest_target": sim_go_combos,
-            "extrapolated_samples_gp": ms.product.extrapolated_samples(),
-            "n_mcs_gp": cfg.smr_n_mcs,
-            "n_mcs_sim": cfg.sim_n_mcs,
+        smr: SmrSummary {
+            combinations: combos.len(),
+            max_abs_diff_gp_vs_sim: max_abs_diff,
+            max_abs_diff_stage1_gp_vs_sim: max_abs_diff_stage1,
+            max_abs_diff_gp_vs_sim_slope_ids_1_4: steep_diff,
+            simulator_combos_at_lowest_target: sim_go_combos,
+            extrapolated_samples_gp: ms.product.extrapolated_samples(),
+            n_mcs_gp: cfg.smr_n_mcs,
+            n_mcs_sim: cfg.sim_n_mcs,
         },
-        "go_cells": go_cells,
-        "cells": ms.product.maps.smr.len(),
-        "finding": finding,
-        "timings": tm,
-        "outputs": outputs,
-    })
+        go_cells: ms
+            .product
+            .go_maps
+            .iter()
+            .map(|g| GoCells {
+                r_t: g.r_t,
+                go_cells: g.go_cells,
+            })
+            .collect(),
+        cells: ms.product.maps.smr.len(),
+        finding,
+        timings: tm.clone(),
+        outputs: outputs.to_vec(),
+    }
 }

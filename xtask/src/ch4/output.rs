@@ -6,7 +6,6 @@ use std::time::Duration;
 use indicatif::{ProgressBar, ProgressStyle};
 use reliability::Iteration;
 use reliability::smr::SmrCell;
-use surrogate_gp::Gp;
 
 pub(crate) fn bar(len: u64, what: &str) -> ProgressBar {
     let pb = ProgressBar::new(len);
@@ -37,26 +36,6 @@ pub(crate) fn rel_err(pf: f64, truth: f64) -> f64 {
     } else {
         f64::NAN
     }
-}
-
-pub(crate) fn gp_summary(gp: &Gp) -> serde_json::Value {
-    let names = mobility_sim::inputs::TABLE_4_2_INPUTS;
-    let lengths: serde_json::Map<String, serde_json::Value> = names
-        .iter()
-        .zip(gp.length_scales())
-        .map(|(n, l)| ((*n).to_string(), serde_json::json!(l)))
-        .collect();
-    serde_json::json!({
-        "kernel": format!("{:?}", gp.hyperparameters().kernel),
-        "n_train": gp.n_train(),
-        "length_scales_gp_units": lengths,
-        "process_variance": gp.process_variance(),
-        "noise_ratio": gp.hyperparameters().noise,
-        "noise_variance": gp.noise_variance(),
-        "trend": gp.trend_coefficients(),
-        "jitter": gp.jitter(),
-        "log_likelihood": gp.log_likelihood(),
-    })
 }
 
 pub(crate) fn write_history_csv(

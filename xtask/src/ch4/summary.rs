@@ -2,15 +2,19 @@
 
 use super::config::{Ch4Config, DISSERTATION_ITERATIONS};
 use super::output::Combo;
+use super::report::Ch4Summary;
 
-pub(crate) fn human_summary(cfg: &Ch4Config, s: &serde_json::Value, combos: &[Combo]) -> String {
+pub(crate) fn human_summary(cfg: &Ch4Config, s: &Ch4Summary, combos: &[Combo]) -> String {
     use std::fmt::Write as _;
     let mut o = String::new();
-    let a = &s["akmcs_u"];
+    let a = &s.akmcs_u;
+    let opt = |v: Option<usize>| v.map_or("never".to_string(), |c| c.to_string());
     let _ = writeln!(o, "== ch4 case study (seed {}) ==", cfg.seed);
     let _ = writeln!(
         o,
-        "inputs: GP in [slope, log10 k_phi, log10 k_c, n, c, phi, K]; n in [0.8, {}] (Table 4.2: 2.0; widened for Table 4.3's n = 1.8-2.8)",
+        "inputs: GP in [{}] (scales {:?}); n in [0.8, {}] (Table 4.2: 2.0; widened for Table 4.3's n = 1.8-2.8)",
+        s.decisions.inputs.join(", "),
+        s.decisions.gp_scales,
         cfg.n_upper
     );
     let _ = writeln!(
@@ -20,51 +24,47 @@ pub(crate) fn human_summary(cfg: &Ch4Config, s: &serde_json::Value, combos: &[Co
     );
     let _ = writeln!(
         o,
-        "AK-MCS (U): {} calls ({} added points, stop {}); first min U >= {} at {} calls; dissertation: {} iterations",
-        a["calls"],
-        a["added_points"],
-        a["stop"].as_str().unwrap_or("?"),
+        "AK-MCS (U): {} calls ({} added points, stop {:?}); first min U >= {} at {} calls; dissertation: {} iterations",
+        a.calls,
+        a.added_points,
+        a.stop,
         cfg.u_stop,
-        a["first_calls_with_min_u_at_stop"],
+        opt(a.first_calls_with_min_u_at_stop),
         DISSERTATION_ITERATIONS
     );
-    let t = &s["pf_true"];
     let _ = writeln!(
         o,
         "Pf true (simulator over the population): {:.6} (COV {:.4})",
-        t["pf"].as_f64().unwrap_or(f64::NAN),
-        t["cov"].as_f64().unwrap_or(f64::NAN)
+        s.pf_true.pf, s.pf_true.cov
     );
-    if let Some(ms) = s["methods"].as_array() {
-        for m in ms {
-            let _ = writeln!(
-                o,
-                "  {:<22} calls {:>5}  Pf {:.6}  rel. error {:.4}",
-                m["method"].as_str().unwrap_or("?"),
-                m["calls"],
-                m["pf"].as_f64().unwrap_or(f64::NAN),
-                m["rel_error"].as_f64().unwrap_or(f64::NAN)
-            );
-        }
+    for m in &s.methods {
+        let _ = writeln!(
+            o,
+            "  {:<22} calls {:>5}  Pf {:.6}  rel. error {:.4}",
+            m.method, m.calls, m.pf, m.rel_error
+        );
     }
-    let gp = &a["gp"];
+    let gp = &a.gp;
+    let lengths: Vec<String> = gp
+        .length_scales_gp_units
+        .iter()
+        .map(|(k, v)| format!("{k} {v:.3}"))
+        .collect();
     let _ = writeln!(
         o,
-        "GP: {} on {} points; length scales {}; process variance {:.4}; noise ratio {:.3e}; trend {}",
-        gp["kernel"].as_str().unwrap_or("?"),
-        gp["n_train"],
-        gp["length_scales_gp_units"],
-        gp["process_variance"].as_f64().unwrap_or(f64::NAN),
-        gp["noise_ratio"].as_f64().unwrap_or(f64::NAN),
-        gp["trend"]
+        "GP: {:?} on {} points; length scales {}; process variance {:.4}; noise ratio {:.3e}; trend {:?}",
+        gp.kernel,
+        gp.n_train,
+        lengths.join(", "),
+        gp.process_variance,
+        gp.noise_ratio,
+        gp.trend
     );
     let _ = writeln!(
         o,
         "SMR: {} ID combinations; max |SMR_gp - SMR_sim| = {:.4} (n_mcs {} / {})",
         combos.len(),
-        s["smr"]["max_abs_diff_gp_vs_sim"]
-            .as_f64()
-            .unwrap_or(f64::NAN),
+        s.smr.max_abs_diff_gp_vs_sim,
         cfg.smr_n_mcs,
         cfg.sim_n_mcs
     );
@@ -87,30 +87,40 @@ pub(crate) fn human_summary(cfg: &Ch4Config, s: &serde_json::Value, combos: &[Co
             c.sim.speed_at_mean
         );
     }
-    let r = &s["map_refinement"];
+    let r = &s.map_refinement;
     let _ = writeln!(
         o,
-        "map refinement: AK-MCS on {} map samples ({} per ID combination) from the first stage's design: +{} calls, stop {}, final min U {}; Pf on those samples: surrogate {:.5}, simulator {:.5}; max |SMR_gp - SMR_sim| first stage {:.4}, refined {:.4}",
-        r["population"],
-        r["samples_per_combination"],
-        r["added_calls"],
-        r["stop"].as_str().unwrap_or("?"),
-        r["final_min_u"],
-        r["pf_map_population_surrogate"]
-            .as_f64()
-            .unwrap_or(f64::NAN),
-        r["pf_map_population_simulator"]
-            .as_f64()
-            .unwrap_or(f64::NAN),
-        s["smr"]["max_abs_diff_stage1_gp_vs_sim"]
-            .as_f64()
-            .unwrap_or(f64::NAN),
-        s["smr"]["max_abs_diff_gp_vs_sim"]
-            .as_f64()
-            .unwrap_or(f64::NAN),
+        "map refinement: AK-MCS on {} map samples ({} per ID combination) from the first stage's design: +{} calls, stop {:?}, final min U {:.3}; Pf on those samples: surrogate {:.5}, simulator {:.5}; max |SMR_gp - SMR_sim| first stage {:.4}, refined {:.4}",
+        r.population,
+        r.samples_per_combination,
+        r.added_calls,
+        r.stop,
+        r.final_min_u.unwrap_or(f64::NAN),
+        r.pf_map_population_surrogate,
+        r.pf_map_population_simulator,
+        s.smr.max_abs_diff_stage1_gp_vs_sim,
+        s.smr.max_abs_diff_gp_vs_sim,
     );
-    let _ = writeln!(o, "GO cells of {}: {}", s["cells"], s["go_cells"]);
-    let _ = writeln!(o, "finding: {}", s["finding"].as_str().unwrap_or(""));
-    let _ = writeln!(o, "timings (s): {}", s["timings"]);
+    let go: Vec<String> = s
+        .go_cells
+        .iter()
+        .map(|g| format!("R_t {}: {}", g.r_t, g.go_cells))
+        .collect();
+    let _ = writeln!(o, "GO cells of {}: {}", s.cells, go.join(", "));
+    let _ = writeln!(o, "finding: {}", s.finding);
+    let t = &s.timings;
+    let _ = writeln!(
+        o,
+        "timings (s): setup {:.1}, AK-MCS U {:.1}, true Pf {:.1}, variance {:.1}, global {:.1}, refine {:.1}, SMR gp {:.1}, SMR sim {:.1}, total {:.1}",
+        t.setup_s,
+        t.akmcs_u_s,
+        t.true_pf_s,
+        t.variance_s,
+        t.global_s,
+        t.refine_s,
+        t.smr_gp_s,
+        t.smr_sim_s,
+        t.total_s
+    );
     o
 }

@@ -10,10 +10,10 @@ use terrain_field::Grid;
 fn tiny_ch4_study_writes_every_output_and_checks_against_the_simulator() {
     let dir = tempfile::tempdir().expect("tmp");
     let report = run(&Ch4Config::tiny(5), dir.path()).expect("study runs");
-    let outputs = report["outputs"].as_array().expect("list");
-    for o in outputs
+    for o in report
+        .outputs
         .iter()
-        .map(|o| o.as_str().expect("name").to_string())
+        .cloned()
         .chain(["manifest.json".into(), "summary.json".into()])
     {
         let p = dir.path().join(&o);
@@ -60,9 +60,8 @@ fn tiny_ch4_study_writes_every_output_and_checks_against_the_simulator() {
     }
     assert!(n >= 6, "{n} combinations");
     // AK-MCS Pf vs the population's true Pf.
-    let truth = report["pf_true"]["pf"].as_f64().expect("pf");
-    let cov = report["pf_true"]["cov"].as_f64().expect("cov");
-    let pf = report["methods"][0]["pf"].as_f64().expect("pf");
+    let (truth, cov) = (report.pf_true.pf, report.pf_true.cov);
+    let pf = report.methods[0].pf;
     assert!(
         (pf - truth).abs() <= (0.1 * truth).max(3.0 * cov * truth),
         "AK-MCS {pf} vs {truth}"
@@ -73,6 +72,16 @@ fn tiny_ch4_study_writes_every_output_and_checks_against_the_simulator() {
     .expect("json");
     assert_eq!(manifest["config"]["seed"], 5);
     assert!(manifest["timings"]["total_s"].as_f64().expect("t") > 0.0);
+    // Every option the libraries ran with is recorded, as run.
+    let o = &manifest["options"];
+    assert_eq!(o["akmcs_u"]["u_stop"], 2.0);
+    assert_eq!(o["akmcs_variance"]["learning"], "Variance");
+    assert_eq!(
+        o["refine"]["akmcs"]["max_calls"],
+        report.akmcs_u.calls + Ch4Config::tiny(5).refine_max_calls
+    );
+    assert_eq!(o["smr_sim"]["n_mcs"], Ch4Config::tiny(5).sim_n_mcs);
+    assert_eq!(o["gp"]["restarts"], Ch4Config::tiny(5).gp_restarts);
 }
 
 #[test]

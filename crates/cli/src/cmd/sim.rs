@@ -6,10 +6,11 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{Context as _, bail};
 use clap::{Args, Subcommand, ValueEnum};
-use mobility_sim::inputs::sweep_rows;
+use mobility_sim::inputs::{sweep_rows_over, table_4_2};
 use mobility_sim::simulator::{MaxSpeedSimulator, SpeedMethod, TABLE_4_2_INPUTS};
 use mobility_sim::speed::time_domain::TimeDomainOptions;
 use mobility_sim::{Soil, Vehicle};
+use ormp_core::schema::InputSchema;
 use serde_json::json;
 
 use crate::output::emit_json;
@@ -117,6 +118,11 @@ pub struct SweepArgs {
     /// Seed of the design.
     #[arg(long, default_value_t = 0)]
     seed: u64,
+    /// Replace Table 4.2's bounds of some inputs, e.g. `n=0.8:3.0` (comma separated; the
+    /// names of the CSV's columns; raw units, k_phi and k_c stay log-uniform). Widen the box
+    /// to cover the soils a surrogate of this sweep will be asked about.
+    #[arg(long, value_name = "NAME=LO:HI,...")]
+    bounds: Option<String>,
     /// Output CSV: the seven inputs, `max_speed` and `immobility` (the reason the vehicle
     /// cannot move, e.g. `no_breakaway`; empty when mobile).
     #[arg(long)]
@@ -188,12 +194,39 @@ fn speed(a: SpeedArgs) -> anyhow::Result<()> {
     emit_json(&value, a.out.as_deref())
 }
 
+/// Table 4.2's schema with the `--bounds` overrides `NAME=LO:HI,...`.
+fn sweep_schema(bounds: Option<&str>) -> anyhow::Result<InputSchema> {
+    let mut schema = table_4_2();
+    for item in bounds
+        .unwrap_or("")
+        .split(',')
+        .filter(|t| !t.trim().is_empty())
+    {
+        let parsed = item.split_once('=').and_then(|(name, range)| {
+            let (lo, hi) = range.split_once(':')?;
+            Some((
+                name.trim(),
+                lo.trim().parse::<f64>().ok()?,
+                hi.trim().parse::<f64>().ok()?,
+            ))
+        });
+        let Some((name, lo, hi)) = parsed else {
+            bail!("--bounds: cannot read `{item}`; expected NAME=LO:HI, e.g. n=0.8:3.0");
+        };
+        schema = schema
+            .with_bounds(name, lo, hi)
+            .with_context(|| format!("--bounds {item}"))?;
+    }
+    Ok(schema)
+}
+
 fn sweep(a: SweepArgs) -> anyhow::Result<()> {
     if a.n == 0 {
         bail!("--n must be at least 1");
     }
+    let schema = sweep_schema(a.bounds.as_deref())?;
     let sim = simulator(&a.vehicle)?;
-    let xs = sweep_rows(a.n, a.seed);
+    let xs = sweep_rows_over(&schema, a.n, a.seed);
     if let Some(dir) = a.out.parent().filter(|d| !d.as_os_str().is_empty()) {
         std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
     }
@@ -232,7 +265,10 @@ fn sweep(a: SweepArgs) -> anyhow::Result<()> {
     w.flush()?;
     bar.finish_and_clear();
     emit_json(
-        &json!({ "out": a.out.display().to_string(), "n": a.n, "seed": a.seed, "immobile": immobile, "vehicle": sim.vehicle().name }),
+        &json!({
+            "out": a.out.display().to_string(), "n": a.n, "seed": a.seed, "immobile": immobile,
+            "vehicle": sim.vehicle().name, "inputs": schema.inputs,
+        }),
         None,
     )
 }

@@ -226,5 +226,21 @@ pub fn run(a: SmrMapArgs) -> anyhow::Result<()> {
             }
         );
     }
+    if !report.doubtful_combos.is_empty() {
+        let combos: Vec<String> = report
+            .doubtful_combos
+            .iter()
+            .map(|(s, g)| format!("slope {s} / soil {g}"))
+            .collect();
+        eprintln!(
+            "warning: the speed model is unsure which side of e = {} m/s {} Monte Carlo \
+             samples lie on (|mean - e| < 2 sd); its SMR may be off by more than the sampling \
+             error in combinations {} (see uncertain_samples in combos.csv; more training \
+             points near V = e help)",
+            report.options.threshold,
+            report.uncertain_samples,
+            combos.join(", ")
+        );
+    }
     emit_json(&serde_json::to_value(&report)?, None)
 }

@@ -328,18 +328,18 @@ impl KlExpansion {
     /// [`KlExpansion::realize`] into a caller buffer of length [`KlExpansion::n_points`].
     pub fn realize_into(&self, xi: &[f64], out: &mut [f64]) -> Result<()> {
         if xi.len() != self.n_terms() {
-            return Err(FieldError::DimensionMismatch {
-                what: "KL standard normals xi".into(),
-                expected: self.n_terms(),
-                got: xi.len(),
-            });
+            return Err(FieldError::dims(
+                "KL standard normals xi",
+                self.n_terms(),
+                xi.len(),
+            ));
         }
         if out.len() != self.n_points {
-            return Err(FieldError::DimensionMismatch {
-                what: "KL output buffer".into(),
-                expected: self.n_points,
-                got: out.len(),
-            });
+            return Err(FieldError::dims(
+                "KL output buffer",
+                self.n_points,
+                out.len(),
+            ));
         }
         match &self.basis {
             Basis::Dense(v) => {
@@ -386,11 +386,11 @@ impl KlExpansion {
     /// [`KlExpansion::sample`] into a caller buffer of length [`KlExpansion::n_points`].
     pub fn sample_into<R: Rng + ?Sized>(&self, rng: &mut R, out: &mut [f64]) -> Result<()> {
         if out.len() != self.n_points {
-            return Err(FieldError::DimensionMismatch {
-                what: "KL output buffer".into(),
-                expected: self.n_points,
-                got: out.len(),
-            });
+            return Err(FieldError::dims(
+                "KL output buffer",
+                self.n_points,
+                out.len(),
+            ));
         }
         self.fill(rng, out);
         Ok(())
@@ -423,11 +423,7 @@ pub fn scale(z: &mut [f64], mean: f64, std: f64) {
 pub fn scale_pointwise(z: &mut [f64], mean: &[f64], std: &[f64]) -> Result<()> {
     for (what, len) in [("mean", mean.len()), ("std", std.len())] {
         if len != z.len() {
-            return Err(FieldError::DimensionMismatch {
-                what: format!("point-wise {what}"),
-                expected: z.len(),
-                got: len,
-            });
+            return Err(FieldError::dims(format!("point-wise {what}"), z.len(), len));
         }
     }
     for ((v, m), s) in z.iter_mut().zip(mean).zip(std) {

@@ -285,11 +285,11 @@ impl CirculantSampler {
     /// [`CirculantSampler::sample`] into a caller buffer of length `nx * ny`.
     pub fn sample_into<R: Rng + ?Sized>(&self, rng: &mut R, out: &mut [f64]) -> Result<()> {
         if out.len() != self.nx * self.ny {
-            return Err(FieldError::DimensionMismatch {
-                what: "circulant sample buffer".into(),
-                expected: self.nx * self.ny,
-                got: out.len(),
-            });
+            return Err(FieldError::dims(
+                "circulant sample buffer",
+                self.nx * self.ny,
+                out.len(),
+            ));
         }
         self.fill(rng, out, None);
         Ok(())
@@ -352,6 +352,7 @@ impl CirculantSampler {
 #[allow(clippy::unwrap_used)] // In tests a panic is the failure report.
 mod tests {
     use super::*;
+    use ormp_core::CoreError;
 
     #[test]
     fn smooth_sizes() {
@@ -427,17 +428,17 @@ mod tests {
             ..CirculantOptions::default()
         };
         assert!(
-            matches!(CirculantSampler::new(4, 4, 1.0, &k, &bad), Err(FieldError::InvalidParameter { ref name, .. }) if name == "growth")
+            matches!(CirculantSampler::new(4, 4, 1.0, &k, &bad), Err(FieldError::Core(CoreError::InvalidParameter { ref name, .. })) if name == "growth")
         );
         let bad = CirculantOptions {
             neg_tol: -1.0,
             ..CirculantOptions::default()
         };
         assert!(
-            matches!(CirculantSampler::new(4, 4, 1.0, &k, &bad), Err(FieldError::InvalidParameter { ref name, .. }) if name == "neg_tol")
+            matches!(CirculantSampler::new(4, 4, 1.0, &k, &bad), Err(FieldError::Core(CoreError::InvalidParameter { ref name, .. })) if name == "neg_tol")
         );
         assert!(
-            matches!(CirculantSampler::new(4, 0, 1.0, &k, &CirculantOptions::default()), Err(FieldError::InvalidParameter { ref name, .. }) if name == "ny")
+            matches!(CirculantSampler::new(4, 0, 1.0, &k, &CirculantOptions::default()), Err(FieldError::Core(CoreError::InvalidParameter { ref name, .. })) if name == "ny")
         );
     }
 }

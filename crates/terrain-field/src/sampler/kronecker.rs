@@ -176,11 +176,11 @@ impl KroneckerSampler {
     /// [`KroneckerSampler::sample`] into a caller buffer of length `nx * ny`.
     pub fn sample_into<R: Rng + ?Sized>(&self, rng: &mut R, out: &mut [f64]) -> Result<()> {
         if out.len() != self.nx * self.ny {
-            return Err(FieldError::DimensionMismatch {
-                what: "Kronecker sample buffer".into(),
-                expected: self.nx * self.ny,
-                got: out.len(),
-            });
+            return Err(FieldError::dims(
+                "Kronecker sample buffer",
+                self.nx * self.ny,
+                out.len(),
+            ));
         }
         self.fill(rng, out);
         Ok(())
@@ -220,6 +220,7 @@ impl KroneckerSampler {
 mod tests {
     use super::*;
     use crate::kl::linalg::{corr_matrix, sym_eigen_desc};
+    use ormp_core::CoreError;
 
     fn grid_points(nx: usize, ny: usize, h: f64) -> Vec<[f64; 2]> {
         (0..nx * ny)
@@ -296,21 +297,21 @@ mod tests {
     fn rejects_bad_input() {
         let k = Kernel::SquaredExponential { lx: 1.0, ly: 1.0 };
         assert!(
-            matches!(KroneckerSampler::new(0, 3, 1.0, &k, 1.0), Err(FieldError::InvalidParameter { ref name, .. }) if name == "nx")
+            matches!(KroneckerSampler::new(0, 3, 1.0, &k, 1.0), Err(FieldError::Core(CoreError::InvalidParameter { ref name, .. })) if name == "nx")
         );
         assert!(
-            matches!(KroneckerSampler::new(3, 3, -1.0, &k, 1.0), Err(FieldError::InvalidParameter { ref name, .. }) if name == "spacing")
+            matches!(KroneckerSampler::new(3, 3, -1.0, &k, 1.0), Err(FieldError::Core(CoreError::InvalidParameter { ref name, .. })) if name == "spacing")
         );
         assert!(
-            matches!(KroneckerSampler::new(3, 3, 1.0, &k, 0.0), Err(FieldError::InvalidParameter { ref name, .. }) if name == "energy")
+            matches!(KroneckerSampler::new(3, 3, 1.0, &k, 0.0), Err(FieldError::Core(CoreError::InvalidParameter { ref name, .. })) if name == "energy")
         );
         let m = Kernel::Matern32 { lx: 1.0, ly: 1.0 };
         assert!(
-            matches!(KroneckerSampler::new(3, 3, 1.0, &m, 1.0), Err(FieldError::InvalidParameter { ref name, .. }) if name == "kernel")
+            matches!(KroneckerSampler::new(3, 3, 1.0, &m, 1.0), Err(FieldError::Core(CoreError::InvalidParameter { ref name, .. })) if name == "kernel")
         );
         let bad = Kernel::Exponential { lx: 1.0, ly: 0.0 };
         assert!(
-            matches!(KroneckerSampler::new(3, 3, 1.0, &bad, 1.0), Err(FieldError::InvalidParameter { ref name, .. }) if name == "ly")
+            matches!(KroneckerSampler::new(3, 3, 1.0, &bad, 1.0), Err(FieldError::Core(CoreError::InvalidParameter { ref name, .. })) if name == "ly")
         );
     }
 }

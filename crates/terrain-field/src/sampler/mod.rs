@@ -200,6 +200,7 @@ fn dense(nx: usize, ny: usize, spacing: f64, kernel: &Kernel) -> Result<KlExpans
 #[allow(clippy::unwrap_used)] // In tests a panic is the failure report.
 mod tests {
     use super::*;
+    use ormp_core::CoreError;
     use rand::SeedableRng;
     use rand_chacha::ChaCha8Rng;
 
@@ -259,11 +260,11 @@ mod tests {
             assert_eq!(buf, a);
             assert!(matches!(
                 s.sample_into(&mut ChaCha8Rng::seed_from_u64(11), &mut [0.0; 5]),
-                Err(FieldError::DimensionMismatch {
+                Err(FieldError::Core(CoreError::DimensionMismatch {
                     expected: 117,
                     got: 5,
                     ..
-                })
+                }))
             ));
         }
     }
@@ -290,17 +291,17 @@ mod tests {
     fn rejects_bad_grid_and_kernel() {
         let k = Kernel::SquaredExponential { lx: 1.0, ly: 1.0 };
         assert!(
-            matches!(GridSampler::new(0, 5, 1.0, k, GridMethod::Auto), Err(FieldError::InvalidParameter { ref name, .. }) if name == "nx")
+            matches!(GridSampler::new(0, 5, 1.0, k, GridMethod::Auto), Err(FieldError::Core(CoreError::InvalidParameter { ref name, .. })) if name == "nx")
         );
         assert!(
-            matches!(GridSampler::new(5, 5, 0.0, k, GridMethod::Auto), Err(FieldError::InvalidParameter { ref name, .. }) if name == "spacing")
+            matches!(GridSampler::new(5, 5, 0.0, k, GridMethod::Auto), Err(FieldError::Core(CoreError::InvalidParameter { ref name, .. })) if name == "spacing")
         );
         let bad = Kernel::Matern32 {
             lx: f64::NAN,
             ly: 1.0,
         };
         assert!(
-            matches!(GridSampler::new(5, 5, 1.0, bad, GridMethod::Auto), Err(FieldError::InvalidParameter { ref name, .. }) if name == "lx")
+            matches!(GridSampler::new(5, 5, 1.0, bad, GridMethod::Auto), Err(FieldError::Core(CoreError::InvalidParameter { ref name, .. })) if name == "lx")
         );
     }
 }

@@ -30,108 +30,26 @@
 //! in between by [`Gp::add_point`] at fixed hyperparameters; the model at the stop is
 //! always a fresh fit.
 
+pub mod learning;
+pub mod options;
+
+pub use learning::{eff, u_value};
+pub use options::{AkMcsOptions, Learning, Refit, ValidAkMcsOptions};
+
+use ormp_core::streams::{Streams, domains};
 use rand::seq::index::sample as sample_indices;
 use serde::{Deserialize, Serialize};
-use statrs::function::erf::erfc;
-use surrogate_gp::{Gp, GpParams, ValidGpParams};
+use surrogate_gp::{Gp, GpParams};
 
 use crate::error::{ReliabilityError, Result};
 use crate::limit_state::LimitState;
 use crate::mc::Estimate;
 use crate::population::Population;
 
-/// Learning function of AK-MCS.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-pub enum Learning {
-    /// `U = |mu| / sigma`, minimised (Eq. 4.12).
-    U,
-    /// Expected feasibility function with `eps = 2 sigma`, maximised.
-    Eff,
-    /// Kriging standard deviation, maximised (variance minimisation).
-    Variance,
-}
-
-/// When the GP hyperparameters are re-estimated.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-pub enum Refit {
-    /// At every iteration.
-    Every,
-    /// When the design has grown by the factor `ratio > 1` since the last fit (and always
-    /// before a stop is accepted); otherwise one-row updates at fixed hyperparameters.
-    Geometric {
-        /// Growth factor, e.g. 1.1.
-        ratio: f64,
-    },
-}
-
-/// Options of [`AkMcs`]; every field has a documented default.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct AkMcsOptions {
-    /// Learning function (default [`Learning::U`]).
-    pub learning: Learning,
-    /// Size of the initial design drawn at random from the population when no design is
-    /// given (default 12, as in Echard et al.).
-    pub initial: usize,
-    /// Stop when `min U >= u_stop` (default 2).
-    pub u_stop: f64,
-    /// Stop when `max EFF <= eff_stop` (default 0.001).
-    pub eff_stop: f64,
-    /// For [`Learning::Variance`]: stop when `max sigma <= variance_stop`; `None` (default)
-    /// runs to `max_calls`.
-    pub variance_stop: Option<f64>,
-    /// Also require `COV(Pf) <= cov_target` to stop (default `None`; Echard et al. use
-    /// 0.05).
-    pub cov_target: Option<f64>,
-    /// Rows added to a drawn population each time the COV target is missed (default
-    /// `None`: as many as it has).
-    pub growth: Option<usize>,
-    /// Largest population the COV target may grow to (default 10^7 rows); beyond it the
-    /// run stops with [`StopReason::CovTargetUnmet`].
-    pub max_population: usize,
-    /// Accept a stop only when the design holds at least one failed and one safe point
-    /// (default `true`). With a small initial design that happens to be all safe, the GP
-    /// has no evidence of a failure region, and `min U >= 2` then only restates the prior
-    /// (its mean far from the data is the mean of the data); learning goes on, at most to
-    /// `max_calls`. Turn it off for a system that may be safe everywhere.
-    pub require_both_signs: bool,
-    /// Most calls of the true model, initial design included (default 1000).
-    pub max_calls: usize,
-    /// Gaussian-process options (default: [`GpParams::default`], ordinary Kriging with an
-    /// anisotropic squared exponential kernel and an estimated nugget, 5 starts).
-    pub gp: GpParams,
-    /// Hyperparameter schedule (default [`Refit::Every`]).
-    pub refit: Refit,
-    /// Active-set threshold in units of `U` (default 8: a far point's predicted sign is
-    /// wrong with probability `Phi(-8) = 6e-16` under the model of the last full pass).
-    /// `f64::INFINITY` re-predicts the whole population every iteration.
-    pub screen_u: f64,
-    /// Full prediction every this many iterations (default 10).
-    pub full_pass_every: usize,
-    /// Seed of the initial draw (the GP's own restarts use `gp.seed`). Default 0.
-    pub seed: u64,
-}
-
-impl Default for AkMcsOptions {
-    fn default() -> Self {
-        AkMcsOptions {
-            learning: Learning::U,
-            initial: 12,
-            u_stop: 2.0,
-            eff_stop: 1e-3,
-            variance_stop: None,
-            cov_target: None,
-            growth: None,
-            max_population: 10_000_000,
-            require_both_signs: true,
-            max_calls: 1000,
-            gp: GpParams::default(),
-            refit: Refit::Every,
-            screen_u: 8.0,
-            full_pass_every: 10,
-            seed: 0,
-        }
-    }
-}
+/// Stream of the seed's `akmcs` domain ([`domains::AKMCS`]) that draws the initial design
+/// from the population when none is given; the domain's other streams are free for other
+/// random choices of AK-MCS.
+const INITIAL_DRAW_STREAM: u64 = 0;
 
 /// One iteration of the history (after the model of that iteration was built and the
 /// population predicted, before the next point is evaluated).
@@ -191,106 +109,6 @@ pub struct AkMcs {
     pub options: AkMcsOptions,
 }
 
-/// Standard normal CDF.
-fn phi_cdf(x: f64) -> f64 {
-    0.5 * erfc(-x * std::f64::consts::FRAC_1_SQRT_2)
-}
-
-/// Standard normal density.
-fn phi_pdf(x: f64) -> f64 {
-    (-0.5 * x * x).exp() / (2.0 * std::f64::consts::PI).sqrt()
-}
-
-/// The expected feasibility function at threshold 0 with `eps = 2 sigma` (Bichon et al.
-/// 2008, Eq. 9).
-pub fn eff(mu: f64, sigma: f64) -> f64 {
-    if !(sigma > 0.0) {
-        return 0.0;
-    }
-    let eps = 2.0 * sigma;
-    let t0 = -mu / sigma;
-    let tm = (-eps - mu) / sigma;
-    let tp = (eps - mu) / sigma;
-    mu * (2.0 * phi_cdf(t0) - phi_cdf(tm) - phi_cdf(tp))
-        - sigma * (2.0 * phi_pdf(t0) - phi_pdf(tm) - phi_pdf(tp))
-        + eps * (phi_cdf(tp) - phi_cdf(tm))
-}
-
-/// `U = |mu| / sigma`, infinite where `sigma = 0`.
-pub fn u_value(mu: f64, sigma: f64) -> f64 {
-    if sigma > 0.0 {
-        mu.abs() / sigma
-    } else {
-        f64::INFINITY
-    }
-}
-
-impl AkMcsOptions {
-    /// Checks the options (the GP's through [`GpParams::check`]).
-    pub fn check(&self) -> Result<()> {
-        if !(self.u_stop > 0.0 && self.u_stop.is_finite()) {
-            return Err(ReliabilityError::invalid(
-                "u_stop",
-                self.u_stop,
-                "must be positive and finite",
-            ));
-        }
-        if !(self.eff_stop > 0.0 && self.eff_stop.is_finite()) {
-            return Err(ReliabilityError::invalid(
-                "eff_stop",
-                self.eff_stop,
-                "must be positive and finite",
-            ));
-        }
-        if let Some(v) = self.variance_stop {
-            if !(v > 0.0) {
-                return Err(ReliabilityError::invalid(
-                    "variance_stop",
-                    v,
-                    "must be positive",
-                ));
-            }
-        }
-        if let Some(c) = self.cov_target {
-            if !(c > 0.0 && c.is_finite()) {
-                return Err(ReliabilityError::invalid(
-                    "cov_target",
-                    c,
-                    "must be positive and finite",
-                ));
-            }
-        }
-        if self.growth == Some(0) {
-            return Err(ReliabilityError::invalid("growth", 0, "must be at least 1"));
-        }
-        if let Refit::Geometric { ratio } = self.refit {
-            if !(ratio > 1.0 && ratio.is_finite()) {
-                return Err(ReliabilityError::invalid(
-                    "refit.ratio",
-                    ratio,
-                    "must be finite and > 1",
-                ));
-            }
-        }
-        if !(self.screen_u > self.u_stop) {
-            return Err(ReliabilityError::invalid(
-                "screen_u",
-                self.screen_u,
-                "must exceed u_stop (points near the stop level must stay active)",
-            ));
-        }
-        if self.full_pass_every == 0 {
-            return Err(ReliabilityError::invalid(
-                "full_pass_every",
-                0,
-                "must be at least 1",
-            ));
-        }
-        self.gp.check()?;
-        Ok(())
-    }
-}
-
 /// Working state of one run.
 struct State {
     /// Design inputs (row-major) and limit-state values.
@@ -322,7 +140,7 @@ impl AkMcs {
         pop: &mut Population,
         observe: &mut dyn FnMut(&Iteration),
     ) -> Result<AkMcsResult> {
-        self.run_from(ls, pop, None, observe)
+        self.options.check()?.run_from(ls, pop, None, observe)
     }
 
     /// Runs AK-MCS starting from the given design `initial_x` (row-major, any points, e.g. a
@@ -334,9 +152,15 @@ impl AkMcs {
         initial_x: &[f64],
         observe: &mut dyn FnMut(&Iteration),
     ) -> Result<AkMcsResult> {
-        self.run_from(ls, pop, Some(initial_x), observe)
+        self.options
+            .check()?
+            .run_from(ls, pop, Some(initial_x), observe)
     }
+}
 
+/// A run, from checked options: the public entry points of [`AkMcs`] check its options once
+/// and hand over to these.
+impl ValidAkMcsOptions {
     fn run_from<L: LimitState + ?Sized>(
         &self,
         ls: &L,
@@ -344,8 +168,7 @@ impl AkMcs {
         initial_x: Option<&[f64]>,
         observe: &mut dyn FnMut(&Iteration),
     ) -> Result<AkMcsResult> {
-        let o = &self.options;
-        o.check()?;
+        let o = self.options();
         let d = ls.dim();
         if pop.dim() != d {
             return Err(ReliabilityError::DimensionMismatch {
@@ -354,10 +177,10 @@ impl AkMcs {
                 got: pop.dim(),
             });
         }
-        let gp_params = o.gp.check()?;
+        let gp_params = self.gp();
         let mut st = self.initial_design(ls, pop, initial_x)?;
 
-        let mut model = Gp::fit(&st.x, st.g.len(), d, &st.g, &gp_params)?;
+        let mut model = Gp::fit(&st.x, st.g.len(), d, &st.g, gp_params)?;
         st.n_at_fit = st.g.len();
         let mut refit = true;
         let mut history = Vec::new();
@@ -402,7 +225,7 @@ impl AkMcs {
             if stop_holds || best.is_none() {
                 // Accept only on a fresh fit and a full pass.
                 if !refit {
-                    model = Gp::fit(&st.x, st.g.len(), d, &st.g, &gp_params)?;
+                    model = Gp::fit(&st.x, st.g.len(), d, &st.g, gp_params)?;
                     st.n_at_fit = st.g.len();
                     refit = true;
                     since_full = usize::MAX;
@@ -459,7 +282,7 @@ impl AkMcs {
                     pop,
                 ));
             };
-            refit = self.learn_point(ls, pop, i, &mut st, &mut model, &gp_params)?;
+            refit = self.learn_point(ls, pop, i, &mut st, &mut model)?;
         }
     }
 
@@ -471,7 +294,7 @@ impl AkMcs {
         pop: &Population,
         initial_x: Option<&[f64]>,
     ) -> Result<State> {
-        let o = &self.options;
+        let o = self.options();
         let d = ls.dim();
         let n_pop = pop.len();
         let mut st = State {
@@ -503,7 +326,9 @@ impl AkMcs {
                         "need 2 <= initial <= population size",
                     ));
                 }
-                let mut rng = terrain_field::spec::stream_rng(o.seed, u64::MAX);
+                let mut rng = Streams::new(o.seed)
+                    .domain(domains::AKMCS)
+                    .stream(INITIAL_DRAW_STREAM);
                 let mut idx = sample_indices(&mut rng, n_pop, o.initial).into_vec();
                 idx.sort_unstable();
                 for &i in &idx {
@@ -526,7 +351,7 @@ impl AkMcs {
     /// Whether the stopping rule holds: the learning criterion is met and, when
     /// `require_both_signs` is set, the design holds a failed and a safe point.
     fn stop_holds(&self, criterion: f64, st: &State) -> bool {
-        let o = &self.options;
+        let o = self.options();
         let met = match o.learning {
             Learning::U => criterion >= o.u_stop,
             Learning::Eff => criterion <= o.eff_stop,
@@ -547,7 +372,6 @@ impl AkMcs {
         i: usize,
         st: &mut State,
         model: &mut Gp,
-        gp_params: &ValidGpParams,
     ) -> Result<bool> {
         let xi = pop.row(i).to_vec();
         let gi = ls.eval_batch(&xi)?[0];
@@ -555,12 +379,12 @@ impl AkMcs {
         st.g.push(gi);
         st.in_design[i] = true;
         st.sd[i] = 0.0;
-        let due = match self.options.refit {
+        let due = match self.options().refit {
             Refit::Every => true,
             Refit::Geometric { ratio } => st.g.len() as f64 >= ratio * st.n_at_fit as f64,
         };
         if due {
-            *model = Gp::fit(&st.x, st.g.len(), ls.dim(), &st.g, gp_params)?;
+            *model = Gp::fit(&st.x, st.g.len(), ls.dim(), &st.g, self.gp())?;
             st.n_at_fit = st.g.len();
             Ok(true)
         } else {
@@ -577,7 +401,9 @@ impl AkMcs {
             *s = v.max(0.0).sqrt();
         }
         st.active = (0..pop.len())
-            .filter(|&i| !st.in_design[i] && u_value(st.mean[i], st.sd[i]) < self.options.screen_u)
+            .filter(|&i| {
+                !st.in_design[i] && u_value(st.mean[i], st.sd[i]) < self.options().screen_u
+            })
             .collect();
         Ok(pop.len())
     }
@@ -607,17 +433,17 @@ impl AkMcs {
     /// in the design.
     fn select(&self, st: &State) -> (Option<usize>, f64) {
         let all: Vec<usize>;
-        let cand: &[usize] = if st.active.is_empty() || self.options.learning == Learning::Variance
-        {
-            all = (0..st.in_design.len())
-                .filter(|&i| !st.in_design[i])
-                .collect();
-            &all
-        } else {
-            &st.active
-        };
+        let cand: &[usize] =
+            if st.active.is_empty() || self.options().learning == Learning::Variance {
+                all = (0..st.in_design.len())
+                    .filter(|&i| !st.in_design[i])
+                    .collect();
+                &all
+            } else {
+                &st.active
+            };
         let score = |i: usize| -> f64 {
-            match self.options.learning {
+            match self.options().learning {
                 // Smaller is better: negate the quantities that are maximised.
                 Learning::U => u_value(st.mean[i], st.sd[i]),
                 Learning::Eff => -eff(st.mean[i], st.sd[i]),
@@ -631,7 +457,7 @@ impl AkMcs {
                 best = Some((i, v));
             }
         }
-        match (best, self.options.learning) {
+        match (best, self.options().learning) {
             (None, Learning::U) => (None, f64::INFINITY),
             (None, _) => (None, 0.0),
             (Some((i, v)), Learning::U) => (Some(i), v),
@@ -701,38 +527,4 @@ pub fn global_surrogate<L: LimitState + ?Sized>(
         calls: g.len(),
         model,
     })
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn eff_against_numerical_integration() {
-        // EFF = E[eps - min(|G|, eps)] restricted to |G| < eps, G ~ N(mu, sigma^2):
-        // integrate (eps - |g|) phi((g - mu)/sigma)/sigma over |g| < eps by Simpson.
-        for &(mu, s) in &[(0.0, 1.0), (0.7, 0.5), (-1.3, 2.0), (3.0, 0.4)] {
-            let eps: f64 = 2.0 * s;
-            let m = 20_000;
-            let h = 2.0 * eps / m as f64;
-            let f = |g: f64| (eps - g.abs()) * phi_pdf((g - mu) / s) / s;
-            let mut acc = f(-eps) + f(eps);
-            for k in 1..m {
-                let w = if k % 2 == 1 { 4.0 } else { 2.0 };
-                acc += w * f(-eps + k as f64 * h);
-            }
-            let num = acc * h / 3.0;
-            assert!(
-                (eff(mu, s) - num).abs() < 1e-8,
-                "mu {mu} s {s}: {} vs {num}",
-                eff(mu, s)
-            );
-        }
-    }
-
-    #[test]
-    fn u_value_is_infinite_at_zero_sigma() {
-        assert_eq!(u_value(1.0, 0.0), f64::INFINITY);
-        assert!((u_value(-3.0, 1.5) - 2.0).abs() < 1e-15);
-    }
 }
