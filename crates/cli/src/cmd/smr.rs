@@ -209,11 +209,7 @@ pub fn run(a: SmrMapArgs) -> anyhow::Result<()> {
         files,
     );
     if report.extrapolated_samples > 0 {
-        let combos: Vec<String> = report
-            .extrapolated_combos
-            .iter()
-            .map(|(s, g)| format!("slope {s} / soil {g}"))
-            .collect();
+        let combos = combo_list(&report.extrapolated_combos);
         eprintln!(
             "warning: the speed model extrapolates: {} Monte Carlo samples lie outside its \
              training range{}; SMR there is not trustworthy (see extrapolated_samples in \
@@ -222,16 +218,11 @@ pub fn run(a: SmrMapArgs) -> anyhow::Result<()> {
             if combos.is_empty() {
                 String::new()
             } else {
-                format!(" (combinations: {})", combos.join(", "))
+                format!(" (combinations: {combos})")
             }
         );
     }
     if !report.doubtful_combos.is_empty() {
-        let combos: Vec<String> = report
-            .doubtful_combos
-            .iter()
-            .map(|(s, g)| format!("slope {s} / soil {g}"))
-            .collect();
         eprintln!(
             "warning: the speed model is unsure which side of e = {} m/s {} Monte Carlo \
              samples lie on (|mean - e| < 2 sd); its SMR may be off by more than the sampling \
@@ -239,8 +230,17 @@ pub fn run(a: SmrMapArgs) -> anyhow::Result<()> {
              points near V = e help)",
             report.options.threshold,
             report.uncertain_samples,
-            combos.join(", ")
+            combo_list(&report.doubtful_combos)
         );
     }
     emit_json(&serde_json::to_value(&report)?, None)
+}
+
+/// `slope S / soil G, ...` for warnings.
+fn combo_list(combos: &[(i32, i32)]) -> String {
+    let names: Vec<String> = combos
+        .iter()
+        .map(|(s, g)| format!("slope {s} / soil {g}"))
+        .collect();
+    names.join(", ")
 }

@@ -45,6 +45,7 @@ pub struct QuasiStaticSolution {
 }
 
 impl QuasiStaticSolution {
+    /// Speed 0, immobile for `reason`.
     fn immobile(reason: Immobility) -> Self {
         QuasiStaticSolution {
             speed: 0.0,
@@ -105,32 +106,12 @@ pub fn launch(p: &SpeedProblem) -> std::result::Result<Launch, Immobility> {
     if !(loads0[0] > 0.0) {
         return Err(Immobility::TipOver);
     }
-    // Mohr-Coulomb bound on the thrust: H <= Fz tan(phi) + c b x, with x the contact's
-    // horizontal extent (at most the diameter), since shear support only adds to the load
-    // the normal stress must carry. No thrust can beat the resistance above it.
     let f0 = p.external_resistance(loads0, 0.0);
-    let tan_phi = p.soil.tan_phi();
-    let axles = p.vehicle.axles();
-    let h_max: f64 = (0..2)
-        .map(|k| {
-            2.0 * (loads0[k] * tan_phi
-                + p.soil.cohesion * axles[k].tyre.width * 2.0 * axles[k].tyre.radius)
-        })
-        .sum();
-    if h_max <= f0 {
+    if thrust_bound(p, loads0) <= f0 {
         return Err(Immobility::NoBreakaway);
     }
-    let pt = p.powertrain;
-    let t_stall = p.wheel_torque_from_output(pt.envelope(0.0).1);
-    let mut full: [Option<WheelState>; 2] = [None, None];
-    for k in 0..2 {
-        if driven[k] {
-            match p.wheels[k].at_slip(loads0[k], 1.0, None) {
-                WheelSolve::State(s) => full[k] = Some(s),
-                WheelSolve::Bottomed => return Err(Immobility::Bottomed),
-            }
-        }
-    }
+    let t_stall = p.wheel_torque_from_output(p.powertrain.envelope(0.0).1);
+    let full = full_slip_states(p, loads0)?;
     let t_full = full
         .iter()
         .flatten()
@@ -140,42 +121,17 @@ pub fn launch(p: &SpeedProblem) -> std::result::Result<Launch, Immobility> {
     if !(t_start > 0.0) {
         return Err(Immobility::NoBreakaway);
     }
-    let t_sat = |k: usize| full[k].map(|s| s.torque * (1.0 + 1e-6) + 1e-9);
-    // States at torque t for the driven axles (warm-started), towed for the others.
-    let mut states = [
-        p.wheels[0].empty_state(loads0[0]),
-        p.wheels[1].empty_state(loads0[1]),
-    ];
-    for k in 0..2 {
-        if !driven[k] {
-            states[k] = p.wheels[k]
-                .at_torque(loads0[k], 0.0, None)
-                .ok_or(Immobility::Bottomed)?;
-        }
-    }
-    let eval = |t: f64, states: &mut [WheelState; 2], first: bool| -> Option<(f64, f64)> {
-        let mut dphi = 0.0;
-        for k in 0..2 {
-            if driven[k] {
-                let s = match full[k] {
-                    Some(fs) if (fs.torque - t).abs() <= 1e-12 * t.abs() => fs,
-                    _ => {
-                        let guess = if first { None } else { Some(&states[k]) };
-                        p.wheels[k].at_torque_saturating(loads0[k], t, guess, t_sat(k))?
-                    }
-                };
-                if s.dtorque_dslip > 0.0 {
-                    dphi += 2.0 * s.ddp_dslip / s.dtorque_dslip;
-                }
-                states[k] = s;
-            }
-        }
-        Some((
-            2.0 * (states[0].drawbar_pull + states[1].drawbar_pull) - f0,
-            dphi,
-        ))
+    let rest = RestBalance {
+        p,
+        driven,
+        loads0,
+        f0,
+        full,
     };
-    let (phi_s, dphi_s) = eval(t_start, &mut states, true).ok_or(Immobility::Bottomed)?;
+    let mut states = rest.towed_states()?;
+    let (phi_s, dphi_s) = rest
+        .eval(t_start, &mut states, true)
+        .ok_or(Immobility::Bottomed)?;
     if phi_s > 0.0 {
         return Ok(Launch {
             t_start,
@@ -194,67 +150,183 @@ pub fn launch(p: &SpeedProblem) -> std::result::Result<Launch, Immobility> {
     {
         return result;
     }
-    // Maximise Phi on [0, t_start]: secant (Illinois) on dPhi/dT.
-    let start_states = states;
-    let mut lo_states = states;
-    let (phi0, dphi0) = eval(0.0, &mut lo_states, true).ok_or(Immobility::Bottomed)?;
-    if phi0 > 0.0 {
-        return Ok(Launch {
-            t_start,
-            t_cap: 0.0,
-            limited: true,
-            states: lo_states,
-        });
-    }
-    if dphi0 <= 0.0 {
-        return Err(Immobility::NoBreakaway);
-    }
-    let (mut a, mut da) = (0.0, dphi0);
-    let (mut b, mut db) = (t_start, dphi_s);
-    let mut side = 0i32;
-    let mut best: Option<(f64, f64, [WheelState; 2])> = None;
-    states = start_states;
-    for _ in 0..40 {
-        let t = if (da - db).abs() > 0.0 {
-            (a * db - b * da) / (db - da)
-        } else {
-            0.5 * (a + b)
-        };
-        let t = if t > a && t < b { t } else { 0.5 * (a + b) };
-        let (phi, dphi) = eval(t, &mut states, false).ok_or(Immobility::Bottomed)?;
-        if best
-            .as_ref()
-            .is_none_or(|bb: &(f64, f64, [WheelState; 2])| phi > bb.0)
-        {
-            best = Some((phi, t, states));
-        }
-        if b - a <= 1e-4 * t_start || dphi.abs() <= 1e-12 {
-            break;
-        }
-        if dphi > 0.0 {
-            a = t;
-            da = dphi;
-            if side == 1 {
-                db *= 0.5;
+    rest.maximize_by_torque(states, t_start, dphi_s)
+}
+
+/// Mohr-Coulomb bound on the thrust at rest (N): `H <= Fz tan(phi) + c b x` per wheel, with
+/// `x` the contact's horizontal extent (at most the diameter), since shear support only adds
+/// to the load the normal stress must carry. No thrust can beat a resistance above it.
+fn thrust_bound(p: &SpeedProblem, loads0: [f64; 2]) -> f64 {
+    let tan_phi = p.soil.tan_phi();
+    let axles = p.vehicle.axles();
+    (0..2)
+        .map(|k| {
+            2.0 * (loads0[k] * tan_phi
+                + p.soil.cohesion * axles[k].tyre.width * 2.0 * axles[k].tyre.radius)
+        })
+        .sum()
+}
+
+/// The full-slip (`i = 1`) states of the driven wheels at rest (`None` for undriven axles);
+/// [`Immobility::Bottomed`] when one of them bottoms out.
+fn full_slip_states(
+    p: &SpeedProblem,
+    loads0: [f64; 2],
+) -> std::result::Result<[Option<WheelState>; 2], Immobility> {
+    let driven = p.driven();
+    let mut full: [Option<WheelState>; 2] = [None, None];
+    for k in 0..2 {
+        if driven[k] {
+            match p.wheels[k].at_slip(loads0[k], 1.0, None) {
+                WheelSolve::State(s) => full[k] = Some(s),
+                WheelSolve::Bottomed => return Err(Immobility::Bottomed),
             }
-            side = 1;
-        } else {
-            b = t;
-            db = dphi;
-            if side == -1 {
-                da *= 0.5;
-            }
-            side = -1;
         }
     }
-    match best {
-        Some((phi, t, states)) if phi > 0.0 => Ok(Launch {
-            t_start,
-            t_cap: t,
-            limited: true,
-            states,
-        }),
-        _ => Err(Immobility::NoBreakaway),
+    Ok(full)
+}
+
+/// The traction surplus at rest, `Phi(T) = sum 2 DP_k(T) - F`, as a function of the common
+/// driven-wheel torque `T` (the search space of [`launch`]).
+struct RestBalance<'p, 'a> {
+    p: &'p SpeedProblem<'a>,
+    driven: [bool; 2],
+    /// Static wheel loads.
+    loads0: [f64; 2],
+    /// Resistance at rest.
+    f0: f64,
+    /// Full-slip states of the driven wheels.
+    full: [Option<WheelState>; 2],
+}
+
+impl RestBalance<'_, '_> {
+    /// The torque at which wheel `k` saturates (just above its full-slip torque), if driven.
+    fn t_sat(&self, k: usize) -> Option<f64> {
+        self.full[k].map(|s| s.torque * (1.0 + 1e-6) + 1e-9)
+    }
+
+    /// Empty states for the driven axles and towed (zero-torque) states for the others;
+    /// [`Immobility::Bottomed`] when a towed wheel has no state.
+    fn towed_states(&self) -> std::result::Result<[WheelState; 2], Immobility> {
+        let (p, loads0) = (self.p, self.loads0);
+        let mut states = [
+            p.wheels[0].empty_state(loads0[0]),
+            p.wheels[1].empty_state(loads0[1]),
+        ];
+        for k in 0..2 {
+            if !self.driven[k] {
+                states[k] = p.wheels[k]
+                    .at_torque(loads0[k], 0.0, None)
+                    .ok_or(Immobility::Bottomed)?;
+            }
+        }
+        Ok(states)
+    }
+
+    /// `(Phi(t), dPhi/dT)` with the driven axles at torque `t` (warm-started from `states`
+    /// unless `first`), updating `states`; `None` when a driven wheel has no state at `t`.
+    fn eval(&self, t: f64, states: &mut [WheelState; 2], first: bool) -> Option<(f64, f64)> {
+        let mut dphi = 0.0;
+        for (k, state) in states.iter_mut().enumerate() {
+            if self.driven[k] {
+                let s = match self.full[k] {
+                    Some(fs) if (fs.torque - t).abs() <= 1e-12 * t.abs() => fs,
+                    _ => {
+                        let guess = if first { None } else { Some(&*state) };
+                        self.p.wheels[k].at_torque_saturating(
+                            self.loads0[k],
+                            t,
+                            guess,
+                            self.t_sat(k),
+                        )?
+                    }
+                };
+                if s.dtorque_dslip > 0.0 {
+                    dphi += 2.0 * s.ddp_dslip / s.dtorque_dslip;
+                }
+                *state = s;
+            }
+        }
+        Some((
+            2.0 * (states[0].drawbar_pull + states[1].drawbar_pull) - self.f0,
+            dphi,
+        ))
+    }
+
+    /// Maximises `Phi` on `[0, t_start]` by a secant (Illinois) search on `dPhi/dT`, from
+    /// the breakaway `states` at `t_start` (where the slope is `dphi_s < 0`); the maximiser
+    /// is the launch torque if its surplus is positive.
+    fn maximize_by_torque(
+        &self,
+        mut states: [WheelState; 2],
+        t_start: f64,
+        dphi_s: f64,
+    ) -> std::result::Result<Launch, Immobility> {
+        let start_states = states;
+        let mut lo_states = states;
+        let (phi0, dphi0) = self
+            .eval(0.0, &mut lo_states, true)
+            .ok_or(Immobility::Bottomed)?;
+        if phi0 > 0.0 {
+            return Ok(Launch {
+                t_start,
+                t_cap: 0.0,
+                limited: true,
+                states: lo_states,
+            });
+        }
+        if dphi0 <= 0.0 {
+            return Err(Immobility::NoBreakaway);
+        }
+        let (mut a, mut da) = (0.0, dphi0);
+        let (mut b, mut db) = (t_start, dphi_s);
+        let mut side = 0i32;
+        let mut best: Option<(f64, f64, [WheelState; 2])> = None;
+        states = start_states;
+        for _ in 0..40 {
+            let t = if (da - db).abs() > 0.0 {
+                (a * db - b * da) / (db - da)
+            } else {
+                0.5 * (a + b)
+            };
+            let t = if t > a && t < b { t } else { 0.5 * (a + b) };
+            let (phi, dphi) = self
+                .eval(t, &mut states, false)
+                .ok_or(Immobility::Bottomed)?;
+            if best
+                .as_ref()
+                .is_none_or(|bb: &(f64, f64, [WheelState; 2])| phi > bb.0)
+            {
+                best = Some((phi, t, states));
+            }
+            if b - a <= 1e-4 * t_start || dphi.abs() <= 1e-12 {
+                break;
+            }
+            if dphi > 0.0 {
+                a = t;
+                da = dphi;
+                if side == 1 {
+                    db *= 0.5;
+                }
+                side = 1;
+            } else {
+                b = t;
+                db = dphi;
+                if side == -1 {
+                    da *= 0.5;
+                }
+                side = -1;
+            }
+        }
+        match best {
+            Some((phi, t, states)) if phi > 0.0 => Ok(Launch {
+                t_start,
+                t_cap: t,
+                limited: true,
+                states,
+            }),
+            _ => Err(Immobility::NoBreakaway),
+        }
     }
 }
 
@@ -355,9 +427,9 @@ fn maximize_by_weak_slip(
     })
 }
 
-/// Solves the quasi-static maximum speed: the joint Newton fast path
-/// ([`super::joint`]) when it converges to an admissible first crossing, else the bracketed
-/// sequence of the module docs.
+/// Solves the quasi-static maximum speed: the joint Newton fast path (the crate-private
+/// module `speed::joint`: one damped Newton iteration on all unknowns at once) when it
+/// converges to an admissible first crossing, else the bracketed sequence of the module docs.
 pub fn solve(p: &SpeedProblem) -> Result<QuasiStaticSolution> {
     solve_with(p, true)
 }
