@@ -329,15 +329,15 @@ fn smr_map_with_the_simulator_is_consistent_across_outputs() {
     assert_eq!(
         lines.next(),
         Some(
-            "slope_id,soil_id,cells,smr,ci_lo,ci_hi,speed_at_mean,expected_speed,extrapolated_samples"
+            "slope_id,soil_id,cells,smr,ci_lo,ci_hi,speed_at_mean,expected_speed,extrapolated_samples,uncertain_samples"
         )
     );
     let mut rows: BTreeMap<(i32, i32), (usize, f64)> = BTreeMap::new();
     for line in lines.filter(|l| !l.is_empty()) {
         let c: Vec<&str> = line.split(',').collect();
-        assert_eq!(c.len(), 9);
-        // The simulator itself never extrapolates.
-        assert_eq!(c[8], "0", "{line}");
+        assert_eq!(c.len(), 10);
+        // The simulator itself never extrapolates and is sure of every sample.
+        assert_eq!((c[8], c[9]), ("0", "0"), "{line}");
         let key = (c[0].parse().expect("slope"), c[1].parse().expect("soil"));
         let cells: usize = c[2].parse().expect("cells");
         let smr_v: f64 = c[3].parse().expect("smr");

@@ -7,7 +7,7 @@ use std::path::{Path, PathBuf};
 use anyhow::{Context as _, bail};
 use clap::{Args, Subcommand, ValueEnum};
 use mobility_sim::inputs::{sweep_rows_over, table_4_2};
-use mobility_sim::simulator::{MaxSpeedSimulator, SpeedMethod, TABLE_4_2_INPUTS};
+use mobility_sim::simulator::{MaxSpeedSimulator, SpeedMethod};
 use mobility_sim::speed::time_domain::TimeDomainOptions;
 use mobility_sim::{Soil, Vehicle};
 use ormp_core::schema::InputSchema;
@@ -232,7 +232,7 @@ fn sweep(a: SweepArgs) -> anyhow::Result<()> {
     }
     let mut w = csv::Writer::from_path(&a.out)
         .with_context(|| format!("cannot write {}", a.out.display()))?;
-    let mut header: Vec<String> = TABLE_4_2_INPUTS.iter().map(|s| s.to_string()).collect();
+    let mut header = schema.names();
     header.push("max_speed".into());
     header.push("immobility".into());
     w.write_record(&header)?;
