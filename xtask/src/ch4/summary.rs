@@ -8,7 +8,7 @@ pub(crate) fn human_summary(cfg: &Ch4Config, s: &Ch4Summary, combos: &[Combo]) -
     use std::fmt::Write as _;
     let mut o = String::new();
     let a = &s.akmcs_u;
-    let opt = |v: Option<usize>| v.map_or("never".to_string(), |c| c.to_string());
+    let opt = |v: Option<usize>| v.map_or("never".to_string(), |c| format!("{c} calls"));
     let _ = writeln!(o, "== ch4 case study (seed {}) ==", cfg.seed);
     let _ = writeln!(
         o,
@@ -24,7 +24,7 @@ pub(crate) fn human_summary(cfg: &Ch4Config, s: &Ch4Summary, combos: &[Combo]) -
     );
     let _ = writeln!(
         o,
-        "AK-MCS (U): {} calls ({} added points, stop {:?}); first min U >= {} at {} calls; dissertation: {} iterations",
+        "AK-MCS (U): {} calls ({} added points, stop {:?}); first min U >= {}: {}; dissertation: {} iterations",
         a.calls,
         a.added_points,
         a.stop,
