@@ -4,7 +4,7 @@
 //! - [`smr_maps`]: an SMR-map job (slope source, soil IDs, table, options, reliability
 //!   targets) checked once and run with any speed model: SMR and speed maps (Eq. 4.8,
 //!   Fig. 4.17) and nested GO/NO-GO maps (Eqs. 4.15-4.16, Fig. 4.18).
-//! - [`write`]: the maps as `.asc` rasters with PNG figures and a combinations CSV.
+//! - [`write`](mod@write): the maps as `.asc` rasters with PNG figures and a combinations CSV.
 //! - [`report`]: typed reports of what was run and written.
 //! - [`refine`]: map refinement, a second AK-MCS stage that learns a speed surrogate on the
 //!   map's own SMR samples (beyond the dissertation, see the Ch. 4 case study).

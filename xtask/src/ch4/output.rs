@@ -83,7 +83,7 @@ pub struct Combo {
     pub cells: usize,
     /// From the surrogate (indicator of its mean).
     pub gp: SmrCell,
-    /// From the surrogate's predictive probability ([`SmrMode::Predictive`]).
+    /// From the surrogate's predictive probability ([`reliability::smr::SmrMode::Predictive`]).
     pub gp_predictive: f64,
     /// From the first-stage surrogate (before map refinement).
     pub gp_stage1: f64,

@@ -99,7 +99,7 @@ struct CommonArgs {
     /// Number of outputs the external model answers with (default: --output + 1).
     #[arg(long, value_name = "M")]
     n_outputs: Option<usize>,
-    /// Threshold E of the external model: g = y[K] - E (default 0: g = y[K]).
+    /// Threshold E of the external model: g = y_K - E, y_K the output picked by --output (default 0: g = y_K).
     #[arg(long, value_name = "E", allow_negative_numbers = true)]
     threshold: Option<f64>,
     /// Longest wait for one reply of the external model (seconds).

@@ -92,7 +92,7 @@ impl Marginal {
 }
 
 /// Applies `marginals[k]` to column `k` of the row-major `n x d` design `u` (entries in
-/// `[0, 1]`), e.g. an [`crate::lhs`] design. Errors: a marginal's bad parameter, a
+/// `[0, 1]`), e.g. an [`crate::doe::lhs`] design. Errors: a marginal's bad parameter, a
 /// `marginals` slice whose length is not `d` ([`CoreError::DimensionMismatch`]), or a design
 /// entry outside `[0, 1]` ([`CoreError::InvalidParameter`] named `design`).
 pub fn transform(u: &[f64], n: usize, d: usize, marginals: &[Marginal]) -> Result<Vec<f64>> {
