@@ -71,6 +71,17 @@ pub enum CoreError {
         /// The size that was given.
         got: usize,
     },
+    /// Work whose memory would exceed the budget ([`crate::budget`]); `bytes` is `None` when
+    /// the size does not even fit in 64 bits.
+    #[error("{what} would need {} of memory, over the limit of {} (set {} to change it)", crate::budget::human_bytes(*bytes), crate::budget::human_bytes(Some(*limit)), crate::budget::LIMIT_VAR)]
+    TooLarge {
+        /// What was about to be allocated, with its sizes (e.g. `a 100000 x 100000 grid`).
+        what: String,
+        /// The estimate.
+        bytes: Option<u64>,
+        /// The budget.
+        limit: u64,
+    },
     /// Named inputs that do not match what a model or schema expects.
     #[error("{what}: inputs do not match: expected [{}], got [{}]{}", expected.join(", "), got.join(", "), first_difference(expected, got))]
     InputMismatch {

@@ -8,6 +8,8 @@
 //! - [`schema`]: typed descriptions of a model's inputs (name, unit, bounds, scale).
 //! - [`ron_io`] and [`table`]: RON and CSV readers whose errors name file, line and column.
 //! - [`simd`]: a guard against a faer kernel's SIMD-state slowdown.
+//! - [`budget`]: refuse work whose memory would exceed a limit, before allocating.
+//! - [`fsio`]: output files written to a temporary and renamed, never left half-written.
 //!
 //! ```
 //! use ormp_core::schema::{InputSchema, InputSpec, Scale};
@@ -21,8 +23,10 @@
 //! assert!(x.iter().all(|v| (1.0..=1e4).contains(v)));
 //! ```
 
+pub mod budget;
 pub mod doe;
 pub mod error;
+pub mod fsio;
 pub mod normal;
 pub mod ron_io;
 pub mod schema;
