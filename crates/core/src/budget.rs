@@ -109,7 +109,9 @@ mod tests {
         assert_eq!(bytes_for::<u8>(&[]), Some(1));
         // 2^32 x 2^32 cells of f64 overflow u64: refused rather than wrapped.
         assert_eq!(bytes_for::<f64>(&[1 << 32, 1 << 32]), None);
-        let e = check_with("a grid", None, 1 << 30).unwrap_err().to_string();
+        let e = check_with("a grid", None, 1 << 30)
+            .expect_err("refused")
+            .to_string();
         assert!(
             e.contains("more than 16 EiB") && e.contains("1.0 GiB"),
             "{e}"
@@ -119,7 +121,7 @@ mod tests {
     #[test]
     fn limit_is_inclusive_and_names_the_variable() {
         assert!(check_with("x", Some(1024), 1024).is_ok());
-        let e = check_with("a 10 x 10 matrix", Some(1025), 1024).unwrap_err();
+        let e = check_with("a 10 x 10 matrix", Some(1025), 1024).expect_err("refused");
         let msg = e.to_string();
         assert!(
             msg.contains("a 10 x 10 matrix") && msg.contains("1.0 KiB") && msg.contains(LIMIT_VAR),

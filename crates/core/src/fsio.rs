@@ -137,9 +137,9 @@ mod tests {
     #[test]
     fn unwritable_places_are_errors_naming_the_path() {
         let dir = tempfile::tempdir().expect("tmp");
-        let e = AtomicFile::create(dir.path().join("no/such/dir/x.csv")).unwrap_err();
+        let e = AtomicFile::create(dir.path().join("no/such/dir/x.csv")).expect_err("refused");
         assert!(e.to_string().contains("no/such/dir/x.csv"), "{e}");
-        let e = AtomicFile::create(dir.path()).unwrap_err();
+        let e = AtomicFile::create(dir.path()).expect_err("refused");
         assert!(e.to_string().contains("is a directory"), "{e}");
     }
 }
