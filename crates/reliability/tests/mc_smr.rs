@@ -181,6 +181,17 @@ fn smr_of_a_linear_model_matches_the_closed_form() {
     assert!(c.ci95.0 <= c.smr && c.smr <= c.ci95.1);
     assert!((c.speed_at_mean - mv).abs() < 1e-12);
     assert!((c.expected_speed - mv).abs() < 4.0 * sv / 2e5f64.sqrt());
+    // Samples the model is unsure of, U = |mu - e| / sigma < 2: with mu ~ N(mv, sv^2),
+    // Pr{|mu - e| < 2 sigma} = Phi((e + 2 sigma - mv) / sv) - Phi((e - 2 sigma - mv) / sv).
+    let p_unsure =
+        norm_cdf((e + 2.0 * model.sigma - mv) / sv) - norm_cdf((e - 2.0 * model.sigma - mv) / sv);
+    let f_unsure = c.uncertain_fraction(opts.n_mcs);
+    let se_u = (p_unsure * (1.0 - p_unsure) / 2e5).sqrt();
+    assert!(
+        (f_unsure - p_unsure).abs() < 4.0 * se_u,
+        "{f_unsure} vs {p_unsure}"
+    );
+    assert!(c.doubt_exceeds_sampling_error(opts.n_mcs));
     // Predictive mode adds the surrogate's own normal: Pr{V + eps >= e}, eps ~ N(0, sigma^2).
     let p = smr_point(
         &model,
@@ -194,6 +205,31 @@ fn smr_of_a_linear_model_matches_the_closed_form() {
     .expect("smr");
     let exact_p = norm_cdf((mv - e) / (sv * sv + model.sigma * model.sigma).sqrt());
     assert!((p.smr - exact_p).abs() < 4.0 * se, "{} vs {exact_p}", p.smr);
+}
+
+#[test]
+fn a_sample_count_too_big_for_memory_is_refused_before_drawing() {
+    let model = LinearSpeed {
+        a: 10.0,
+        b: 0.3,
+        c: 2.0,
+        sigma: 0.8,
+    };
+    let opts = SmrOptions {
+        n_mcs: 1_000_000_000,
+        ..SmrOptions::default()
+    };
+    let rng = ormp_core::streams::Streams::new(4)
+        .domain(ormp_core::streams::domains::SMR_COMBO)
+        .stream(0);
+    let t = std::time::Instant::now();
+    let err = smr_point(&model, &normals(20.0, 2.0, 1.0, 0.5), &opts, rng).expect_err("big");
+    assert!(t.elapsed().as_secs_f64() < 2.0);
+    let msg = err.to_string();
+    assert!(
+        msg.contains("1000000000 Monte Carlo samples") && msg.contains("ORMP_MAX_MEMORY"),
+        "{msg}"
+    );
 }
 
 fn id_grid(ids: &[i32], ncols: usize) -> Grid<i32> {

@@ -220,3 +220,24 @@ fn from_hyperparameters_rejects_inconsistent_hyperparameters() {
         Err(GpError::InvalidModel { .. })
     ));
 }
+
+#[test]
+fn a_fit_too_big_for_memory_is_refused_before_it_allocates() {
+    // 50 000 points: each n x n matrix is 20 GB; the fit is refused with the estimate
+    // (ormp_core::budget), in well under a second and without touching that memory.
+    let n = 50_000;
+    let x: Vec<f64> = (0..n).map(|i| i as f64 / n as f64).collect();
+    let y: Vec<f64> = x.iter().map(|v| v.sin()).collect();
+    let t = std::time::Instant::now();
+    let err = GpParams::default().fit(&x, n, 1, &y).expect_err("too big");
+    assert!(t.elapsed().as_secs_f64() < 5.0);
+    let msg = err.to_string();
+    assert!(
+        msg.contains("a GP fit on 50000 training points") && msg.contains("GiB"),
+        "{msg}"
+    );
+    assert!(matches!(
+        err,
+        GpError::Core(ormp_core::CoreError::TooLarge { .. })
+    ));
+}

@@ -141,7 +141,18 @@ fn smr_point_valid<M: SpeedModel + ?Sized>(
             got: marginals.len(),
         });
     }
-    let rows = draw_rows(marginals, rng, opts.options().n_mcs);
+    let n_mcs = opts.options().n_mcs;
+    // Rows, means, sds and the model's scratch, on each of the threads that may run
+    // combinations at once.
+    ormp_core::budget::check(
+        format!("{n_mcs} Monte Carlo samples of {} inputs", model.dim()),
+        ormp_core::budget::bytes_for::<f64>(&[
+            n_mcs,
+            model.dim() + 4,
+            rayon::current_num_threads(),
+        ]),
+    )?;
+    let rows = draw_rows(marginals, rng, n_mcs);
     let mean_row: Vec<f64> = marginals.iter().map(marginal_mean).collect();
     smr_of_rows(model, &rows, &mean_row, opts)
 }

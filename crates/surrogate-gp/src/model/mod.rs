@@ -139,6 +139,7 @@ impl Gp {
     pub fn fit(x: &[f64], n: usize, d: usize, y: &[f64], params: &ValidGpParams) -> Result<Gp> {
         let p = params.params();
         validate::check_training(x, n, d, y, p.trend)?;
+        check_fit_memory(n, p.restarts)?;
         let input_scaler = Scaler::fit(p.input_scaling, x, n, d);
         let output_scaler = OutputScaler::fit(p.standardize_output, y);
         let ts = train_set(x, n, d, y, p.kernel, p.trend, &input_scaler, &output_scaler);
@@ -347,4 +348,16 @@ pub(crate) fn train_set(
         f,
         kernel,
     }
+}
+
+/// Refuses a fit whose dense matrices would exceed the memory budget (`ormp_core::budget`):
+/// each concurrent optimiser start holds an `n x n` Cholesky factor and an `n x n` inverse,
+/// and the final model two more.
+fn check_fit_memory(n: usize, restarts: usize) -> Result<()> {
+    let parallel = restarts.max(1).min(rayon::current_num_threads());
+    ormp_core::budget::check(
+        format!("a GP fit on {n} training points ({parallel} concurrent optimiser starts)"),
+        ormp_core::budget::bytes_for::<f64>(&[n, n, 2 + 2 * parallel]),
+    )?;
+    Ok(())
 }
