@@ -87,9 +87,9 @@ pub fn write_manifest_with(
     if let (Some(obj), serde_json::Value::Object(more)) = (m.as_object_mut(), extra) {
         obj.extend(more);
     }
-    std::fs::write(
+    ormp_core::fsio::write_atomic(
         dir.join("manifest.json"),
-        serde_json::to_string_pretty(&m)? + "\n",
+        (serde_json::to_string_pretty(&m)? + "\n").as_bytes(),
     )?;
     Ok(())
 }

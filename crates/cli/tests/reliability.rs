@@ -1,6 +1,7 @@
 //! End-to-end tests of `ormp reliability mcs|akmcs` and `ormp smr-map`: published benchmark
 //! values, AK-MCS against Monte Carlo on the same population, an external model against its
-//! exact answer, map invariants, and error messages for bad input.
+//! exact answer, map invariants, error messages for bad input and for misbehaving external
+//! models, and the README's example model `examples/my_model.py` (when `python3` is there).
 
 use std::collections::{BTreeMap, HashMap};
 use std::path::{Path, PathBuf};
@@ -207,6 +208,207 @@ fn mcs_with_the_echo_sim_model_counts_exactly_the_slow_points() {
         s(&pop_path),
     ]);
     assert!(err.contains("refusing on purpose"), "{err}");
+}
+
+/// Runs a command that must fail with exit code 1 (no panic) and returns its stderr.
+fn fails_with_1(args: &[&str]) -> String {
+    let out = ormp(args);
+    let err = String::from_utf8_lossy(&out.stderr).into_owned();
+    assert_eq!(out.status.code(), Some(1), "{args:?}: {err}");
+    assert!(!err.contains("panicked"), "panic: {err}");
+    err
+}
+
+#[test]
+fn a_misbehaving_external_model_fails_the_run_naming_the_cause() {
+    let Some(echo) = echo_sim() else {
+        eprintln!(
+            "skipped: no echo-sim next to {} (build it with `cargo build -p mobility-sim --bin echo-sim`)",
+            env!("CARGO_BIN_EXE_ormp")
+        );
+        return;
+    };
+    let tmp = tempfile::tempdir().expect("tmp");
+    // Twenty points of the seven Table 4.2 inputs that echo-sim evaluates.
+    let mut pop = String::from("slope,k_phi,k_c,n,c,phi,k\n");
+    for k in 0..20 {
+        pop.push_str(&format!("{},1000000,1000000,1,100,30,0.01\n", k % 15));
+    }
+    let pop_path = tmp.path().join("pop.csv");
+    std::fs::write(&pop_path, pop).expect("write population");
+    let run = |method: &str, model: &str, extra: &[&str]| {
+        let cmd = format!("{} {model}", s(&echo));
+        let mut args = vec![
+            "reliability",
+            method,
+            "--model-cmd",
+            &cmd,
+            "--dim",
+            "7",
+            "--population-file",
+            s(&pop_path),
+        ];
+        args.extend(extra);
+        fails_with_1(&args)
+    };
+
+    // The model's own error, with the request and its input; no stale reply is read after
+    // it (that used to read `unexpected id 4 (pending 5..6)`).
+    for method in ["mcs", "akmcs"] {
+        let err = run(method, "--mode error --after 3", &[]);
+        assert!(
+            err.contains("refusing on purpose")
+                && err.contains("request 3")
+                && err.contains("input x = [3.0, 1000000.0"),
+            "{method}: {err}"
+        );
+        assert!(!err.contains("not asked for"), "{method}: {err}");
+    }
+
+    // The wrong number of outputs, against the first reply or --n-outputs.
+    let err = run("mcs", "--mode long --after 2", &[]);
+    assert!(
+        err.contains("request 2")
+            && err.contains("has 2 outputs, expected 1 (as many as the first reply had)"),
+        "{err}"
+    );
+    let err = run("mcs", "--outputs 2", &["--n-outputs", "3"]);
+    assert!(
+        err.contains("has 2 outputs, expected 3 (the configured number of outputs)"),
+        "{err}"
+    );
+
+    // --output beyond the model's outputs.
+    let err = run("mcs", "--outputs 2", &["--output", "2"]);
+    assert!(
+        err.contains("--output 2 does not exist")
+            && err.contains("answers with 2 outputs (numbered from 0: --output 0..1)"),
+        "{err}"
+    );
+    let err = run("mcs", "", &["--output", "2", "--n-outputs", "2"]);
+    assert!(
+        err.contains("--output 2 is not an output of a model with --n-outputs 2"),
+        "{err}"
+    );
+
+    // A model that exits early: its status and the end of its stderr.
+    let err = run("mcs", "--mode die --after 2", &[]);
+    assert!(
+        err.contains("exited early, exit status: 3")
+            && err.contains("echo-sim: exiting early on purpose at request 2"),
+        "{err}"
+    );
+
+    // A model that never answers: the timeout.
+    let t0 = std::time::Instant::now();
+    let err = run("mcs", "--mode hang", &["--timeout", "0.5"]);
+    assert!(
+        err.contains("gave no reply to request 0 within 0.5 s"),
+        "{err}"
+    );
+    assert!(t0.elapsed() < std::time::Duration::from_secs(20));
+    let err = run("mcs", "", &["--timeout", "0"]);
+    assert!(
+        err.contains("--timeout 0 is not a positive number of seconds"),
+        "{err}"
+    );
+
+    // And a good run of the same model works (with outputs beyond the one used).
+    let cmd = format!("{} --outputs 3", s(&echo));
+    let v = json(&ormp(&[
+        "reliability",
+        "mcs",
+        "--model-cmd",
+        &cmd,
+        "--dim",
+        "7",
+        "--timeout",
+        "1e300",
+        "--output",
+        "2",
+        "--threshold",
+        "4",
+        "--population-file",
+        s(&pop_path),
+    ]));
+    assert_eq!(v["calls"].as_u64(), Some(20));
+}
+
+/// Whether `python3` runs.
+fn have_python3() -> bool {
+    std::process::Command::new("python3")
+        .arg("--version")
+        .output()
+        .is_ok_and(|o| o.status.success())
+}
+
+/// `ormp args...` run from the workspace root (so that `examples/...` resolves as in the
+/// README).
+fn ormp_in_root(args: &[&str]) -> std::process::Output {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .ancestors()
+        .nth(2)
+        .expect("the workspace root");
+    std::process::Command::new(env!("CARGO_BIN_EXE_ormp"))
+        .args(args)
+        .current_dir(root)
+        .output()
+        .expect("run ormp")
+}
+
+#[test]
+fn the_readme_example_model_matches_the_built_in_four_branch() {
+    if !have_python3() {
+        eprintln!("skipped: python3 is not on PATH (examples/my_model.py needs it)");
+        return;
+    }
+    // The README's command, as written.
+    let readme = [
+        "reliability",
+        "akmcs",
+        "--model-cmd",
+        "python3 examples/my_model.py",
+        "--dim",
+        "2",
+        "--dist",
+        "std-normal",
+        "--population",
+        "100000",
+        "--seed",
+        "1",
+    ];
+    let py = json(&ormp_in_root(&readme));
+    let builtin = json(&ormp(&[
+        "reliability",
+        "akmcs",
+        "--model",
+        "four-branch",
+        "--dist",
+        "std-normal",
+        "--population",
+        "100000",
+        "--seed",
+        "1",
+    ]));
+    // The same g, bit for bit (the same formula in the same order; JSON round-trips
+    // doubles exactly), so the same run.
+    for key in ["pf", "cov", "calls", "failures", "stop"] {
+        assert_eq!(py[key], builtin[key], "`{key}`: {py} vs {builtin}");
+    }
+    assert_eq!(py["model"], "python3 examples/my_model.py");
+    let pf = num(&py, "pf");
+    assert!((pf - 4.416e-3).abs() < 1e-3, "pf {pf}");
+
+    // Its error replies reach the user.
+    let mut wrong_dim = readme;
+    wrong_dim[5] = "3";
+    let out = ormp_in_root(&wrong_dim);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{err}");
+    assert!(
+        err.contains("expected 2 inputs, got 3") && !err.contains("panicked"),
+        "{err}"
+    );
 }
 
 /// Writes an ESRI ASCII grid with `rows` listed north first.

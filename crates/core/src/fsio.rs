@@ -24,7 +24,9 @@ use crate::error::{CoreError, Result};
 #[derive(Debug)]
 pub struct AtomicFile {
     target: PathBuf,
-    temp: PathBuf,
+    /// `None` when the target is a device or a pipe (`/dev/null`, `/dev/stdout`), written
+    /// in place: renaming over it would replace the device with a regular file.
+    temp: Option<PathBuf>,
     out: Option<BufWriter<File>>,
 }
 
@@ -46,6 +48,17 @@ impl AtomicFile {
                 std::io::Error::other("is a directory, not a file name"),
             ));
         }
+        if std::fs::metadata(&target).is_ok_and(|m| !m.is_file()) {
+            let file = std::fs::OpenOptions::new()
+                .write(true)
+                .open(&target)
+                .map_err(|e| io_err(&target, e))?;
+            return Ok(AtomicFile {
+                target,
+                temp: None,
+                out: Some(BufWriter::new(file)),
+            });
+        }
         let name = target
             .file_name()
             .ok_or_else(|| io_err(&target, std::io::Error::other("has no file name")))?;
@@ -56,7 +69,7 @@ impl AtomicFile {
         let file = File::create(&temp).map_err(|e| io_err(&target, e))?;
         Ok(AtomicFile {
             target,
-            temp,
+            temp: Some(temp),
             out: Some(BufWriter::new(file)),
         })
     }
@@ -74,9 +87,12 @@ impl AtomicFile {
         let file = out
             .into_inner()
             .map_err(|e| io_err(&self.target, e.into_error()))?;
+        let Some(temp) = &self.temp else {
+            return Ok(()); // a device or a pipe: written in place
+        };
         file.sync_all().map_err(|e| io_err(&self.target, e))?;
         drop(file);
-        std::fs::rename(&self.temp, &self.target).map_err(|e| io_err(&self.target, e))
+        std::fs::rename(temp, &self.target).map_err(|e| io_err(&self.target, e))
     }
 }
 
@@ -98,9 +114,11 @@ impl Write for AtomicFile {
 
 impl Drop for AtomicFile {
     fn drop(&mut self) {
-        if self.out.take().is_some() {
+        if self.out.take().is_some()
+            && let Some(temp) = &self.temp
+        {
             // Not committed: the partial output goes; the target keeps what it had.
-            let _ = std::fs::remove_file(&self.temp);
+            let _ = std::fs::remove_file(temp);
         }
     }
 }
@@ -132,6 +150,16 @@ mod tests {
         assert_eq!(left.len(), 1, "no temporary left behind");
         write_atomic(&path, b"new\n").expect("write");
         assert_eq!(std::fs::read_to_string(&path).expect("read"), "new\n");
+    }
+
+    #[test]
+    #[cfg(unix)]
+    fn devices_are_written_in_place_not_replaced() {
+        let mut f = AtomicFile::create("/dev/null").expect("create");
+        f.write_all(b"discarded").expect("write");
+        f.commit().expect("commit");
+        let m = std::fs::metadata("/dev/null").expect("meta");
+        assert!(!m.is_file(), "/dev/null is still a device");
     }
 
     #[test]

@@ -200,8 +200,11 @@ pub fn write_smr_product(p: &SmrMapProduct, dir: &Path, stems: &Stems) -> Result
     })
 }
 
-fn write_combos(path: &Path, p: &SmrMapProduct) -> std::result::Result<(), csv::Error> {
-    let mut w = csv::Writer::from_path(path)?;
+/// Any failure of [`write_combos`], for its message.
+type WriteFailure = Box<dyn std::error::Error>;
+
+fn write_combos(path: &Path, p: &SmrMapProduct) -> std::result::Result<(), WriteFailure> {
+    let mut w = csv::Writer::from_writer(ormp_core::fsio::AtomicFile::create(path)?);
     w.write_record([
         "slope_id",
         "soil_id",
@@ -228,6 +231,6 @@ fn write_combos(path: &Path, p: &SmrMapProduct) -> std::result::Result<(), csv::
             c.uncertain.to_string(),
         ])?;
     }
-    w.flush()?;
+    w.into_inner().map_err(|e| e.to_string())?.commit()?;
     Ok(())
 }

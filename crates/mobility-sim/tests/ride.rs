@@ -429,6 +429,17 @@ fn bad_input_is_a_clear_error() {
             o.initial_lift = f64::INFINITY;
             o
         }),
+        // Step counts past MAX_STEPS (a typo'd dt, or a standing vehicle given 1e9 s).
+        ("options.t_end", {
+            let mut o = standing();
+            o.dt = 1e-9;
+            o
+        }),
+        ("options.t_end", {
+            let mut o = standing();
+            o.t_end = 1e9;
+            o
+        }),
     ] {
         match RideSim::new(&v, &map, &ok, o) {
             Err(SimError::InvalidRide { field: f, .. }) => assert_eq!(f, field),

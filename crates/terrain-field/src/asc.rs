@@ -5,65 +5,95 @@
 //! the data follow with the **northern** row first. Every parse error names the file and the
 //! 1-based line at fault.
 
-use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
+
+use ormp_core::budget;
+use ormp_core::fsio::AtomicFile;
 
 use crate::error::{FieldError, Result};
 use crate::grid::{GeoRef, Grid};
 
-/// Reads an ESRI ASCII grid from `path`.
-pub fn read_asc(path: impl AsRef<Path>) -> Result<Grid<f64>> {
-    let path = path.as_ref();
-    let text = std::fs::read_to_string(path).map_err(|source| ormp_core::CoreError::Io {
+fn io_error(path: &Path, source: std::io::Error) -> FieldError {
+    ormp_core::CoreError::Io {
         path: path.to_path_buf(),
         source,
-    })?;
+    }
+    .into()
+}
+
+/// Reads an ESRI ASCII grid from `path`. The file's size is checked against the memory
+/// budget ([`ormp_core::budget`]) before it is read, and the header against the file's size
+/// before the grid is allocated (see [`parse_asc`]).
+pub fn read_asc(path: impl AsRef<Path>) -> Result<Grid<f64>> {
+    let path = path.as_ref();
+    let len = std::fs::metadata(path)
+        .map_err(|e| io_error(path, e))?
+        .len();
+    budget::check(format!("reading the raster {}", path.display()), Some(len))?;
+    let text = std::fs::read_to_string(path).map_err(|e| io_error(path, e))?;
     parse_asc(&text, path)
 }
 
-/// Writes `grid` to `path` as an ESRI ASCII grid.
+/// Writes `grid` to `path` as an ESRI ASCII grid, atomically: the text goes to a temporary
+/// file beside `path` that replaces it only once complete ([`AtomicFile`]), so an error
+/// never leaves a half-written raster.
 pub fn write_asc(path: impl AsRef<Path>, grid: &Grid<f64>) -> Result<()> {
-    let path = path.as_ref();
-    std::fs::write(path, format_asc(grid)).map_err(|source| {
-        ormp_core::CoreError::Io {
-            path: path.to_path_buf(),
-            source,
+    let mut f = AtomicFile::create(path.as_ref())?;
+    let target = f.target().to_path_buf();
+    write_asc_to(&mut f, grid).map_err(|e| io_error(&target, e))?;
+    f.commit()?;
+    Ok(())
+}
+
+/// Writes `grid` as ESRI ASCII text (northern row first) to `w`.
+fn write_asc_to(w: &mut impl std::io::Write, grid: &Grid<f64>) -> std::io::Result<()> {
+    let g = grid.geo();
+    writeln!(w, "ncols {}", grid.ncols())?;
+    writeln!(w, "nrows {}", grid.nrows())?;
+    writeln!(w, "xllcorner {}", g.xll)?;
+    writeln!(w, "yllcorner {}", g.yll)?;
+    writeln!(w, "cellsize {}", g.cellsize)?;
+    writeln!(w, "NODATA_value {}", g.nodata)?;
+    for row in (0..grid.nrows()).rev() {
+        let cells = &grid.data()[grid.index(0, row)..][..grid.ncols()];
+        for (col, &v) in cells.iter().enumerate() {
+            if col > 0 {
+                w.write_all(b" ")?;
+            }
+            // NaN and infinities are written as NODATA: the reader refuses non-finite cells.
+            let v = if v.is_finite() { v } else { g.nodata };
+            write!(w, "{v}")?;
         }
-        .into()
-    })
+        w.write_all(b"\n")?;
+    }
+    Ok(())
 }
 
 /// Formats `grid` as ESRI ASCII text (northern row first). Values use Rust's shortest
 /// round-trip representation, so reading the text back gives the same bits.
 pub fn format_asc(grid: &Grid<f64>) -> String {
-    let g = grid.geo();
-    let mut s = String::with_capacity(grid.len() * 10 + 200);
-    let _ = writeln!(s, "ncols {}", grid.ncols());
-    let _ = writeln!(s, "nrows {}", grid.nrows());
-    let _ = writeln!(s, "xllcorner {}", g.xll);
-    let _ = writeln!(s, "yllcorner {}", g.yll);
-    let _ = writeln!(s, "cellsize {}", g.cellsize);
-    let _ = writeln!(s, "NODATA_value {}", g.nodata);
-    for row in (0..grid.nrows()).rev() {
-        for col in 0..grid.ncols() {
-            if col > 0 {
-                s.push(' ');
-            }
-            let v = grid.data()[grid.index(col, row)];
-            let v = if v.is_nan() { g.nodata } else { v };
-            let _ = write!(s, "{v}");
-        }
-        s.push('\n');
-    }
-    s
+    let mut out = Vec::with_capacity(grid.len().saturating_mul(10).saturating_add(200));
+    // Writing to a Vec cannot fail, and every byte written is ASCII.
+    let _ = write_asc_to(&mut out, grid);
+    String::from_utf8_lossy(&out).into_owned()
 }
 
 /// Parses ESRI ASCII grid text; `path` only labels error messages.
+///
+/// The header is checked before anything is allocated: `ncols x nrows` must not overflow,
+/// the text after the header must be long enough for that many cells (at least a digit and
+/// a separator each) and the grid must fit the memory budget ([`ormp_core::budget`]). Cells
+/// must be finite numbers (`inf` and `nan` are errors naming the cell).
 pub fn parse_asc(text: &str, path: &Path) -> Result<Grid<f64>> {
     let mut lines = text.lines().enumerate().map(|(i, l)| (i + 1, l)).peekable();
-    let (ncols, nrows, geo) = parse_header(&mut lines, path)?;
-    let data = parse_data(lines, ncols, nrows, text, path)?;
-    Grid::from_vec(ncols, nrows, geo, data)
+    let header = parse_header(&mut lines, path)?;
+    // Byte offset of the first data line (its slice points into `text`).
+    let data_start = lines.peek().map_or(text.len(), |&(_, l)| {
+        l.as_ptr() as usize - text.as_ptr() as usize
+    });
+    check_size(&header, text.len() - data_start, text.len(), path)?;
+    let data = parse_data(lines, &header, text, path)?;
+    Grid::from_vec(header.ncols, header.nrows, header.geo, data)
 }
 
 /// A parse error of `path` at 1-based `line`.
@@ -75,12 +105,59 @@ fn parse_error(path: &Path, line: usize, message: String) -> FieldError {
     }
 }
 
+/// A parsed header: shape, georeference and the line of the `ncols` key.
+struct Header {
+    ncols: usize,
+    nrows: usize,
+    geo: GeoRef,
+    size_line: usize,
+}
+
+/// Refuses a header whose cell count overflows, exceeds what `data_bytes` of text can hold
+/// (each cell needs at least two bytes: a digit and a separator; the last may end the file)
+/// by more than one row, or whose grid would exceed the memory budget. A file short of less
+/// than one row is left to [`parse_data`], which names the short row's line; the grid it
+/// allocates is then at most about four times the file's size.
+fn check_size(h: &Header, data_bytes: usize, file_bytes: usize, path: &Path) -> Result<()> {
+    let (ncols, nrows) = (h.ncols, h.nrows);
+    let Some(cells) = ncols.checked_mul(nrows) else {
+        return Err(parse_error(
+            path,
+            h.size_line,
+            format!("header ncols {ncols} x nrows {nrows}: the number of cells overflows"),
+        ));
+    };
+    let need = cells.saturating_mul(2) - 1;
+    let row = ncols.saturating_mul(2);
+    let short_by_less_than_a_row =
+        row <= data_bytes.saturating_add(1) && need.saturating_sub(data_bytes) < row;
+    if need > data_bytes && !short_by_less_than_a_row {
+        return Err(parse_error(
+            path,
+            h.size_line,
+            format!(
+                "header ncols {ncols} x nrows {nrows} = {cells} cells needs at least {need} bytes \
+                 of data (a digit and a separator per cell), but the file is only {file_bytes} \
+                 bytes, {data_bytes} of them after the header"
+            ),
+        ));
+    }
+    budget::check(
+        format!(
+            "{}: a raster of ncols {ncols} x nrows {nrows} cells",
+            path.display()
+        ),
+        budget::bytes_for::<f64>(&[ncols, nrows]),
+    )?;
+    Ok(())
+}
+
 /// Reads the header lines (numbered from 1) up to the first data row, which is left in
-/// `lines`; returns `(ncols, nrows, georeference)`.
+/// `lines`.
 fn parse_header<'a, I: Iterator<Item = (usize, &'a str)>>(
     lines: &mut std::iter::Peekable<I>,
     path: &Path,
-) -> Result<(usize, usize, GeoRef)> {
+) -> Result<Header> {
     let err = |line, message| parse_error(path, line, message);
     let mut ncols = None;
     let mut nrows = None;
@@ -90,6 +167,7 @@ fn parse_header<'a, I: Iterator<Item = (usize, &'a str)>>(
     let mut cellsize = None;
     let mut nodata = None;
     let mut last_header_line = 0;
+    let mut size_line = 0;
     while let Some(&(lineno, line)) = lines.peek() {
         let trimmed = line.trim();
         if trimmed.is_empty() {
@@ -130,7 +208,10 @@ fn parse_header<'a, I: Iterator<Item = (usize, &'a str)>>(
                 .ok_or_else(|| {
                     err(
                         lineno,
-                        format!("`{what}` value `{value}` is not a positive integer"),
+                        format!(
+                            "`{what}` value `{value}` is not a positive integer (a cell count, \
+                             at least 1)"
+                        ),
                     )
                 })
         };
@@ -157,6 +238,9 @@ fn parse_header<'a, I: Iterator<Item = (usize, &'a str)>>(
             "nodata_value" => nodata = Some(num("NODATA_value")?),
             other => return Err(err(lineno, format!("unknown header key `{other}`"))),
         }
+        if matches!(key.to_ascii_lowercase().as_str(), "ncols" | "nrows") {
+            size_line = size_line.max(lineno);
+        }
         last_header_line = lineno;
         lines.next();
     }
@@ -172,6 +256,16 @@ fn parse_header<'a, I: Iterator<Item = (usize, &'a str)>>(
     if center.1 {
         yll -= 0.5 * cellsize;
     }
+    let (xmax, ymax) = (xll + ncols as f64 * cellsize, yll + nrows as f64 * cellsize);
+    if !(xll.is_finite() && yll.is_finite() && xmax.is_finite() && ymax.is_finite()) {
+        return Err(err(
+            last_header_line,
+            format!(
+                "the raster's extent is not finite: corner ({xll}, {yll}) plus ncols {ncols} x \
+                 nrows {nrows} cells of {cellsize} overflows"
+            ),
+        ));
+    }
     let nodata = nodata.unwrap_or(-9999.0);
     let geo = GeoRef {
         xll,
@@ -179,19 +273,24 @@ fn parse_header<'a, I: Iterator<Item = (usize, &'a str)>>(
         cellsize,
         nodata,
     };
-    Ok((ncols, nrows, geo))
+    Ok(Header {
+        ncols,
+        nrows,
+        geo,
+        size_line,
+    })
 }
 
 /// Reads the `nrows` data rows of `ncols` values (northern row first) from the numbered
 /// `lines` after the header, into row-major data with row 0 at the south; `text` is the
-/// whole file, for the line number of a missing row.
+/// whole file, for the line number of a missing row. The caller has checked the size.
 fn parse_data<'a>(
     lines: impl Iterator<Item = (usize, &'a str)>,
-    ncols: usize,
-    nrows: usize,
+    h: &Header,
     text: &str,
     path: &Path,
 ) -> Result<Vec<f64>> {
+    let (ncols, nrows) = (h.ncols, h.nrows);
     let err = |line, message| parse_error(path, line, message);
     let mut data = vec![0.0; ncols * nrows];
     let mut file_row = 0usize;
@@ -214,16 +313,27 @@ fn parse_data<'a>(
                     ),
                 ));
             }
-            let v: f64 = tok.parse().map_err(|_| {
-                err(
+            let cell = || {
+                format!(
+                    "data row {} (from the north), column {}",
+                    file_row + 1,
+                    n + 1
+                )
+            };
+            let v: f64 = tok
+                .parse()
+                .map_err(|_| err(lineno, format!("{}: `{tok}` is not a number", cell())))?;
+            if !v.is_finite() {
+                return Err(err(
                     lineno,
                     format!(
-                        "cell {} of data row {}: `{tok}` is not a number",
-                        n + 1,
-                        file_row + 1
+                        "{}: `{tok}` is not a finite number; mark a missing cell with the \
+                         NODATA_value ({})",
+                        cell(),
+                        h.geo.nodata
                     ),
-                )
-            })?;
+                ));
+            }
             data[row * ncols + n] = v;
             n += 1;
         }
@@ -396,7 +506,7 @@ mod tests {
             parse_err("ncols 3\nnrows 2\nxllcorner 0\nyllcorner 0\ncellsize 1\n1 2 3\n4 x5 6\n");
         assert_eq!(line, 7);
         assert!(
-            msg.contains("cell 2 of data row 2") && msg.contains("x5"),
+            msg.contains("data row 2 (from the north), column 2") && msg.contains("x5"),
             "{msg}"
         );
     }

@@ -58,6 +58,22 @@ impl ConditionOptions {
     }
 }
 
+/// Refuses, before allocating, a conditioning of `nu` points on `nf` observations whose dense
+/// matrices exceed the memory budget: the factor of `S_ff` and its jittered copy (`2 nf^2`),
+/// `L^-1 S_fu` (`nf nu`) and `V^T V`, the conditional covariance and its factor (`3 nu^2`),
+/// plus the prior blocks (`nf^2 + nf nu + nu^2`) when `with_prior` they are built here too.
+fn check_memory(nf: usize, nu: usize, with_prior: bool) -> Result<()> {
+    let sq = |a: usize, b: usize, k: usize| ormp_core::budget::bytes_for::<f64>(&[a, b, k]);
+    let (pf, pu, pc) = if with_prior { (3, 4, 2) } else { (2, 3, 1) };
+    let bytes =
+        sq(nf, nf, pf).and_then(|a| a.checked_add(sq(nu, nu, pu)?)?.checked_add(sq(nf, nu, pc)?));
+    ormp_core::budget::check(
+        format!("conditioning {nu} points on {nf} observations (dense covariance matrices)"),
+        bytes,
+    )?;
+    Ok(())
+}
+
 /// The Gaussian distribution of `Y_u | y_f` (Eqs. 3.36-3.37), ready to sample (Eq. 3.38).
 #[derive(Debug, Clone)]
 pub struct ConditionalField {
@@ -94,11 +110,20 @@ impl ConditionalField {
         }
         check_points(obs_points)?;
         check_points(pred_points)?;
+        check_memory(obs_points.len(), pred_points.len(), true)?;
         let var = std * std;
-        let scaled = |m: Mat<f64>| Mat::from_fn(m.nrows(), m.ncols(), |i, j| var * m[(i, j)]);
-        let s_ff = scaled(corr_matrix(obs_points, kernel));
-        let s_uf = scaled(cross_corr(pred_points, obs_points, kernel));
-        let s_uu = scaled(corr_matrix(pred_points, kernel));
+        let scaled = |m: Result<Mat<f64>>| -> Result<Mat<f64>> {
+            let mut m = m?;
+            for j in 0..m.ncols() {
+                for x in m.col_as_slice_mut(j) {
+                    *x *= var;
+                }
+            }
+            Ok(m)
+        };
+        let s_ff = scaled(corr_matrix(obs_points, kernel))?;
+        let s_uf = scaled(cross_corr(pred_points, obs_points, kernel))?;
+        let s_uu = scaled(corr_matrix(pred_points, kernel))?;
         let mu_f = vec![mean; obs_points.len()];
         let mu_u = vec![mean; pred_points.len()];
         Self::from_moments(
@@ -139,6 +164,7 @@ impl ConditionalField {
                 return Err(FieldError::dims(what, expected, got));
             }
         }
+        check_memory(nf, nu, false)?;
         if let Some(i) = y_f.iter().position(|v| !v.is_finite()) {
             return Err(FieldError::invalid(
                 format!("y_f[{i}]"),

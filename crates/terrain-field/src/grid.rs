@@ -54,6 +54,7 @@ impl<T: Clone> Grid<T> {
     /// A grid with every cell set to `value`.
     pub fn filled(ncols: usize, nrows: usize, geo: GeoRef, value: T) -> Result<Self> {
         check_shape(ncols, nrows, &geo)?;
+        check_budget::<T>(ncols, nrows)?;
         Ok(Grid {
             ncols,
             nrows,
@@ -90,6 +91,7 @@ impl<T> Grid<T> {
         mut f: impl FnMut(usize, usize) -> T,
     ) -> Result<Self> {
         check_shape(ncols, nrows, &geo)?;
+        check_budget::<T>(ncols, nrows)?;
         let mut data = Vec::with_capacity(ncols * nrows);
         for row in 0..nrows {
             for col in 0..ncols {
@@ -266,6 +268,13 @@ fn check_shape(ncols: usize, nrows: usize, geo: &GeoRef) -> Result<()> {
             "a grid needs at least one cell",
         ));
     }
+    if ncols.checked_mul(nrows).is_none() {
+        return Err(FieldError::invalid(
+            "grid shape",
+            format!("{ncols} x {nrows}"),
+            "the number of cells overflows",
+        ));
+    }
     if !(geo.cellsize.is_finite() && geo.cellsize > 0.0) {
         return Err(FieldError::invalid(
             "cellsize",
@@ -280,6 +289,15 @@ fn check_shape(ncols: usize, nrows: usize, geo: &GeoRef) -> Result<()> {
             "must be finite",
         ));
     }
+    Ok(())
+}
+
+/// Refuses a grid of `ncols x nrows` values of `T` over the memory budget.
+fn check_budget<T>(ncols: usize, nrows: usize) -> Result<()> {
+    ormp_core::budget::check(
+        format!("a grid of {ncols} x {nrows} cells"),
+        ormp_core::budget::bytes_for::<T>(&[ncols, nrows]),
+    )?;
     Ok(())
 }
 
@@ -354,5 +372,17 @@ mod tests {
             Grid::filled(2, 2, GeoRef::with_cellsize(-1.0), 0.0),
             Err(FieldError::Core(CoreError::InvalidParameter { .. }))
         ));
+        // Overflowing and over-budget shapes are refused before anything is allocated.
+        assert!(matches!(
+            Grid::filled(1 << 40, 1 << 40, GeoRef::default(), 0.0),
+            Err(FieldError::Core(CoreError::InvalidParameter { .. }))
+        ));
+        let e =
+            Grid::from_fn(1 << 30, 1 << 10, GeoRef::default(), |_, _| 0.0).expect_err("too large");
+        assert!(
+            matches!(e, FieldError::Core(CoreError::TooLarge { .. }))
+                && e.to_string().contains("would need"),
+            "{e}"
+        );
     }
 }

@@ -71,6 +71,34 @@ pub struct FieldSpec {
     pub method: GridMethod,
 }
 
+/// What the values of a field are, for the legends of figures: the optional `quantity` and
+/// `unit` keys of a spec file (e.g. `quantity: "height", unit: "m"`), read beside the
+/// [`FieldSpec`] by [`FieldSpec::load_with_label`]. Both default to empty.
+#[derive(Debug, Clone, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub struct FieldLabel {
+    /// What the values are, e.g. `"height"`.
+    #[serde(default)]
+    pub quantity: String,
+    /// Unit of the values, e.g. `"m"`.
+    #[serde(default)]
+    pub unit: String,
+}
+
+impl FieldLabel {
+    /// The legend heading: `"height (m)"`, `"height"`, or `"value"` when no quantity is
+    /// given (`"value (m)"` with only a unit).
+    pub fn legend(&self) -> String {
+        let q = match self.quantity.trim() {
+            "" => "value",
+            q => q,
+        };
+        match self.unit.trim() {
+            "" => q.to_string(),
+            u => format!("{q} ({u})"),
+        }
+    }
+}
+
 impl FieldSpec {
     /// Parses and checks a spec from RON text (`path` labels errors).
     pub fn from_ron_str(text: &str, path: &Path) -> Result<Self> {
@@ -84,6 +112,19 @@ impl FieldSpec {
         s.check()?;
         Ok(s)
     }
+    /// Reads and checks a spec file, with its optional `quantity` and `unit` ([`FieldLabel`]).
+    pub fn load_with_label(path: impl AsRef<Path>) -> Result<(Self, FieldLabel)> {
+        let path = path.as_ref();
+        let text = std::fs::read_to_string(path).map_err(|source| ormp_core::CoreError::Io {
+            path: path.to_path_buf(),
+            source,
+        })?;
+        let spec = Self::from_ron_str(&text, path)?;
+        // The other keys of the spec are skipped here, as these two are by `FieldSpec`.
+        let label: FieldLabel = parse_ron(&text, path)?;
+        Ok((spec, label))
+    }
+
     /// Checks every number; errors name the field.
     pub fn check(&self) -> Result<()> {
         if self.grid.ncols == 0 || self.grid.nrows == 0 {
@@ -138,6 +179,15 @@ impl FieldSpec {
         range: std::ops::Range<usize>,
         seed: u64,
     ) -> Result<Vec<Grid<f64>>> {
+        ormp_core::budget::check(
+            format!(
+                "{} realizations of {} x {} cells held at once",
+                range.len(),
+                self.grid.ncols,
+                self.grid.nrows
+            ),
+            ormp_core::budget::bytes_for::<f64>(&[range.len(), self.grid.ncols, self.grid.nrows]),
+        )?;
         let streams = Streams::new(seed).domain(domains::FIELD_REALIZATION);
         range
             .into_par_iter()
@@ -188,6 +238,38 @@ mod tests {
             (var.sqrt() - 2.0).abs() < 5.0 * 2.0 / (2.0 * n_eff).sqrt(),
             "std {}",
             var.sqrt()
+        );
+    }
+
+    #[test]
+    fn labels_carry_quantity_and_unit() {
+        let dir = tempfile::tempdir().expect("tmp");
+        let path = dir.path().join("s.ron");
+        std::fs::write(&path, SPEC).expect("write");
+        let (s, label) = FieldSpec::load_with_label(&path).expect("valid");
+        assert_eq!(s, FieldSpec::from_ron_str(SPEC, &path).expect("valid"));
+        assert_eq!(label.legend(), "value");
+        let with = SPEC.replace("mean:", "quantity: \"height\", unit: \"m\", mean:");
+        std::fs::write(&path, with).expect("write");
+        let (t, label) = FieldSpec::load_with_label(&path).expect("valid");
+        assert_eq!((t, label.legend()), (s, "height (m)".to_string()));
+    }
+
+    #[test]
+    fn huge_grids_and_batches_are_refused_before_allocating() {
+        let big = SPEC.replace("ncols: 30, nrows: 20", "ncols: 100000, nrows: 100000");
+        let s = FieldSpec::from_ron_str(&big, Path::new("s.ron")).expect("valid");
+        let e = s.sampler().expect_err("too large").to_string();
+        assert!(e.contains("would need") && e.contains("100000"), "{e}");
+        let s = FieldSpec::from_ron_str(SPEC, Path::new("s.ron")).expect("valid");
+        let sampler = s.sampler().expect("sampler");
+        let e = s
+            .sample_range(&sampler, 0..usize::MAX / 2, 1)
+            .expect_err("too many")
+            .to_string();
+        assert!(
+            e.contains("realizations") && e.contains("would need"),
+            "{e}"
         );
     }
 

@@ -5,7 +5,10 @@ use std::path::Path;
 use plotters::prelude::*;
 
 use crate::palette::categorical_color;
-use crate::{FONT, Result, VizError, draw_err, ensure_font};
+use crate::{
+    FONT, MIN_CHART_PX, Result, VizError, canvas, check_png_path, check_side, draw_err,
+    ensure_font, save_png,
+};
 
 /// One named curve.
 #[derive(Debug, Clone, PartialEq)]
@@ -27,12 +30,18 @@ pub struct LineChart {
     pub y_label: String,
     /// The curves.
     pub series: Vec<Series>,
-    /// Size in pixels.
+    /// Size in pixels `(width, height)`, each between [`crate::MIN_CHART_PX`] and
+    /// [`crate::MAX_SIDE_PX`].
     pub size: (u32, u32),
 }
 
-/// Draws `chart` as a PNG at `path`.
+/// Draws `chart` as a PNG at `path`, written atomically (no half-written file on failure).
+/// Errors ([`VizError::Invalid`]) when `path` does not end in `.png` or a side of
+/// [`LineChart::size`] is out of range; [`VizError::Write`] when the file cannot be written.
 pub fn line_chart(chart: &LineChart, path: &Path) -> Result<()> {
+    check_png_path(path)?;
+    check_side(path, "the chart width", chart.size.0, MIN_CHART_PX)?;
+    check_side(path, "the chart height", chart.size.1, MIN_CHART_PX)?;
     ensure_font();
     let pts = || {
         chart
@@ -60,14 +69,33 @@ pub fn line_chart(chart: &LineChart, path: &Path) -> Result<()> {
     let pad = if y1 > y0 { 0.05 * (y1 - y0) } else { 1.0 };
     let (y0, y1) = (y0 - pad, y1 + pad);
 
-    let root = BitMapBackend::new(path, chart.size).into_drawing_area();
+    let (width, height) = chart.size;
+    let mut buf = canvas(path, width, height)?;
+    {
+        let backend = BitMapBackend::<plotters::backend::RGBPixel>::with_buffer_and_format(
+            &mut buf,
+            (width, height),
+        )
+        .map_err(|e| draw_err(path, e))?;
+        draw_chart(chart, backend.into_drawing_area(), (x0..x1, y0..y1), path)?;
+    }
+    save_png(path, &buf, width, height)
+}
+
+/// Draws the axes, the curves and the legend of `chart` on `root` over the ranges given.
+fn draw_chart(
+    chart: &LineChart,
+    root: DrawingArea<BitMapBackend<'_, plotters::backend::RGBPixel>, plotters::coord::Shift>,
+    (xs, ys): (std::ops::Range<f64>, std::ops::Range<f64>),
+    path: &Path,
+) -> Result<()> {
     root.fill(&WHITE).map_err(|e| draw_err(path, e))?;
     let mut ctx = ChartBuilder::on(&root)
         .caption(&chart.title, (FONT, 20))
         .margin(12)
         .x_label_area_size(40)
         .y_label_area_size(60)
-        .build_cartesian_2d(x0..x1, y0..y1)
+        .build_cartesian_2d(xs, ys)
         .map_err(|e| draw_err(path, e))?;
     ctx.configure_mesh()
         .x_desc(&chart.x_label)
@@ -121,6 +149,27 @@ mod tests {
         };
         line_chart(&chart, &path).expect("draw");
         assert!(std::fs::metadata(&path).expect("file").len() > 1000);
+        let small = LineChart {
+            size: (MIN_CHART_PX, MIN_CHART_PX),
+            ..chart.clone()
+        };
+        line_chart(&small, &path).expect("the smallest chart draws");
+        for size in [(0, 300), (400, 1), (400, 100_000)] {
+            let bad = LineChart {
+                size,
+                ..chart.clone()
+            };
+            let e = line_chart(&bad, &path).expect_err("size").to_string();
+            assert!(e.contains("between 120 and 10000 px"), "{e}");
+        }
+        let e = line_chart(&chart, &dir.path().join("c.svg"))
+            .expect_err("not png")
+            .to_string();
+        assert!(e.contains("must end in `.png`"), "{e}");
+        let e = line_chart(&chart, &dir.path().join("missing/c.png"))
+            .expect_err("no dir")
+            .to_string();
+        assert!(e.contains("does not exist"), "{e}");
         let empty = LineChart {
             series: vec![],
             ..chart

@@ -8,7 +8,10 @@ use plotters::prelude::*;
 use terrain_field::Grid;
 
 use crate::palette::{categorical_color, viridis};
-use crate::{FONT, Result, VizError, draw_err, ensure_font};
+use crate::{
+    FONT, MAX_CATEGORIES, MIN_SIDE_PX, Result, VizError, canvas, check_png_path, check_side,
+    draw_err, ensure_font, invalid, save_png,
+};
 
 /// An RGB colour.
 pub type Rgb = (u8, u8, u8);
@@ -67,7 +70,8 @@ pub struct RasterStyle {
     pub value_label: String,
     /// Legend kind.
     pub legend: LegendKind,
-    /// Largest side of the map area in pixels (the raster is scaled to fit).
+    /// Largest side of the map area in pixels (the raster is scaled to fit), between
+    /// [`crate::MIN_SIDE_PX`] and [`crate::MAX_SIDE_PX`].
     pub max_side_px: u32,
 }
 
@@ -90,7 +94,15 @@ const NODATA_RGB: (u8, u8, u8) = (255, 255, 255);
 
 /// Draws `grid` as a PNG at `path`: north up, one colour per cell, NODATA white, with world
 /// coordinates on the axes and a legend on the right.
+///
+/// Errors ([`VizError::Invalid`]) when `path` does not end in `.png`, when
+/// [`RasterStyle::max_side_px`] is outside `[MIN_SIDE_PX, MAX_SIDE_PX]`, for a categorical
+/// legend of non-integer values or of more than [`MAX_CATEGORIES`] values, and for a colour
+/// bar whose ends are not finite or not in order. The PNG is written atomically: a failure
+/// leaves no half-written file, and an unwritable place is a [`VizError::Write`].
 pub fn render_raster(grid: &Grid<f64>, style: &RasterStyle, path: &Path) -> Result<()> {
+    check_png_path(path)?;
+    check_side(path, "the map size", style.max_side_px, MIN_SIDE_PX)?;
     ensure_font();
     let Some((lo, hi)) = grid.min_max() else {
         return Err(VizError::Empty {
@@ -98,18 +110,35 @@ pub fn render_raster(grid: &Grid<f64>, style: &RasterStyle, path: &Path) -> Resu
             message: "every cell is NODATA".into(),
         });
     };
-    let legend = resolve_legend(grid, &style.legend, lo, hi);
+    let legend = resolve_legend(grid, &style.legend, lo, hi).map_err(|m| invalid(path, m))?;
 
     // Scale so the longer side is `max_side_px` (integer up-scaling for small maps).
     let (nc, nr) = (grid.ncols() as f64, grid.nrows() as f64);
     let scale = (style.max_side_px as f64 / nc.max(nr)).max(1e-3);
     let scale = if scale >= 1.0 { scale.floor() } else { scale };
-    let map_w = ((nc * scale).round() as u32).max(1);
-    let map_h = ((nr * scale).round() as u32).max(1);
+    let map_w = ((nc * scale).round() as u32).clamp(1, style.max_side_px);
+    let map_h = ((nr * scale).round() as u32).clamp(1, style.max_side_px);
     let width = LEFT + map_w + LEGEND_W;
     let height = (TOP + map_h + BOTTOM).max(TOP + 40 + 22 * legend_rows(&legend) as u32 + BOTTOM);
+    let pixels = map_pixels(grid, &legend, map_w, map_h);
+    let mut buf = canvas(path, width, height)?;
+    {
+        let backend = BitMapBackend::<plotters::backend::RGBPixel>::with_buffer_and_format(
+            &mut buf,
+            (width, height),
+        )
+        .map_err(|e| draw_err(path, e))?;
+        let root = backend.into_drawing_area();
+        draw_map(&root, grid, style, &legend, (map_w, map_h), pixels, path)?;
+        root.present().map_err(|e| draw_err(path, e))?;
+    }
+    save_png(path, &buf, width, height)
+}
 
-    let mut pixels = vec![0u8; (map_w * map_h * 3) as usize];
+/// The RGB pixels of the map area, `map_w x map_h`, row 0 at the top (north).
+fn map_pixels(grid: &Grid<f64>, legend: &Resolved, map_w: u32, map_h: u32) -> Vec<u8> {
+    let (nc, nr) = (grid.ncols() as f64, grid.nrows() as f64);
+    let mut pixels = vec![0u8; (map_w as usize) * (map_h as usize) * 3];
     for py in 0..map_h {
         // Pixel row 0 is the top (north): grid row nrows-1.
         let row = grid.nrows()
@@ -127,12 +156,25 @@ pub fn render_raster(grid: &Grid<f64>, style: &RasterStyle, path: &Path) -> Resu
             } else {
                 legend.color(v)
             };
-            let k = ((py * map_w + px) * 3) as usize;
+            let k = ((py as usize) * (map_w as usize) + px as usize) * 3;
             pixels[k..k + 3].copy_from_slice(&[rgb.0, rgb.1, rgb.2]);
         }
     }
+    pixels
+}
 
-    let root = BitMapBackend::new(path, (width, height)).into_drawing_area();
+type Area<'a> = DrawingArea<BitMapBackend<'a, plotters::backend::RGBPixel>, plotters::coord::Shift>;
+
+/// Draws the title, the map, its axes and the legend on `root`.
+fn draw_map(
+    root: &Area<'_>,
+    grid: &Grid<f64>,
+    style: &RasterStyle,
+    legend: &Resolved,
+    (map_w, map_h): (u32, u32),
+    pixels: Vec<u8>,
+    path: &Path,
+) -> Result<()> {
     root.fill(&WHITE).map_err(|e| draw_err(path, e))?;
     let title_font = (FONT, 20).into_font();
     let font = (FONT, 14).into_font();
@@ -176,7 +218,7 @@ pub fn render_raster(grid: &Grid<f64>, style: &RasterStyle, path: &Path) -> Resu
     let lx = (LEFT + map_w + 20) as i32;
     root.draw_text(&style.value_label, &style_txt, (lx, TOP as i32))
         .map_err(|e| draw_err(path, e))?;
-    match &legend {
+    match legend {
         Resolved::Categorical(entries) => {
             for (k, (_, label, rgb)) in entries.iter().enumerate() {
                 let y = TOP as i32 + 26 + 22 * k as i32;
@@ -217,7 +259,6 @@ pub fn render_raster(grid: &Grid<f64>, style: &RasterStyle, path: &Path) -> Resu
             }
         }
     }
-    root.present().map_err(|e| draw_err(path, e))?;
     Ok(())
 }
 
@@ -251,21 +292,36 @@ fn legend_rows(l: &Resolved) -> usize {
     }
 }
 
-fn resolve_legend(grid: &Grid<f64>, kind: &LegendKind, lo: f64, hi: f64) -> Resolved {
+/// The legend to draw, or why the requested one cannot be drawn.
+fn resolve_legend(
+    grid: &Grid<f64>,
+    kind: &LegendKind,
+    lo: f64,
+    hi: f64,
+) -> std::result::Result<Resolved, String> {
+    let values = || grid.iter_cells().filter(|(_, _, v)| !grid.is_nodata(**v));
     let distinct = || {
-        let mut vals: Vec<i64> = grid
-            .data()
-            .iter()
-            .filter(|v| !grid.is_nodata(**v))
-            .map(|v| v.round() as i64)
-            .collect();
+        let mut vals: Vec<i64> = values().map(|(_, _, v)| v.round() as i64).collect();
         vals.sort_unstable();
         vals.dedup();
         vals
     };
     let categorical = |labels: &BTreeMap<i64, Category>| {
+        if let Some((col, row, v)) = values().find(|(_, _, v)| v.fract() != 0.0) {
+            return Err(format!(
+                "a categorical legend needs integer values (IDs), but cell (column {col}, row \
+                 {row} from the south) holds {v}; draw this map with a continuous legend"
+            ));
+        }
         let vals = distinct();
-        Resolved::Categorical(
+        if vals.len() > MAX_CATEGORIES {
+            return Err(format!(
+                "a categorical legend of {} distinct values is too many to draw (at most \
+                 {MAX_CATEGORIES}); draw this map with a continuous legend",
+                vals.len()
+            ));
+        }
+        Ok(Resolved::Categorical(
             vals.iter()
                 .enumerate()
                 .map(|(k, &v)| {
@@ -276,24 +332,31 @@ fn resolve_legend(grid: &Grid<f64>, kind: &LegendKind, lo: f64, hi: f64) -> Reso
                     (v, c.name, c.color.unwrap_or_else(|| categorical_color(k)))
                 })
                 .collect(),
-        )
+        ))
+    };
+    let continuous = |min: f64, max: f64| {
+        if !(min.is_finite() && max.is_finite()) {
+            return Err(format!(
+                "the colour bar needs finite ends, got {min} to {max} (the raster holds \
+                 infinite values, or the range given is not finite)"
+            ));
+        }
+        if min > max {
+            return Err(format!(
+                "the colour bar's lower end {min} is above its upper end {max}"
+            ));
+        }
+        Ok(Resolved::Continuous { min, max })
     };
     match kind {
         LegendKind::Categorical { labels } => categorical(labels),
-        LegendKind::Continuous { min, max } => Resolved::Continuous {
-            min: min.unwrap_or(lo),
-            max: max.unwrap_or(hi),
-        },
+        LegendKind::Continuous { min, max } => continuous(min.unwrap_or(lo), max.unwrap_or(hi)),
         LegendKind::Auto => {
-            let all_int = grid
-                .data()
-                .iter()
-                .filter(|v| !grid.is_nodata(**v))
-                .all(|v| v.fract() == 0.0);
+            let all_int = values().all(|(_, _, v)| v.fract() == 0.0);
             if all_int && distinct().len() <= 24 {
                 categorical(&BTreeMap::new())
             } else {
-                Resolved::Continuous { min: lo, max: hi }
+                continuous(lo, hi)
             }
         }
     }
@@ -375,6 +438,71 @@ mod tests {
         let img = read_png(&path);
         assert_eq!(pixel(&img, LEFT + 5, TOP + 20), viridis(0.0));
         assert_eq!(pixel(&img, LEFT + 495, TOP + 20), viridis(1.0));
+    }
+
+    #[test]
+    fn bad_requests_are_plain_errors_and_leave_nothing_behind() {
+        let g = Grid::from_fn(50, 10, GeoRef::default(), |c, _| c as f64 * 0.37).expect("grid");
+        let dir = tempfile::tempdir().expect("tmp");
+        let path = dir.path().join("h.png");
+        let draw = |style: &RasterStyle, path: &Path| {
+            render_raster(&g, style, path)
+                .expect_err("refused")
+                .to_string()
+        };
+        for px in [0, 1, 15, 10_001, 100_000] {
+            let style = RasterStyle {
+                max_side_px: px,
+                ..RasterStyle::default()
+            };
+            let e = draw(&style, &path);
+            assert!(
+                e.contains(&format!("{px} px")) && e.contains("between 16 and 10000 px"),
+                "{e}"
+            );
+        }
+        let e = draw(&RasterStyle::default(), &dir.path().join("h.jpg"));
+        assert!(e.contains("must end in `.png`"), "{e}");
+        let e = draw(&RasterStyle::default(), &dir.path().join("no/such/h.png"));
+        assert!(
+            e.contains("cannot write the figure") && e.contains("does not exist"),
+            "{e}"
+        );
+        assert!(
+            !e.contains("Error {") && !e.contains("Os {"),
+            "no debug dump: {e}"
+        );
+        let cat = RasterStyle {
+            legend: LegendKind::Categorical {
+                labels: BTreeMap::new(),
+            },
+            ..RasterStyle::default()
+        };
+        let e = draw(&cat, &path);
+        assert!(
+            e.contains("needs integer values") && e.contains("continuous"),
+            "{e}"
+        );
+        let many = Grid::from_fn(100, 2, GeoRef::default(), |c, _| c as f64).expect("grid");
+        let e = render_raster(&many, &cat, &path)
+            .expect_err("too many")
+            .to_string();
+        assert!(e.contains("100 distinct values"), "{e}");
+        let bar = RasterStyle {
+            legend: LegendKind::Continuous {
+                min: Some(2.0),
+                max: Some(1.0),
+            },
+            ..RasterStyle::default()
+        };
+        assert!(draw(&bar, &path).contains("above its upper end"));
+        let left: Vec<_> = std::fs::read_dir(dir.path()).expect("dir").collect();
+        assert!(left.is_empty(), "nothing written: {left:?}");
+        // A good figure replaces an old file whole.
+        std::fs::write(&path, b"old").expect("write");
+        render_raster(&g, &RasterStyle::default(), &path).expect("render");
+        assert_eq!(read_png(&path).0, LEFT + 800 + LEGEND_W);
+        assert_eq!(std::fs::read_dir(dir.path()).expect("dir").count(), 1);
     }
 
     #[test]

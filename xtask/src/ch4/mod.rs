@@ -561,12 +561,12 @@ pub fn run(cfg: &Ch4Config, dir: &Path) -> anyhow::Result<Ch4Summary> {
             },
         })?,
     )?;
-    std::fs::write(
+    ormp_core::fsio::write_atomic(
         dir.join("summary.json"),
-        serde_json::to_string_pretty(&summary)? + "\n",
+        (serde_json::to_string_pretty(&summary)? + "\n").as_bytes(),
     )?;
     let text = summary::human_summary(cfg, &summary, &ms.combos);
-    std::fs::write(dir.join("summary.txt"), &text)?;
+    ormp_core::fsio::write_atomic(dir.join("summary.txt"), text.as_bytes())?;
     eprintln!("{text}");
     Ok(summary)
 }

@@ -43,7 +43,7 @@ pub(crate) fn write_history_csv(
     runs: &[(&str, &[Iteration])],
     pf_true: f64,
 ) -> anyhow::Result<()> {
-    let mut w = csv::Writer::from_path(path)?;
+    let mut w = csv::Writer::from_writer(ormp_core::fsio::AtomicFile::create(path)?);
     w.write_record([
         "method",
         "calls",
@@ -68,7 +68,9 @@ pub(crate) fn write_history_csv(
             ])?;
         }
     }
-    w.flush()?;
+    w.into_inner()
+        .map_err(|e| anyhow::anyhow!("{}: {}", path.display(), e.error()))?
+        .commit()?;
     Ok(())
 }
 
@@ -92,7 +94,7 @@ pub struct Combo {
 }
 
 pub(crate) fn write_combos_csv(path: &Path, combos: &[Combo]) -> anyhow::Result<()> {
-    let mut w = csv::Writer::from_path(path)?;
+    let mut w = csv::Writer::from_writer(ormp_core::fsio::AtomicFile::create(path)?);
     w.write_record([
         "slope_id",
         "soil_id",
@@ -121,7 +123,9 @@ pub(crate) fn write_combos_csv(path: &Path, combos: &[Combo]) -> anyhow::Result<
             c.gp_stage1.to_string(),
         ])?;
     }
-    w.flush()?;
+    w.into_inner()
+        .map_err(|e| anyhow::anyhow!("{}: {}", path.display(), e.error()))?
+        .commit()?;
     Ok(())
 }
 
@@ -133,7 +137,7 @@ pub(crate) fn write_relative_error_csv(
     global_pf: f64,
     pf_true: f64,
 ) -> anyhow::Result<()> {
-    let mut w = csv::Writer::from_path(path)?;
+    let mut w = csv::Writer::from_writer(ormp_core::fsio::AtomicFile::create(path)?);
     w.write_record(["method", "calls", "pf", "rel_error"])?;
     for (name, h) in [("U", u), ("variance", v)] {
         for it in h {
@@ -151,6 +155,8 @@ pub(crate) fn write_relative_error_csv(
         global_pf.to_string(),
         rel_err(global_pf, pf_true).to_string(),
     ])?;
-    w.flush()?;
+    w.into_inner()
+        .map_err(|e| anyhow::anyhow!("{}: {}", path.display(), e.error()))?
+        .commit()?;
     Ok(())
 }

@@ -4,10 +4,11 @@ use std::path::PathBuf;
 
 use anyhow::{Context as _, bail};
 use clap::{Args, Subcommand, ValueEnum};
+use ormp_core::budget;
 use serde_json::json;
 use terrain_field::asc::write_asc;
 use terrain_field::kernel::Kernel;
-use terrain_field::kl::{KlExpansion, KlMethod, KlOptions};
+use terrain_field::kl::{KlExpansion, KlMethod, KlOptions, check_dense_memory};
 use terrain_field::spec::FieldSpec;
 
 use crate::output::{emit_json, ensure_dir};
@@ -50,17 +51,19 @@ pub struct KlArgs {
     /// Correlation kernel.
     #[arg(long, value_enum, default_value = "se")]
     kernel: KernelName,
-    /// Correlation lengths along x and y, e.g. `10,10` (same unit as --spacing).
-    #[arg(long, value_name = "LX,LY")]
+    /// Correlation lengths along x and y, each positive and finite, e.g. `10,10` (same unit
+    /// as --spacing).
+    #[arg(long, value_name = "LX,LY", allow_hyphen_values = true)]
     lengths: String,
-    /// Grid size, e.g. `60x60`.
-    #[arg(long, value_name = "NXxNY")]
+    /// Grid size NXxNY, each side at least 1, e.g. `60x60`. Grids whose solver would need
+    /// more memory than the budget (env ORMP_MAX_MEMORY, default 8G) are refused.
+    #[arg(long, value_name = "NXxNY", allow_hyphen_values = true)]
     grid: String,
-    /// Cell spacing.
-    #[arg(long, default_value_t = 1.0)]
+    /// Cell spacing, positive and finite.
+    #[arg(long, default_value_t = 1.0, allow_negative_numbers = true)]
     spacing: f64,
     /// Retained energy fraction in (0, 1] (Sec. 3.1.2 uses 0.95).
-    #[arg(long, default_value_t = 0.95)]
+    #[arg(long, default_value_t = 0.95, allow_negative_numbers = true)]
     energy: f64,
     /// Eigen-solver.
     #[arg(long, value_enum, default_value = "auto")]
@@ -72,14 +75,15 @@ pub struct KlArgs {
 
 #[derive(Debug, Args)]
 pub struct SampleArgs {
-    /// Field specification (RON): grid, mean, std, kernel, method.
+    /// Field specification (RON): grid, mean, std, kernel, method, and optionally the
+    /// `quantity` and `unit` of the values (the legend of `--png` figures).
     #[arg(long)]
     spec: PathBuf,
-    /// Number of realizations.
-    #[arg(long, default_value_t = 1)]
-    n: usize,
-    /// Seed; realization k uses stream k of it.
-    #[arg(long, default_value_t = 0)]
+    /// Number of realizations, at least 1.
+    #[arg(long, default_value_t = 1, allow_negative_numbers = true)]
+    n: i64,
+    /// Seed (0 to 2^64 - 1); realization k uses stream k of it.
+    #[arg(long, default_value_t = 0, allow_negative_numbers = true)]
     seed: u64,
     /// Output directory for `realization_NNNN.asc`.
     #[arg(long)]
@@ -114,7 +118,29 @@ fn parse_pair<T: std::str::FromStr>(
 
 fn kl(a: KlArgs) -> anyhow::Result<()> {
     let (lx, ly) = parse_pair::<f64>(&a.lengths, ',', "--lengths", "10,10")?;
-    let (nx, ny) = parse_pair::<usize>(&a.grid.to_ascii_lowercase(), 'x', "--grid", "60x60")?;
+    if !(lx.is_finite() && lx > 0.0 && ly.is_finite() && ly > 0.0) {
+        bail!(
+            "--lengths `{}`: correlation lengths must be positive and finite",
+            a.lengths
+        );
+    }
+    let (nx, ny) = parse_pair::<usize>(&a.grid.to_ascii_lowercase(), 'x', "--grid", "60x60")
+        .map_err(|e| anyhow::anyhow!("{e} (whole numbers of at least 1)"))?;
+    if nx == 0 || ny == 0 {
+        bail!("--grid `{}`: each side needs at least 1 cell", a.grid);
+    }
+    if !(a.spacing.is_finite() && a.spacing > 0.0) {
+        bail!(
+            "--spacing {}: the cell spacing must be positive and finite",
+            a.spacing
+        );
+    }
+    if !(a.energy > 0.0 && a.energy <= 1.0) {
+        bail!(
+            "--energy {}: the retained energy fraction must lie in (0, 1]",
+            a.energy
+        );
+    }
     let kernel = match a.kernel {
         KernelName::Se => Kernel::SquaredExponential { lx, ly },
         KernelName::Exp => Kernel::Exponential { lx, ly },
@@ -134,13 +160,17 @@ fn kl(a: KlArgs) -> anyhow::Result<()> {
     let kl = match a.solver {
         KlSolver::Auto => KlExpansion::on_grid(nx, ny, a.spacing, &kernel, &opts)?,
         KlSolver::Dense | KlSolver::Full => {
-            if nx.saturating_mul(ny) > 20_000 {
+            let Some(n) = nx.checked_mul(ny) else {
+                bail!("--grid `{}`: the number of points overflows", a.grid);
+            };
+            // Memory first (the estimate in the error), then time.
+            check_dense_memory(n)?;
+            if n > 20_000 {
                 bail!(
-                    "--solver dense on {nx} x {ny} points needs a {0} x {0} matrix; use --solver auto",
-                    nx * ny
+                    "--solver dense on {nx} x {ny} points needs a {n} x {n} matrix; use --solver auto"
                 );
             }
-            let pts: Vec<[f64; 2]> = (0..nx * ny)
+            let pts: Vec<[f64; 2]> = (0..n)
                 .map(|k| [(k % nx) as f64 * a.spacing, (k / nx) as f64 * a.spacing])
                 .collect();
             KlExpansion::new(&pts, &kernel, &opts)?
@@ -157,24 +187,31 @@ fn kl(a: KlArgs) -> anyhow::Result<()> {
 }
 
 fn sample(a: SampleArgs) -> anyhow::Result<()> {
-    let spec = FieldSpec::load(&a.spec)?;
-    if a.n == 0 {
-        bail!("--n must be at least 1");
-    }
+    let (spec, label) = FieldSpec::load_with_label(&a.spec)?;
+    let n = match usize::try_from(a.n) {
+        Ok(n) if n >= 1 => n,
+        _ => bail!("--n {}: the number of realizations must be at least 1", a.n),
+    };
+    // The listing of the files written (one `.asc` and maybe one `.png` per realization).
+    let per_file = a.out.as_os_str().len() + 64;
+    budget::check(
+        format!("the list of {n} realizations' file names"),
+        budget::bytes_for::<u8>(&[n, per_file, if a.png { 2 } else { 1 }]),
+    )?;
     ensure_dir(&a.out)?;
-    let bar = indicatif::ProgressBar::new(a.n as u64).with_message("realizations");
+    let bar = indicatif::ProgressBar::new(n as u64).with_message("realizations");
     bar.set_style(
         indicatif::ProgressStyle::with_template("{msg} {bar:40} {pos}/{len} [{elapsed_precise}]")
             .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
     );
     let sampler = spec.sampler()?;
-    let mut files = Vec::with_capacity(a.n);
+    let mut files = Vec::new();
     // Realizations are generated in batches of the pool size, so memory stays bounded and
     // realization k is always stream k of the seed.
     let batch = rayon::current_num_threads().max(1) * 2;
     let mut k0 = 0;
-    while k0 < a.n {
-        let k1 = (k0 + batch).min(a.n);
+    while k0 < n {
+        let k1 = k0.saturating_add(batch).min(n);
         let grids = spec.sample_range(&sampler, k0..k1, a.seed)?;
         for (k, g) in (k0..k1).zip(grids) {
             let path = a.out.join(format!("realization_{k:04}.asc"));
@@ -184,7 +221,7 @@ fn sample(a: SampleArgs) -> anyhow::Result<()> {
                 let png = path.with_extension("png");
                 let style = RasterStyle {
                     title: format!("{} realization {k} (seed {})", a.spec.display(), a.seed),
-                    value_label: "value".into(),
+                    value_label: label.legend(),
                     legend: LegendKind::Continuous {
                         min: None,
                         max: None,
@@ -199,6 +236,6 @@ fn sample(a: SampleArgs) -> anyhow::Result<()> {
         k0 = k1;
     }
     bar.finish_and_clear();
-    let value = json!({ "n": a.n, "seed": a.seed, "method": format!("{:?}", sampler.method()), "files": files });
+    let value = json!({ "n": n, "seed": a.seed, "method": format!("{:?}", sampler.method()), "files": files });
     emit_json(&value, None)
 }

@@ -370,17 +370,12 @@ fn predict(a: PredictArgs) -> anyhow::Result<()> {
     let (mean, var) = m
         .predict(&x)
         .with_context(|| format!("cannot predict at the rows of {}", a.x.display()))?;
-    if let Some(dir) = a.out.parent().filter(|d| !d.as_os_str().is_empty()) {
-        std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
-    }
-    let mut w = csv::Writer::from_path(&a.out)
-        .with_context(|| format!("cannot write {}", a.out.display()))?;
+    let mut w = crate::output::csv_out(&a.out)?;
     w.write_record(["mean", "std"])?;
     for (mu, v) in mean.iter().zip(&var) {
         w.write_record([format!("{mu}"), format!("{}", v.max(0.0).sqrt())])?;
     }
-    w.flush()
-        .with_context(|| format!("cannot write {}", a.out.display()))?;
+    crate::output::finish_csv(w)?;
     emit_json(
         &json!({
             "n": mean.len(),

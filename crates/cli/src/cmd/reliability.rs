@@ -11,13 +11,15 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{Context as _, bail};
 use clap::{Args, Subcommand, ValueEnum};
+use mobility_sim::Simulator as _;
 use mobility_sim::simulator::external::{ExternalOptions, ExternalSimulator};
 use reliability::benchmarks::{FourBranch, Oscillator};
+use reliability::limit_state::checked;
 use reliability::mc::{monte_carlo, monte_carlo_population, monte_carlo_until_cov};
 use reliability::population::CHUNK;
 use reliability::{
-    AkMcs, AkMcsOptions, Estimate, Iteration, Learning, LimitState, Population,
-    SimulatorLimitState, StopReason,
+    AkMcs, AkMcsOptions, Estimate, Iteration, Learning, LimitState, Population, ReliabilityError,
+    StopReason,
 };
 use serde_json::json;
 use surrogate_gp::{GpParams, Marginal};
@@ -26,8 +28,13 @@ use crate::output::emit_json;
 
 const PROTOCOL_HELP: &str = "External model (--model-cmd): the command is split on whitespace \
 (no quoting), started once, and sent one JSON line `{\"id\": N, \"x\": [..]}` per point on its \
-stdin; it answers `{\"id\": N, \"y\": [..]}` (exactly --n-outputs values) or \
-`{\"id\": N, \"error\": \"..\"}` on stdout. g = y[--output] - --threshold; failure is g < 0.";
+stdin; it answers each with one line `{\"id\": N, \"y\": [..]}` on stdout (--n-outputs values, \
+or as many as its first reply, every time) or `{\"id\": N, \"error\": \"..\"}` for a point it \
+cannot evaluate; it may log to stderr. g = y[--output] - --threshold; failure is g < 0. \
+Example: examples/my_model.py. The run stops with an error naming the cause when the model \
+reports an error, sends a bad reply or the wrong number of outputs, exits or closes stdout \
+(its exit status and last stderr lines are shown), or gives no reply within --timeout \
+seconds (default 60; the model is then killed).";
 
 #[derive(Debug, Subcommand)]
 pub enum ReliabilityCmd {
@@ -96,14 +103,16 @@ struct CommonArgs {
     /// Output of the external model that g is made of (0-based).
     #[arg(long, value_name = "K", default_value_t = 0)]
     output: usize,
-    /// Number of outputs the external model answers with (default: --output + 1).
+    /// Number of outputs the external model answers with (default: as many as its first
+    /// reply; every reply must have the same number).
     #[arg(long, value_name = "M")]
     n_outputs: Option<usize>,
     /// Threshold E of the external model: g = y_K - E, y_K the output picked by --output (default 0: g = y_K).
     #[arg(long, value_name = "E", allow_negative_numbers = true)]
     threshold: Option<f64>,
-    /// Longest wait for one reply of the external model (seconds).
-    #[arg(long, default_value_t = 60.0)]
+    /// Longest wait for one reply of the external model, in seconds (`inf`: no limit); the
+    /// model is killed and the run stops when it passes.
+    #[arg(long, value_name = "SECONDS", default_value_t = 60.0)]
     timeout: f64,
     /// Draw a population of N points from --dist.
     #[arg(long, value_name = "N")]
@@ -183,18 +192,33 @@ impl Setup {
                 let Some((program, args)) = words.split_first() else {
                     bail!("--model-cmd is empty");
                 };
-                let n_outputs = c.n_outputs.unwrap_or(c.output + 1);
-                if c.output >= n_outputs {
+                // 0: as many as the first reply (`ExternalLs` checks --output against it).
+                let n_outputs = c.n_outputs.unwrap_or(0);
+                if c.n_outputs == Some(0) {
+                    bail!("--n-outputs must be at least 1");
+                }
+                if c.n_outputs.is_some() && c.output >= n_outputs {
                     bail!(
-                        "--output {} is not an output of a model with --n-outputs {n_outputs}",
-                        c.output
+                        "--output {} is not an output of a model with --n-outputs {n_outputs} \
+                         (outputs are numbered from 0: --output 0..{})",
+                        c.output,
+                        n_outputs - 1
                     );
                 }
-                if !(c.timeout > 0.0 && c.timeout.is_finite()) {
-                    bail!("--timeout must be a positive number of seconds");
+                if !(c.timeout > 0.0) {
+                    bail!(
+                        "--timeout {} is not a positive number of seconds",
+                        c.timeout
+                    );
                 }
-                let opts = ExternalOptions::new(*program, args, dim, n_outputs)
-                    .with_timeout(std::time::Duration::from_secs_f64(c.timeout));
+                // Beyond what a Duration holds (`inf` included): no timeout.
+                let timeout = std::time::Duration::try_from_secs_f64(c.timeout)
+                    .unwrap_or(std::time::Duration::MAX);
+                if let Some(e) = c.threshold.filter(|e| !e.is_finite()) {
+                    bail!("--threshold {e} is not a finite number");
+                }
+                let opts =
+                    ExternalOptions::new(*program, args, dim, n_outputs).with_timeout(timeout);
                 let sim = ExternalSimulator::spawn(opts)
                     .with_context(|| format!("cannot start the model command `{cmd}`"))?;
                 Ok(Setup {
@@ -247,8 +271,25 @@ impl Setup {
         f: impl FnOnce(&dyn LimitState) -> anyhow::Result<T>,
     ) -> anyhow::Result<T> {
         if let Some(sim) = &self.external {
-            let ls = SimulatorLimitState::new(sim, c.output, c.threshold.unwrap_or(0.0))?;
-            return f(&ls);
+            let ls = ExternalLs {
+                sim,
+                output: c.output,
+                threshold: c.threshold.unwrap_or(0.0),
+                outputs_seen: std::sync::OnceLock::new(),
+            };
+            let result = f(&ls);
+            if let (Err(_), Some(&m)) = (&result, ls.outputs_seen.get()) {
+                // The method's error wraps this; say it plainly.
+                bail!(
+                    "--output {} does not exist: `{}` answers with {m} output{} (numbered \
+                     from 0: --output 0..{})",
+                    c.output,
+                    sim.command(),
+                    if m == 1 { "" } else { "s" },
+                    m.saturating_sub(1)
+                );
+            }
+            return result;
         }
         match self.builtin {
             Some(ModelArg::FourBranch) => f(&FourBranch::K6),
@@ -270,6 +311,86 @@ impl Setup {
             }
             (None, None) => bail!("give --population N or --population-file F.csv"),
         }
+    }
+}
+
+/// `g = y[output] - threshold` of the external model. Unlike the library's
+/// `SimulatorLimitState`, a failed batch is not re-run point by point to find the culprit:
+/// the adapter's error already names the request and its input, and after a failed batch
+/// the process is stopped (re-running would only repeat that error at another point).
+struct ExternalLs<'a> {
+    sim: &'a ExternalSimulator,
+    output: usize,
+    threshold: f64,
+    /// The number of outputs of the model, once its replies showed `output` is not one.
+    outputs_seen: std::sync::OnceLock<usize>,
+}
+
+impl ExternalLs<'_> {
+    /// `g` of the rows `x` (row-major) from their outputs `ys`.
+    fn g(&self, ys: &[f64], x: &[f64]) -> reliability::Result<Vec<f64>> {
+        let d = self.sim.n_inputs().max(1);
+        let n = x.len() / d;
+        let m = self.sim.n_outputs();
+        if n == 0 {
+            return Ok(Vec::new());
+        }
+        if self.output >= m {
+            let _ = self.outputs_seen.set(m);
+            return Err(ReliabilityError::Model {
+                point: x[..d.min(x.len())].to_vec(),
+                message: format!(
+                    "--output {} does not exist: `{}` answers with {m} output{} \
+                     (numbered from 0: --output 0..{})",
+                    self.output,
+                    self.sim.command(),
+                    if m == 1 { "" } else { "s" },
+                    m.saturating_sub(1)
+                ),
+            });
+        }
+        if ys.len() != n * m {
+            return Err(ReliabilityError::DimensionMismatch {
+                what: "external model outputs",
+                expected: n * m,
+                got: ys.len(),
+            });
+        }
+        let name = self.name();
+        ys.chunks(m)
+            .zip(x.chunks(d))
+            .map(|(y, row)| checked(&name, y[self.output] - self.threshold, row))
+            .collect()
+    }
+}
+
+impl LimitState for ExternalLs<'_> {
+    fn dim(&self) -> usize {
+        self.sim.n_inputs()
+    }
+    fn name(&self) -> String {
+        format!(
+            "g = y{} - {} of `{}`",
+            self.output,
+            self.threshold,
+            self.sim.command()
+        )
+    }
+    fn eval(&self, x: &[f64]) -> reliability::Result<f64> {
+        let y = self.sim.eval(x)?;
+        let g = self.g(&y, x)?;
+        g.first()
+            .copied()
+            .ok_or_else(|| ReliabilityError::DimensionMismatch {
+                what: "external model inputs",
+                expected: self.sim.n_inputs(),
+                got: x.len(),
+            })
+    }
+    /// One pipelined batch to the process.
+    fn eval_batch(&self, x: &[f64]) -> reliability::Result<Vec<f64>> {
+        let ys = self.sim.eval_batch(x)?;
+        self.g(&ys, x)
     }
 }
 

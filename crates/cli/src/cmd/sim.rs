@@ -226,12 +226,13 @@ fn sweep(a: SweepArgs) -> anyhow::Result<()> {
     }
     let schema = sweep_schema(a.bounds.as_deref())?;
     let sim = simulator(&a.vehicle)?;
+    // The design is held in memory (rows and the LHS's permutation); results are streamed.
+    ormp_core::budget::check(
+        format!("a sweep design of {} rows", a.n),
+        ormp_core::budget::bytes_for::<f64>(&[a.n, schema.dim() + 1]),
+    )?;
     let xs = sweep_rows_over(&schema, a.n, a.seed);
-    if let Some(dir) = a.out.parent().filter(|d| !d.as_os_str().is_empty()) {
-        std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
-    }
-    let mut w = csv::Writer::from_path(&a.out)
-        .with_context(|| format!("cannot write {}", a.out.display()))?;
+    let mut w = crate::output::csv_out(&a.out)?;
     let mut header = schema.names();
     header.push("max_speed".into());
     header.push("immobility".into());
@@ -262,7 +263,7 @@ fn sweep(a: SweepArgs) -> anyhow::Result<()> {
         }
         bar.inc(chunk.len() as u64);
     }
-    w.flush()?;
+    crate::output::finish_csv(w)?;
     bar.finish_and_clear();
     emit_json(
         &json!({
@@ -326,15 +327,11 @@ fn ride(a: RideArgs) -> anyhow::Result<()> {
     opts.t_end = a.t_end;
     opts.record_every = a.record_every;
     let records = simulate_ride(&vehicle, &terrain, &path, opts)?;
-    if let Some(dir) = a.out.parent().filter(|d| !d.as_os_str().is_empty()) {
-        std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
-    }
-    let mut w = csv::Writer::from_path(&a.out)
-        .with_context(|| format!("cannot write {}", a.out.display()))?;
+    let mut w = crate::output::csv_out(&a.out)?;
     for r in &records {
         w.serialize(r)?;
     }
-    w.flush()?;
+    crate::output::finish_csv(w)?;
     let (t_end, s_end) = records.last().map_or((0.0, 0.0), |r| (r.t, r.s));
     let rms = (records
         .iter()

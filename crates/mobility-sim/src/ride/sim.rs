@@ -34,6 +34,10 @@ pub enum Drive {
     },
 }
 
+/// The most fixed steps one ride may take (`t_end / dt`): 10^8 steps of 1 ms is 28 hours
+/// of driving; a larger count is a typo (e.g. `--dt 1e-9`) rather than a plan.
+pub const MAX_STEPS: u64 = 100_000_000;
+
 /// Options of a ride run, with documented defaults from [`RideOptions::new`].
 #[derive(Debug, Clone, PartialEq)]
 pub struct RideOptions {
@@ -94,6 +98,24 @@ impl RideOptions {
         }
         if self.record_every == 0 {
             return Err(bad("record_every", 0.0, "must be >= 1"));
+        }
+        if self.t_end.is_finite() && self.t_end >= 0.0 {
+            let steps = (self.t_end / self.dt).ceil();
+            if steps > MAX_STEPS as f64 {
+                return Err(bad(
+                    "t_end",
+                    self.t_end,
+                    &format!(
+                        "t_end / dt = {steps:.3e} steps, over the limit of {MAX_STEPS:.0e}; \
+                         shorten t_end or raise dt"
+                    ),
+                ));
+            }
+            let records = steps / self.record_every as f64;
+            ormp_core::budget::check(
+                format!("{records:.0} ride records"),
+                ormp_core::budget::bytes_for::<RideRecord>(&[records as usize + 1]),
+            )?;
         }
         for (f, v) in [
             ("t_end", self.t_end),

@@ -4,10 +4,56 @@
 //! (Eq. 2.2 / 3.6), the selection of the retained products and the synthesis `Uy S Ux^T`.
 //! They live here, below both users, so that `sampler` depends on `kl` and not the reverse.
 
-use super::linalg::{matmul_rows, sym_eigen_desc};
+use super::linalg::{dense_evd_bytes, matmul_rows, sym_eigen_desc, try_mat};
 use crate::error::{FieldError, Result};
 use crate::kernel::Kernel1d;
 use faer::{Mat, MatMut, MatRef};
+use ormp_core::budget;
+
+/// `nx * ny`, or [`ormp_core::CoreError::TooLarge`] when it overflows.
+pub(crate) fn grid_cells(nx: usize, ny: usize) -> Result<usize> {
+    match nx.checked_mul(ny) {
+        Some(n) => Ok(n),
+        None => Err(ormp_core::CoreError::TooLarge {
+            what: format!("a grid of {nx} x {ny} cells"),
+            bytes: None,
+            limit: budget::limit()?,
+        }
+        .into()),
+    }
+}
+
+/// Peak bytes of the two 1-D eigendecompositions of a Kronecker grid (the `x` factor is kept
+/// while the `y` one is computed) plus `per_cell` bytes for each of the `nx * ny` cells
+/// (the spectrum, a realization, ...). `None` on overflow.
+pub(crate) fn kron_bytes(nx: usize, ny: usize, per_cell: usize) -> Option<u64> {
+    let first = dense_evd_bytes(nx)?;
+    let second = budget::bytes_for::<f64>(&[nx, nx])?.checked_add(dense_evd_bytes(ny)?)?;
+    first
+        .max(second)
+        .checked_add(budget::bytes_for::<u8>(&[nx, ny, per_cell])?)
+}
+
+/// Refuses (with the estimate) the selection of Kronecker terms among `kx * ky` products of
+/// retained 1-D pairs when `per_pair` bytes for each, plus `per_cell` bytes for each of the
+/// `nx * ny` cells, exceed the memory budget.
+pub(crate) fn check_pairs(
+    kx: usize,
+    ky: usize,
+    per_pair: usize,
+    (nx, ny, per_cell): (usize, usize, usize),
+) -> Result<()> {
+    let bytes = budget::bytes_for::<u8>(&[kx, ky, per_pair])
+        .and_then(|p| p.checked_add(budget::bytes_for::<u8>(&[nx, ny, per_cell])?));
+    budget::check(
+        format!(
+            "selecting the KL terms on a {nx} x {ny} grid among {kx} x {ky} products of 1-D \
+             eigenpairs"
+        ),
+        bytes,
+    )?;
+    Ok(())
+}
 
 pub(crate) fn check_grid(nx: usize, ny: usize, spacing: f64) -> Result<()> {
     if nx == 0 {
@@ -55,7 +101,9 @@ pub(crate) struct Eigen1d {
 
 /// Eigenpairs of the `n x n` matrix `k(|i - j| h)`; `axis` names the axis in messages.
 pub(crate) fn eigen_1d(n: usize, spacing: f64, k: &Kernel1d, axis: &str) -> Result<Eigen1d> {
-    let c = Mat::from_fn(n, n, |i, j| k.corr((i as f64 - j as f64) * spacing));
+    let c = try_mat(n, n, "1-D correlation matrix", |i, j| {
+        k.corr((i as f64 - j as f64) * spacing)
+    })?;
     let (values, vectors) = sym_eigen_desc(c.as_ref())?;
     let lmax = values[0];
     let lmin = values[n - 1];

@@ -8,7 +8,7 @@
 //! comes from a fixed seed, so results are deterministic; all products use
 //! [`super::linalg::matmul_rows`], so they do not depend on the number of threads.
 
-use super::linalg::{clear_upper_simd_state, matmul_rows, sym_eigen_desc};
+use super::linalg::{clear_upper_simd_state, matmul_rows, sym_eigen_desc, try_mat};
 use crate::error::Result;
 use faer::linalg::matmul::matmul;
 use faer::{Accum, Mat, MatMut, MatRef, Par};
@@ -57,8 +57,8 @@ pub(crate) fn leading_eigenpairs(
         return Ok(None);
     }
     let cap = params.max_dim - params.max_dim % b;
-    let mut q = Mat::<f64>::zeros(n, cap + b);
-    let mut w = Mat::<f64>::zeros(n, cap);
+    let mut q = try_mat(n, cap + b, "block Lanczos basis", |_, _| 0.0)?;
+    let mut w = try_mat(n, cap, "block Lanczos products", |_, _| 0.0)?;
     let mut t = Mat::<f64>::zeros(cap, cap);
     let mut rng = ChaCha8Rng::seed_from_u64(START_SEED);
     for j in 0..b {
@@ -276,7 +276,7 @@ mod tests {
         let pts: Vec<[f64; 2]> = (0..400)
             .map(|k| [(k % 20) as f64, (k / 20) as f64])
             .collect();
-        let a = corr_matrix(&pts, &Kernel::SquaredExponential { lx: 4.0, ly: 4.0 });
+        let a = corr_matrix(&pts, &Kernel::SquaredExponential { lx: 4.0, ly: 4.0 }).unwrap();
         let (full, _) = sym_eigen_desc(a.as_ref()).unwrap();
         let target = 0.97 * 400.0;
         let params = KrylovParams {
@@ -315,7 +315,7 @@ mod tests {
         let pts: Vec<[f64; 2]> = (0..100)
             .map(|k| [(k % 10) as f64, (k / 10) as f64])
             .collect();
-        let a = corr_matrix(&pts, &Kernel::Exponential { lx: 0.5, ly: 0.5 });
+        let a = corr_matrix(&pts, &Kernel::Exponential { lx: 0.5, ly: 0.5 }).unwrap();
         let params = KrylovParams {
             block: 8,
             tol: 1e-11,

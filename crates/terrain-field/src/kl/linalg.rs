@@ -8,6 +8,7 @@ use crate::kernel::Kernel;
 use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::linalg::matmul::matmul;
 use faer::{Accum, Mat, MatMut, MatRef, Par};
+use ormp_core::budget;
 use rayon::prelude::*;
 
 /// Rows per task in [`matmul_rows`]; fixed so that the partition (and therefore every
@@ -17,10 +18,40 @@ const ROW_CHUNK: usize = 128;
 /// The faer SIMD-state guard (one copy, in `ormp-core`).
 pub(crate) use ormp_core::simd::clear_upper_simd_state;
 
+/// Bytes of a dense eigendecomposition of an `n x n` matrix with [`sym_eigen_desc`],
+/// counting the matrix itself: the matrix, the eigenvectors and faer's workspace (about
+/// `3 n^2` values), so about `5 n^2` values, plus a few vectors of length `n`. `None` on
+/// overflow. This is also the peak of a block-Lanczos solve of the same matrix.
+pub(crate) fn dense_evd_bytes(n: usize) -> Option<u64> {
+    budget::bytes_for::<f64>(&[n, n, 5])?.checked_add(budget::bytes_for::<f64>(&[n, 8])?)
+}
+
+/// A `rows x cols` matrix with entries `f(i, j)`, allocated fallibly: an allocation failure
+/// (the memory budget allowed more than the machine has) is an error naming `what`, not an
+/// abort.
+pub(crate) fn try_mat(
+    rows: usize,
+    cols: usize,
+    what: &str,
+    f: impl FnMut(usize, usize) -> f64,
+) -> Result<Mat<f64>> {
+    let mut m = Mat::<f64>::new();
+    m.try_reserve(rows, cols)
+        .map_err(|_| FieldError::Numerical {
+            what: what.into(),
+            message: format!(
+                "cannot allocate a {rows} x {cols} matrix ({}): out of memory",
+                budget::human_bytes(budget::bytes_for::<f64>(&[rows, cols]))
+            ),
+        })?;
+    m.resize_with(rows, cols, f);
+    Ok(m)
+}
+
 /// Correlation matrix `rho(d_i, d_j)` of `points` (Eqs. 2.3, 3.7, 3.16).
-pub(crate) fn corr_matrix(points: &[[f64; 2]], kernel: &Kernel) -> Mat<f64> {
+pub(crate) fn corr_matrix(points: &[[f64; 2]], kernel: &Kernel) -> Result<Mat<f64>> {
     let n = points.len();
-    let mut m = Mat::<f64>::zeros(n, n);
+    let mut m = try_mat(n, n, "correlation matrix", |_, _| 0.0)?;
     // Every entry is computed independently, so the parallel fill is deterministic.
     m.as_mut()
         .par_col_iter_mut()
@@ -31,12 +62,12 @@ pub(crate) fn corr_matrix(points: &[[f64; 2]], kernel: &Kernel) -> Mat<f64> {
                 col[i] = kernel.corr(p[0] - pj[0], p[1] - pj[1]);
             }
         });
-    m
+    Ok(m)
 }
 
 /// Cross-correlation matrix `rho(a_i, b_j)`, of size `a.len() x b.len()`.
-pub(crate) fn cross_corr(a: &[[f64; 2]], b: &[[f64; 2]], kernel: &Kernel) -> Mat<f64> {
-    let mut m = Mat::<f64>::zeros(a.len(), b.len());
+pub(crate) fn cross_corr(a: &[[f64; 2]], b: &[[f64; 2]], kernel: &Kernel) -> Result<Mat<f64>> {
+    let mut m = try_mat(a.len(), b.len(), "cross-correlation matrix", |_, _| 0.0)?;
     m.as_mut()
         .par_col_iter_mut()
         .enumerate()
@@ -46,7 +77,7 @@ pub(crate) fn cross_corr(a: &[[f64; 2]], b: &[[f64; 2]], kernel: &Kernel) -> Mat
                 col[i] = kernel.corr(p[0] - pj[0], p[1] - pj[1]);
             }
         });
-    m
+    Ok(m)
 }
 
 /// Full eigendecomposition of the symmetric matrix `a` (lower triangle read), eigenvalues in
@@ -54,15 +85,23 @@ pub(crate) fn cross_corr(a: &[[f64; 2]], b: &[[f64; 2]], kernel: &Kernel) -> Mat
 /// result does not depend on the rayon pool.
 pub(crate) fn sym_eigen_desc(a: MatRef<'_, f64>) -> Result<(Vec<f64>, Mat<f64>)> {
     let n = a.nrows();
+    let what = "self-adjoint eigendecomposition";
     let mut s = faer::diag::Diag::<f64>::zeros(n);
-    let mut u = Mat::<f64>::zeros(n, n);
+    let mut u = try_mat(n, n, what, |_, _| 0.0)?;
     let par = Par::Seq;
-    let mut buf = MemBuffer::new(faer::linalg::evd::self_adjoint_evd_scratch::<f64>(
+    let req = faer::linalg::evd::self_adjoint_evd_scratch::<f64>(
         n,
         faer::linalg::evd::ComputeEigenvectors::Yes,
         par,
         Default::default(),
-    ));
+    );
+    let mut buf = MemBuffer::try_new(req).map_err(|_| FieldError::Numerical {
+        what: what.into(),
+        message: format!(
+            "cannot allocate {} of workspace for a matrix of size {n}: out of memory",
+            budget::human_bytes(Some(req.size_bytes() as u64))
+        ),
+    })?;
     let res = faer::linalg::evd::self_adjoint_evd(
         a,
         s.as_mut(),
@@ -72,14 +111,21 @@ pub(crate) fn sym_eigen_desc(a: MatRef<'_, f64>) -> Result<(Vec<f64>, Mat<f64>)>
         Default::default(),
     );
     clear_upper_simd_state();
+    drop(buf);
     res.map_err(|e| FieldError::Numerical {
-        what: "self-adjoint eigendecomposition".into(),
+        what: what.into(),
         message: format!("{e:?} (matrix of size {n})"),
     })?;
-    // faer returns ascending eigenvalues; reverse both.
+    // faer returns ascending eigenvalues; reverse both (the vectors in place: no copy).
     let values: Vec<f64> = (0..n).rev().map(|i| s[i]).collect();
-    let vectors = Mat::from_fn(n, n, |i, j| u[(i, n - 1 - j)]);
-    Ok((values, vectors))
+    for j in 0..n / 2 {
+        for i in 0..n {
+            let t = u[(i, j)];
+            u[(i, j)] = u[(i, n - 1 - j)];
+            u[(i, n - 1 - j)] = t;
+        }
+    }
+    Ok((values, u))
 }
 
 /// `dst = lhs * rhs`, parallel over fixed chunks of [`ROW_CHUNK`] rows of `dst`; each chunk
@@ -170,7 +216,7 @@ pub(crate) fn cholesky_jitter(
     let mut next = jitter.start_rel * scale;
     let max = jitter.max_rel * scale;
     loop {
-        if let Some(l) = try_cholesky(a, eps) {
+        if let Some(l) = try_cholesky(a, eps)? {
             return Ok((l, eps));
         }
         if eps >= max * (1.0 - 1e-12) {
@@ -185,24 +231,26 @@ pub(crate) fn cholesky_jitter(
 }
 
 /// Sequential (thread-count independent) lower Cholesky factor of `a + eps I`, or `None`
-/// when a pivot is not positive.
-fn try_cholesky(a: MatRef<'_, f64>, eps: f64) -> Option<Mat<f64>> {
+/// when a pivot is not positive; an error when the memory cannot be allocated.
+fn try_cholesky(a: MatRef<'_, f64>, eps: f64) -> Result<Option<Mat<f64>>> {
     let n = a.nrows();
-    let mut l = Mat::from_fn(n, n, |i, j| {
+    let mut l = try_mat(n, n, "Cholesky factorisation", |i, j| {
         if i >= j {
             a[(i, j)] + if i == j { eps } else { 0.0 }
         } else {
             0.0
         }
-    });
+    })?;
     let par = Par::Seq;
-    let mut buf = MemBuffer::new(
-        faer::linalg::cholesky::llt::factor::cholesky_in_place_scratch::<f64>(
-            n,
-            par,
-            Default::default(),
-        ),
+    let req = faer::linalg::cholesky::llt::factor::cholesky_in_place_scratch::<f64>(
+        n,
+        par,
+        Default::default(),
     );
+    let mut buf = MemBuffer::try_new(req).map_err(|_| FieldError::Numerical {
+        what: "Cholesky factorisation".into(),
+        message: format!("cannot allocate the workspace for a matrix of size {n}: out of memory"),
+    })?;
     let res = faer::linalg::cholesky::llt::factor::cholesky_in_place(
         l.as_mut(),
         Default::default(),
@@ -212,7 +260,7 @@ fn try_cholesky(a: MatRef<'_, f64>, eps: f64) -> Option<Mat<f64>> {
     );
     clear_upper_simd_state();
     if res.is_err() {
-        return None;
+        return Ok(None);
     }
     // Only the lower triangle is the factor; clear anything above it.
     for j in 1..n {
@@ -220,9 +268,9 @@ fn try_cholesky(a: MatRef<'_, f64>, eps: f64) -> Option<Mat<f64>> {
             l[(i, j)] = 0.0;
         }
     }
-    (0..n)
+    Ok((0..n)
         .all(|i| l[(i, i)].is_finite() && l[(i, i)] > 0.0)
-        .then_some(l)
+        .then_some(l))
 }
 
 #[cfg(test)]
@@ -236,7 +284,7 @@ mod tests {
             .map(|i| [(i % 6) as f64 * 0.7, (i / 6) as f64 * 1.1])
             .collect();
         let k = Kernel::Matern52 { lx: 1.5, ly: 2.0 };
-        let a = corr_matrix(&pts, &k);
+        let a = corr_matrix(&pts, &k).unwrap();
         let (w, u) = sym_eigen_desc(a.as_ref()).unwrap();
         assert!(w.windows(2).all(|p| p[0] >= p[1]));
         let rec =

@@ -28,7 +28,10 @@ pub(crate) mod linalg;
 use crate::error::{FieldError, Result};
 use crate::kernel::Kernel;
 use faer::Mat;
-use kron::{Eigen1d, check_grid, eigen_1d, select_pairs, synthesize};
+use kron::{
+    Eigen1d, check_grid, check_pairs, eigen_1d, grid_cells, kron_bytes, select_pairs, synthesize,
+};
+use ormp_core::budget;
 use rand::Rng;
 use rand_distr::StandardNormal;
 
@@ -126,6 +129,27 @@ pub struct KlExpansion {
     basis: Basis,
 }
 
+/// Estimated peak memory (bytes) of a dense KL expansion of `n_points` points
+/// ([`KlExpansion::new`]): the `n x n` correlation matrix, its eigenvectors and the
+/// eigensolver's workspace, about `5 n^2` values of 8 bytes. `None` when it overflows 64 bits.
+pub fn dense_memory(n_points: usize) -> Option<u64> {
+    linalg::dense_evd_bytes(n_points)
+}
+
+/// Refuses, before anything is allocated, a dense KL expansion of `n_points` points whose
+/// [`dense_memory`] exceeds the memory budget ([`ormp_core::budget`]); the error
+/// ([`ormp_core::CoreError::TooLarge`]) names the size and the estimate.
+pub fn check_dense_memory(n_points: usize) -> Result<()> {
+    budget::check(
+        format!(
+            "a dense KL expansion of {n_points} points (a {n_points} x {n_points} correlation \
+             matrix, its eigenvectors and the eigensolver's workspace)"
+        ),
+        dense_memory(n_points),
+    )?;
+    Ok(())
+}
+
 fn select_count(values: &[f64], energy: f64, trace: f64, max_terms: usize) -> usize {
     let positive = values.iter().take_while(|&&v| v > 0.0).count();
     let mut sum = 0.0;
@@ -151,7 +175,8 @@ impl KlExpansion {
         opts.check()?;
         check_points(points)?;
         let n = points.len();
-        let a = linalg::corr_matrix(points, kernel);
+        check_dense_memory(n)?;
+        let a = linalg::corr_matrix(points, kernel)?;
         let trace: f64 = (0..n).map(|i| a[(i, i)]).sum();
         let max_terms = opts.max_terms.unwrap_or(usize::MAX);
         let use_full = match opts.method {
@@ -199,15 +224,28 @@ impl KlExpansion {
         check_grid(nx, ny, spacing)?;
         kernel.check()?;
         opts.check()?;
+        let cells = grid_cells(nx, ny)?;
         let Some((kx, ky)) = kernel.factors() else {
-            let pts: Vec<[f64; 2]> = (0..nx * ny)
+            check_dense_memory(cells)?;
+            let pts: Vec<[f64; 2]> = (0..cells)
                 .map(|k| [(k % nx) as f64 * spacing, (k / nx) as f64 * spacing])
                 .collect();
             return Self::new(&pts, kernel, opts);
         };
+        // The 1-D factors, then the spectrum of every cell.
+        budget::check(
+            format!(
+                "a KL expansion on a {nx} x {ny} grid (1-D correlation matrices of {nx} x {nx} \
+                 and {ny} x {ny} with eigenvectors and workspace, and a spectrum of {cells} \
+                 values)"
+            ),
+            kron_bytes(nx, ny, 8),
+        )?;
         let ex = eigen_1d(nx, spacing, &kx, "x")?;
         let ey = eigen_1d(ny, spacing, &ky, "y")?;
-        let trace = (nx * ny) as f64;
+        // Both selections of products (sort keys and terms) and the spectrum.
+        check_pairs(ex.values.len(), ey.values.len(), 64, (nx, ny, 8))?;
+        let trace = cells as f64;
         let (pairs, _) = select_pairs(
             &ex.values,
             &ey.values,
@@ -225,9 +263,9 @@ impl KlExpansion {
             .map(|&(i, j)| ey.values[i] * ex.values[j])
             .collect();
         // Products of numerically-zero 1-D eigenvalues were dropped; they are zero.
-        spectrum.resize(nx * ny, 0.0);
+        spectrum.resize(cells, 0.0);
         Ok(KlExpansion {
-            n_points: nx * ny,
+            n_points: cells,
             trace,
             eigenvalues,
             spectrum: Some(spectrum),

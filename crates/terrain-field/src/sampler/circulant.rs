@@ -10,6 +10,7 @@
 use crate::error::{FieldError, Result};
 use crate::kernel::Kernel;
 use crate::kl::kron::check_grid;
+use ormp_core::budget;
 use rand::Rng;
 use rand_distr::StandardNormal;
 use rayon::prelude::*;
@@ -80,13 +81,30 @@ fn smooth_at_least(n: usize) -> usize {
     }
 }
 
-/// Minimal embedding length for `n` points: `2 (n - 1)`, rounded up to a smooth size.
-fn minimal_size(n: usize) -> usize {
-    if n <= 1 {
-        1
-    } else {
-        smooth_at_least(2 * (n - 1))
-    }
+/// Minimal embedding length for `n` points before smoothing: `2 (n - 1)` (saturating).
+fn minimal_raw(n: usize) -> usize {
+    if n <= 1 { 1 } else { (n - 1).saturating_mul(2) }
+}
+
+/// Bytes per embedding cell while building and sampling: the complex first row and its two
+/// transposes in the 2-D FFT, or the complex noise, the kept columns and the square roots.
+const BYTES_PER_EMBEDDING_CELL: usize = 56;
+
+/// Smooth embedding sides at least `(ax, ay)` for an `nx x ny` grid, refused (before the
+/// smooth sizes are searched or anything is allocated) when over the memory budget.
+fn embedding_sizes(ax: usize, ay: usize, nx: usize, ny: usize) -> Result<(usize, usize)> {
+    let check = |mx: usize, my: usize| {
+        budget::check(
+            format!(
+                "a circulant embedding of {mx} x {my} cells for a {nx} x {ny} grid (FFT buffers)"
+            ),
+            budget::bytes_for::<[u8; BYTES_PER_EMBEDDING_CELL]>(&[mx, my]),
+        )
+    };
+    check(ax, ay)?;
+    let (mx, my) = (smooth_at_least(ax), smooth_at_least(ay));
+    check(mx, my)?;
+    Ok((mx, my))
 }
 
 /// Signed lag of index `j` on a circle of length `m`.
@@ -171,7 +189,7 @@ impl CirculantSampler {
         check_grid(nx, ny, spacing)?;
         kernel.check()?;
         opts.check()?;
-        let (mut mx, mut my) = (minimal_size(nx), minimal_size(ny));
+        let (mut mx, mut my) = embedding_sizes(minimal_raw(nx), minimal_raw(ny), nx, ny)?;
         let mut planner = FftPlanner::<f64>::new();
         let mut last_min = 0.0;
         for _step in 0..=opts.max_growth_steps {
@@ -205,15 +223,15 @@ impl CirculantSampler {
                     min_rel: last_min,
                 });
             }
+            // The float-to-integer cast saturates; the budget check refuses what overflows.
             let grow = |m: usize, n: usize| {
                 if n <= 1 {
                     1
                 } else {
-                    smooth_at_least(((m as f64) * opts.growth).ceil() as usize)
+                    ((m as f64) * opts.growth).ceil() as usize
                 }
             };
-            mx = grow(mx, nx);
-            my = grow(my, ny);
+            (mx, my) = embedding_sizes(grow(mx, nx), grow(my, ny), nx, ny)?;
         }
         Err(FieldError::Numerical {
             what: format!(
@@ -353,6 +371,34 @@ impl CirculantSampler {
 mod tests {
     use super::*;
     use ormp_core::CoreError;
+
+    fn minimal_size(n: usize) -> usize {
+        smooth_at_least(minimal_raw(n))
+    }
+
+    #[test]
+    fn huge_embeddings_are_refused_before_allocating() {
+        let k = Kernel::Matern32 { lx: 2.0, ly: 2.0 };
+        for (nx, ny) in [(100_000, 100_000), (usize::MAX / 2, 3), (1 << 40, 1 << 40)] {
+            match CirculantSampler::new(nx, ny, 1.0, &k, &CirculantOptions::default()) {
+                Err(FieldError::Core(e @ CoreError::TooLarge { .. })) => {
+                    let msg = e.to_string();
+                    assert!(msg.contains("circulant embedding") && msg.contains("would need"));
+                }
+                other => panic!("{nx} x {ny}: {other:?}"),
+            }
+        }
+        // A huge growth factor is refused the same way, not searched for a smooth size.
+        let wild = CirculantOptions {
+            growth: 1e300,
+            ..CirculantOptions::default()
+        };
+        let long = Kernel::Matern52 { lx: 20.0, ly: 20.0 };
+        assert!(matches!(
+            CirculantSampler::new(16, 16, 1.0, &long, &wild),
+            Err(FieldError::Core(CoreError::TooLarge { .. }))
+        ));
+    }
 
     #[test]
     fn smooth_sizes() {

@@ -8,7 +8,9 @@
 
 use crate::error::{FieldError, Result};
 use crate::kernel::Kernel;
-use crate::kl::kron::{Eigen1d, check_grid, eigen_1d, select_pairs, synthesize};
+use crate::kl::kron::{
+    Eigen1d, check_grid, check_pairs, eigen_1d, grid_cells, kron_bytes, select_pairs, synthesize,
+};
 use faer::Mat;
 use rand::Rng;
 use rand_distr::StandardNormal;
@@ -54,13 +56,23 @@ impl KroneckerSampler {
                 "the Kronecker sampler needs a separable kernel (SquaredExponential or Exponential); use the circulant sampler",
             ));
         };
+        let cells = grid_cells(nx, ny)?;
+        // The 1-D factors, then per realization the field and the intermediate `Ux S^T`.
+        ormp_core::budget::check(
+            format!(
+                "a Kronecker sampler on a {nx} x {ny} grid (1-D correlation matrices of \
+                 {nx} x {nx} and {ny} x {ny} with eigenvectors and workspace, and realizations \
+                 of {cells} cells)"
+            ),
+            kron_bytes(nx, ny, 16),
+        )?;
         let ex = eigen_1d(nx, spacing, &kx, "x")?;
         let ey = if ny == nx && ky == kx {
             ex.clone()
         } else {
             eigen_1d(ny, spacing, &ky, "y")?
         };
-        let trace = (nx * ny) as f64;
+        let trace = cells as f64;
         if energy >= 1.0 {
             let sum: f64 = ey.values.iter().sum::<f64>() * ex.values.iter().sum::<f64>();
             let used = (ex.values.len(), ey.values.len());
@@ -74,6 +86,7 @@ impl KroneckerSampler {
                 energy_fraction: sum / trace,
             });
         }
+        check_pairs(ex.values.len(), ey.values.len(), 40, (nx, ny, 16))?;
         let (pairs, sum) = select_pairs(&ex.values, &ey.values, energy, trace, usize::MAX);
         let used = (
             pairs.iter().map(|p| p.1 + 1).max().unwrap_or(1),
@@ -237,9 +250,13 @@ mod tests {
         ] {
             let ks = KroneckerSampler::new(nx, ny, h, &kernel, 1.0).unwrap();
             let kron = ks.eigenvalues();
-            let dense = sym_eigen_desc(corr_matrix(&grid_points(nx, ny, h), &kernel).as_ref())
-                .unwrap()
-                .0;
+            let dense = sym_eigen_desc(
+                corr_matrix(&grid_points(nx, ny, h), &kernel)
+                    .unwrap()
+                    .as_ref(),
+            )
+            .unwrap()
+            .0;
             let n = nx * ny;
             assert!((dense.iter().sum::<f64>() - n as f64).abs() < 1e-9);
             assert!(

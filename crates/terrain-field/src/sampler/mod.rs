@@ -25,8 +25,8 @@ pub use kronecker::KroneckerSampler;
 use crate::error::{FieldError, Result};
 use crate::grid::Grid;
 use crate::kernel::Kernel;
-use crate::kl::kron::check_grid;
-use crate::kl::{KlExpansion, KlMethod, KlOptions};
+use crate::kl::kron::{check_grid, grid_cells};
+use crate::kl::{KlExpansion, KlMethod, KlOptions, check_dense_memory};
 use rand::Rng;
 
 /// Largest grid side for which [`GridMethod::Auto`] picks the Kronecker sampler (its setup
@@ -120,7 +120,9 @@ impl GridSampler {
                 } else {
                     match CirculantSampler::new(nx, ny, spacing, &kernel, circ) {
                         Ok(c) => Inner::Circ(c),
-                        Err(FieldError::Numerical { .. }) if nx * ny <= AUTO_DENSE_MAX_CELLS => {
+                        Err(FieldError::Numerical { .. })
+                            if nx.saturating_mul(ny) <= AUTO_DENSE_MAX_CELLS =>
+                        {
                             Inner::Dense(dense(nx, ny, spacing, &kernel)?)
                         }
                         Err(e) => return Err(e),
@@ -182,7 +184,9 @@ impl GridSampler {
 }
 
 fn dense(nx: usize, ny: usize, spacing: f64, kernel: &Kernel) -> Result<KlExpansion> {
-    let points: Vec<[f64; 2]> = (0..nx * ny)
+    let cells = grid_cells(nx, ny)?;
+    check_dense_memory(cells)?;
+    let points: Vec<[f64; 2]> = (0..cells)
         .map(|k| [(k % nx) as f64 * spacing, (k / nx) as f64 * spacing])
         .collect();
     KlExpansion::new(
