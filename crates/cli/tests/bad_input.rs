@@ -1,349 +1,464 @@
-//! The table of bad inputs (issue #9): each row is a command line, the files it reads, the
-//! exit code it must end with and a fragment of the message that names the cause. A row
-//! fails the suite if the run takes over 10 s, panics, aborts (exit 101 / 134 / a signal)
-//! or prints something else. `{dir}` in an argument is the row's scratch directory.
+//! The one table of bad inputs (issue #9): every malformed input of `ormp` is a row here,
+//! with its command line, the files it reads, the exit code it must end with (1 for a
+//! refused input, 2 for a usage error) and fragments of the message that names the cause.
+//! A row fails the suite if the run takes over 10 s, panics, aborts (exit 101 / 134 / a
+//! signal), prints something else, shows a backend debug dump, or leaves a file (or a
+//! temporary) at its `--out` path.
+//!
+//! In a command, `{dir}` is the row's scratch directory, `{root}` the workspace root and
+//! `{echo}` the `echo-sim` test model; words are split on spaces, `'...'` keeps one word.
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
+use std::sync::OnceLock;
 use std::time::{Duration, Instant};
 
 /// One bad invocation.
+#[derive(Clone, Copy)]
 struct Case {
     /// What is wrong, for the failure message.
     what: &'static str,
-    /// Arguments after `ormp` (`{dir}` is replaced by the scratch directory).
-    args: &'static [&'static str],
-    /// Files to create in the scratch directory first: `(name, content)`.
-    files: &'static [(&'static str, FileBody)],
+    /// The command line after `ormp`.
+    cmd: &'static str,
+    /// Files to create in the scratch directory first.
+    files: &'static [F],
+    /// Expected exit code.
+    code: i32,
+    /// Fragments stderr must contain (case-sensitive).
+    says: &'static [&'static str],
     /// Environment variables to set.
     env: &'static [(&'static str, &'static str)],
-    /// Expected exit code: 1 for a refused input, 2 for a usage error.
-    code: i32,
-    /// A fragment of stderr (case-sensitive).
-    says: &'static str,
+    /// What the row needs beyond the `ormp` binary.
+    needs: Need,
 }
+
+/// A prerequisite of a row; rows whose tool is missing are skipped (and counted).
+#[derive(Clone, Copy, PartialEq, Eq, Debug)]
+enum Need {
+    Nothing,
+    /// The `echo-sim` binary of mobility-sim next to `ormp`.
+    EchoSim,
+    /// `python3` on the PATH.
+    Python3,
+    /// `{dir}/m.ron` (a `gp fit` model of `x0,x1 -> y`) and `{dir}/bare.ron` (its bare GP).
+    Model,
+}
+
+const fn c(
+    what: &'static str,
+    cmd: &'static str,
+    files: &'static [F],
+    code: i32,
+    says: &'static [&'static str],
+) -> Case {
+    Case {
+        what,
+        cmd,
+        files,
+        code,
+        says,
+        env: &[],
+        needs: Need::Nothing,
+    }
+}
+
+impl Case {
+    const fn env(self, env: &'static [(&'static str, &'static str)]) -> Case {
+        Case { env, ..self }
+    }
+    const fn needs(self, needs: Need) -> Case {
+        Case { needs, ..self }
+    }
+}
+
+/// A file of a row: its name and content.
+type F = (&'static str, Body);
 
 /// A file's content.
 #[derive(Clone, Copy)]
-enum FileBody {
+enum Body {
     /// Literal text.
     Text(&'static str),
-    /// A CSV with `header` and `rows` rows of `value` repeated per column.
+    /// A CSV with `header` and `rows` numeric rows.
     Rows { header: &'static str, rows: usize },
+    /// Generated text.
+    Gen(fn() -> String),
+}
+use Body::{Gen, Text};
+
+/// An ESRI ASCII grid: the `ncols`/`nrows` lines, the usual corner and cell size, the data.
+macro_rules! asc {
+    ($head:literal, $data:literal) => {
+        concat!($head, "xllcorner 0\nyllcorner 0\ncellsize 1\n", $data)
+    };
 }
 
-const HEIGHT_2X2: &str =
-    "ncols 2\nnrows 2\nxllcorner 0\nyllcorner 0\ncellsize 10\nNODATA_value -9999\n0 0\n0 0\n";
-const PATH_CSV: &str = "x,y\n2,5\n18,5\n";
-const IDS_2X1: &str =
-    "ncols 2\nnrows 1\nxllcorner 0\nyllcorner 0\ncellsize 1\nNODATA_value -9999\n6 6\n";
+const H2X2: F = (
+    "h.asc",
+    Text("ncols 2\nnrows 2\nxllcorner 0\nyllcorner 0\ncellsize 10\nNODATA_value -9999\n0 0\n0 0\n"),
+);
+const PATH: F = ("p.csv", Text("x,y\n2,5\n18,5\n"));
+const FAR_PATH: F = ("far.csv", Text("x,y\n2,5\n900,5\n"));
+const IDS: F = (
+    "ids.asc",
+    Text(asc!("ncols 2\nnrows 1\n", "NODATA_value -9999\n1 2\n")),
+);
+const SLOPE_IDS: F = (
+    "slope.asc",
+    Text(asc!("ncols 3\nnrows 2\n", "6 6 5\n6 1 5\n")),
+);
+const SOIL_2X2: F = ("soil.asc", Text(asc!("ncols 2\nnrows 2\n", "1 1\n1 4\n")));
+const SOIL_ID9: F = (
+    "soil.asc",
+    Text(asc!("ncols 3\nnrows 2\n", "1 1 9\n1 4 2\n")),
+);
+const WRAP: F = (
+    "wrap.asc",
+    Text(asc!("ncols 4294967296\nnrows 1\n", "1 2\n")),
+);
+const OVF: F = (
+    "ovf.asc",
+    Text(asc!("ncols 4294967296\nnrows 4294967296\n", "1 2\n")),
+);
+const HUGE: F = (
+    "huge.asc",
+    Text(asc!("ncols 999999999\nnrows 1\n", "1 2\n")),
+);
+const ZERO: F = ("zero.asc", Text(asc!("ncols 0\nnrows 1\n", "1 2\n")));
+const NEG: F = ("neg.asc", Text(asc!("ncols 2\nnrows -3\n", "1 2\n")));
+const FRAC: F = ("frac.asc", Text(asc!("ncols 2.5\nnrows 1\n", "1 2\n")));
+const CELL0: F = (
+    "cs.asc",
+    Text("ncols 2\nnrows 1\nxllcorner 0\nyllcorner 0\ncellsize 0\n1 2\n"),
+);
+const CORNER: F = (
+    "corner.asc",
+    Text("ncols 2\nnrows 1\nxllcorner inf\nyllcorner 0\ncellsize 1\n1 2\n"),
+);
+const INF: F = (
+    "h.asc",
+    Text(asc!("ncols 3\nnrows 2\n", "1 2 3\n4 inf 6\n")),
+);
+const NAN: F = (
+    "h.asc",
+    Text(asc!("ncols 3\nnrows 2\n", "1 2 3\n4 nan 6\n")),
+);
+const NEG_INF: F = (
+    "h.asc",
+    Text(asc!("ncols 3\nnrows 2\n", "1 2 3\n4 -inf 6\n")),
+);
+const OOPS: F = ("bad.asc", Text(asc!("ncols 2\nnrows 2\n", "1 2\n3 oops\n")));
+const CONT: F = (
+    "height.asc",
+    Text(asc!("ncols 3\nnrows 2\n", "1.5 2 3\n4 5 6.25\n")),
+);
+const SPEC_SMALL: F = (
+    "small.ron",
+    Text(
+        "(grid: (ncols: 8, nrows: 6, cellsize: 1.0), mean: 1.3, std: 0.4, kernel: SquaredExponential(lx: 3.0, ly: 3.0), quantity: \"height\", unit: \"m\")",
+    ),
+);
+const SPEC_BIG: F = (
+    "big.ron",
+    Text(
+        "(grid: (ncols: 100000, nrows: 100000, cellsize: 1.0), mean: 0.0, std: 1.0, kernel: Matern32(lx: 3.0, ly: 3.0))",
+    ),
+);
+const SPEC_LX: F = (
+    "bad.ron",
+    Text(
+        "(grid: (ncols: 4, nrows: 4, cellsize: 1.0),\n mean: 0.0, std: 1.0,\n kernel: SquaredExponential(lx: -1.0, ly: 1.0))",
+    ),
+);
+const VEHICLE_BAD: F = ("v.ron", Text("(name: \"tank\",\n mass: oops)"));
+const LETE: F = (
+    "lete.ron",
+    Gen(|| read_root("fixtures/soils/lete_sand.ron")),
+);
+const T: F = (
+    "t.csv",
+    Text("a,b,y\n0,0,1\n0.5,1,2\n1,0.25,0\n0.2,0.7,3\n"),
+);
+const EMPTY: F = ("empty.csv", Text(""));
+const ONLY_Y: F = ("only.csv", Text("y\n1\n2\n3\n"));
+const DUPCOL: F = ("dupcol.csv", Text("a,a,y\n0,0,1\n0.5,1,2\n1,0.25,0\n"));
+const BAD_CELL: F = ("bad.csv", Text("a,b,y\n0,0,1\n0.5,oops,2\n1,0.25,0\n"));
+const HOLE: F = ("hole.csv", Text("a,b,y\n0,0,1\n0.5,1,2\n1,0.25,\n"));
+const NAN_Y: F = ("nan.csv", Text("a,b,y\n0,0,1\n0.5,1,NaN\n1,0.25,0\n"));
+const INF_B: F = ("inf.csv", Text("a,b,y\n0,0,1\n0.5,1,2\n1,-inf,0\n"));
+const RAGGED: F = ("ragged.csv", Text("a,b,y\n0,0,1\n0.5,2\n"));
+const ONE: F = ("one.csv", Text("a,b,y\n0,0,1\n"));
+const THREE: F = ("three.csv", Text("a,b,y\n0,0,1\n0.5,1,2\n1,0.25,0\n"));
+const HEADER: F = ("header.csv", Text("a,b,y\n"));
+const FLAT: F = ("flat.csv", Text("a,b,y\n0,0,2\n0.5,1,2\n1,0.25,2\n"));
+const ROWS_40K: F = (
+    "t.csv",
+    Body::Rows {
+        header: "x0,x1,y",
+        rows: 40_000,
+    },
+);
+const XQ: F = ("xq.csv", Text("x0,x1\n0.1,0.2\n"));
+const JUNK: F = (
+    "junk.ron",
+    Text("(format: \"ormp-surrogate\",\n version: x)"),
+);
+const SHORT: F = ("short.csv", Text("x0,z\n0.1,0.2\n"));
+const BADX: F = (
+    "badx.csv",
+    Text("x0,x1,note\n0.1,0.2,ok\n0.3,0.4,fine\n0.5,x,bad\n"),
+);
+const NANX: F = ("nanx.csv", Text("x0,x1\n0.1,0.2\nnan,0.4\n"));
+const POP_ABC: F = ("pop.csv", Text("x1,x2\n0.5,1.0\n0.1,abc\n"));
+const WIDE: F = ("wide.csv", Text("a,b,c\n1,2,3\n"));
+const POP7: F = ("pop.csv", Gen(pop7));
 
-const WRAP_ASC: &str =
-    "ncols 4294967296\nnrows 1\nxllcorner 0\nyllcorner 0\ncellsize 1\nNODATA_value -9999\n1\n";
-const INF_ASC: &str =
-    "ncols 2\nnrows 2\nxllcorner 0\nyllcorner 0\ncellsize 1\nNODATA_value -9999\n1 2\n3 inf\n";
+/// Twenty points of the seven Table 4.2 inputs that echo-sim evaluates (slope = row).
+fn pop7() -> String {
+    let mut pop = String::from("slope,k_phi,k_c,n,c,phi,k\n");
+    for k in 0..20 {
+        pop.push_str(&format!("{},1000000,1000000,1,100,30,0.01\n", k % 15));
+    }
+    pop
+}
 
+#[rustfmt::skip]
 const CASES: &[Case] = &[
-    // Rasters whose header lies or whose cells are not numbers.
-    Case {
-        what: "a raster header whose cell count wraps 32 bits",
-        args: &[
-            "map",
-            "slope",
-            "--height",
-            "{dir}/w.asc",
-            "--max",
-            "--out",
-            "{dir}/s.asc",
-        ],
-        files: &[("w.asc", FileBody::Text(WRAP_ASC))],
-        env: &[],
-        code: 1,
-        says: "header ncols 4294967296 x nrows 1 = 4294967296 cells needs at least",
-    },
-    Case {
-        what: "an infinite height",
-        args: &["map", "render", "{dir}/i.asc", "--out", "{dir}/i.png"],
-        files: &[("i.asc", FileBody::Text(INF_ASC))],
-        env: &[],
-        code: 1,
-        says: "`inf` is not a finite number",
-    },
-    Case {
-        what: "a figure of size 0",
-        args: &[
-            "map",
-            "render",
-            "{dir}/h.asc",
-            "--size",
-            "0",
-            "--out",
-            "{dir}/h.png",
-        ],
-        files: &[("h.asc", FileBody::Text(HEIGHT_2X2))],
-        env: &[],
-        code: 1,
-        says: "--size 0: the map's longest side must be between 16 and 10000 px",
-    },
-    // Dense solvers.
-    Case {
-        what: "a dense KL of 90 000 points",
-        args: &[
-            "field",
-            "kl",
-            "--kernel",
-            "exp-radial",
-            "--lengths",
-            "10,10",
-            "--grid",
-            "300x300",
-            "--spacing",
-            "1",
-            "--energy",
-            "0.95",
-        ],
-        files: &[],
-        env: &[],
-        code: 1,
-        says: "a dense KL expansion of 90000 points",
-    },
-    Case {
-        what: "a negative energy fraction",
-        args: &[
-            "field",
-            "kl",
-            "--kernel",
-            "se",
-            "--lengths",
-            "10,10",
-            "--grid",
-            "10x10",
-            "--spacing",
-            "1",
-            "--energy",
-            "-0.5",
-        ],
-        files: &[],
-        env: &[],
-        code: 1,
-        says: "--energy -0.5: the retained energy fraction must lie in (0, 1]",
-    },
-    // sim sweep: its box and its size.
-    Case {
-        what: "sweep bounds with lower > upper",
-        args: &[
-            "sim",
-            "sweep",
-            "--n",
-            "5",
-            "--bounds",
-            "n=3:1",
-            "--out",
-            "{dir}/s.csv",
-        ],
-        files: &[],
-        env: &[],
-        code: 1,
-        says: "`n.upper` = 1: must be finite and greater than the lower bound",
-    },
-    Case {
-        what: "sweep bounds on an unknown input",
-        args: &[
-            "sim",
-            "sweep",
-            "--n",
-            "5",
-            "--bounds",
-            "foo=1:2",
-            "--out",
-            "{dir}/s.csv",
-        ],
-        files: &[],
-        env: &[],
-        code: 1,
-        says: "not an input of Table 4.2 (slope_deg, k_phi",
-    },
-    Case {
-        what: "sweep bounds without a range",
-        args: &[
-            "sim",
-            "sweep",
-            "--n",
-            "5",
-            "--bounds",
-            "n=0.8",
-            "--out",
-            "{dir}/s.csv",
-        ],
-        files: &[],
-        env: &[],
-        code: 1,
-        says: "expected NAME=LO:HI",
-    },
-    Case {
-        what: "sweep bounds of a log input from zero",
-        args: &[
-            "sim",
-            "sweep",
-            "--n",
-            "5",
-            "--bounds",
-            "k_phi=0:1e9",
-            "--out",
-            "{dir}/s.csv",
-        ],
-        files: &[],
-        env: &[],
-        code: 1,
-        says: "positive on a log10 scale",
-    },
-    Case {
-        what: "a sweep design larger than memory",
-        args: &["sim", "sweep", "--n", "4000000000", "--out", "{dir}/s.csv"],
-        files: &[],
-        env: &[],
-        code: 1,
-        says: "a sweep design of 4000000000 rows would need",
-    },
-    Case {
-        what: "an unreadable memory limit",
-        args: &["sim", "sweep", "--n", "4000000000", "--out", "{dir}/s.csv"],
-        files: &[],
-        env: &[("ORMP_MAX_MEMORY", "lots")],
-        code: 1,
-        says: "ORMP_MAX_MEMORY",
-    },
-    // sim ride: step counts.
-    Case {
-        what: "a ride time step of 1 ns",
-        args: &[
-            "sim",
-            "ride",
-            "--height",
-            "{dir}/h.asc",
-            "--path",
-            "{dir}/p.csv",
-            "--throttle",
-            "1",
-            "--dt",
-            "1e-9",
-            "--out",
-            "{dir}/r.csv",
-        ],
-        files: &[
-            ("h.asc", FileBody::Text(HEIGHT_2X2)),
-            ("p.csv", FileBody::Text(PATH_CSV)),
-        ],
-        env: &[],
-        code: 1,
-        says: "t_end / dt = 6.000e10 steps, over the limit",
-    },
-    Case {
-        what: "a standing ride of 1e9 s",
-        args: &[
-            "sim",
-            "ride",
-            "--height",
-            "{dir}/h.asc",
-            "--path",
-            "{dir}/p.csv",
-            "--speed",
-            "0",
-            "--t-end",
-            "1e9",
-            "--out",
-            "{dir}/r.csv",
-        ],
-        files: &[
-            ("h.asc", FileBody::Text(HEIGHT_2X2)),
-            ("p.csv", FileBody::Text(PATH_CSV)),
-        ],
-        env: &[],
-        code: 1,
-        says: "over the limit of 1e8",
-    },
-    // Monte Carlo and GP sizes.
-    Case {
-        what: "10^9 SMR samples per combination",
-        args: &[
-            "smr-map",
-            "--simulator",
-            "hmmwv",
-            "--slope-ids",
-            "{dir}/ids.asc",
-            "--soil-ids",
-            "{dir}/ids.asc",
-            "--n-mcs",
-            "1000000000",
-            "--out",
-            "{dir}/smr",
-        ],
-        files: &[("ids.asc", FileBody::Text(IDS_2X1))],
-        env: &[],
-        code: 1,
-        says: "1000000000 Monte Carlo samples of 7 inputs would need",
-    },
-    Case {
-        what: "a GP fit on 40 000 rows",
-        args: &[
-            "gp",
-            "fit",
-            "--train",
-            "{dir}/t.csv",
-            "--target",
-            "y",
-            "--out",
-            "{dir}/gp.ron",
-        ],
-        files: &[(
-            "t.csv",
-            FileBody::Rows {
-                header: "x0,x1,y",
-                rows: 40_000,
-            },
-        )],
-        env: &[],
-        code: 1,
-        says: "a GP fit on 40000 training points",
-    },
+    // Raster headers that lie, cells that are not finite numbers.
+    c("map slope: a cell count that wraps 32 bits", "map slope --height {dir}/wrap.asc --max --out {dir}/o.asc", &[WRAP], 1, &["wrap.asc:2:", "ncols 4294967296 x nrows 1", "the file is only"]),
+    c("map render: a cell count that wraps 32 bits", "map render {dir}/wrap.asc --out {dir}/o.png", &[WRAP], 1, &["wrap.asc:2:", "ncols 4294967296 x nrows 1 = 4294967296 cells needs at least"]),
+    c("map slope: a cell count that overflows 64 bits", "map slope --height {dir}/ovf.asc --max --out {dir}/o.asc", &[OVF], 1, &["ovf.asc:2:", "number of cells overflows"]),
+    c("map render: a cell count that overflows 64 bits", "map render {dir}/ovf.asc --out {dir}/o.png", &[OVF], 1, &["ovf.asc:2:", "number of cells overflows"]),
+    c("map slope: a billion cells in a small file", "map slope --height {dir}/huge.asc --max --out {dir}/o.asc", &[HUGE], 1, &["huge.asc:2:", "ncols 999999999 x nrows 1", "bytes"]),
+    c("map render: a billion cells in a small file", "map render {dir}/huge.asc --out {dir}/o.png", &[HUGE], 1, &["huge.asc:2:", "ncols 999999999 x nrows 1", "bytes"]),
+    c("map slope: ncols 0", "map slope --height {dir}/zero.asc --max --out {dir}/o.asc", &[ZERO], 1, &["zero.asc:1:", "`ncols` value `0` is not a positive integer"]),
+    c("map render: ncols 0", "map render {dir}/zero.asc --out {dir}/o.png", &[ZERO], 1, &["zero.asc:1:", "`ncols` value `0` is not a positive integer"]),
+    c("map slope: nrows -3", "map slope --height {dir}/neg.asc --max --out {dir}/o.asc", &[NEG], 1, &["neg.asc:2:", "`nrows` value `-3` is not a positive integer"]),
+    c("map render: nrows -3", "map render {dir}/neg.asc --out {dir}/o.png", &[NEG], 1, &["neg.asc:2:", "`nrows` value `-3` is not a positive integer"]),
+    c("map slope: ncols 2.5", "map slope --height {dir}/frac.asc --max --out {dir}/o.asc", &[FRAC], 1, &["frac.asc:1:", "`ncols` value `2.5`"]),
+    c("map render: ncols 2.5", "map render {dir}/frac.asc --out {dir}/o.png", &[FRAC], 1, &["frac.asc:1:", "`ncols` value `2.5`"]),
+    c("a cell size of 0", "map render {dir}/cs.asc --out {dir}/o.png", &[CELL0], 1, &["cs.asc:5:", "`cellsize` must be positive"]),
+    c("an infinite corner", "map render {dir}/corner.asc --out {dir}/o.png", &[CORNER], 1, &["corner.asc:3:", "`xllcorner` value `inf` is not a finite number"]),
+    c("an infinite height", "map slope --height {dir}/h.asc --heading -45 --out {dir}/o.asc", &[INF], 1, &["h.asc:7:", "data row 2 (from the north), column 2", "`inf` is not a finite number"]),
+    c("a NaN height", "map slope --height {dir}/h.asc --heading -45 --out {dir}/o.asc", &[NAN], 1, &["h.asc:7:", "data row 2 (from the north), column 2", "`nan` is not a finite number"]),
+    c("a -inf height", "map slope --height {dir}/h.asc --heading -45 --out {dir}/o.asc", &[NEG_INF], 1, &["h.asc:7:", "data row 2 (from the north), column 2", "`-inf` is not a finite number"]),
+    c("map render: an infinite value", "map render {dir}/h.asc --out {dir}/o.png", &[INF], 1, &["`inf` is not a finite number"]),
+    c("a word among the heights", "map slope --height {dir}/bad.asc --max --out /dev/null", &[OOPS], 1, &["bad.asc:7", "oops"]),
+    // field kl: dense solvers, ranges, negative numbers.
+    c("field kl on a 100000 x 100000 grid", "field kl --lengths 10,10 --grid 100000x100000", &[], 1, &["100000 x 100000 grid", "would need", "GiB", "ORMP_MAX_MEMORY"]),
+    c("a dense exp-radial KL of 90000 points", "field kl --kernel exp-radial --lengths 10,10 --grid 300x300", &[], 1, &["90000 points", "would need", "301.8 GiB"]),
+    c("--solver dense on a million points", "field kl --lengths 10,10 --grid 1000x1000 --solver dense", &[], 1, &["1000000 points", "would need"]),
+    c("a grid whose point count overflows", "field kl --lengths 10,10 --grid 4294967296x4294967296 --solver full", &[], 1, &["number of points overflows"]),
+    c("an unreadable memory limit", "field kl --lengths 10,10 --grid 300x300 --solver dense", &[], 1, &["ORMP_MAX_MEMORY", "lots"]).env(&[("ORMP_MAX_MEMORY", "lots")]),
+    c("a negative energy fraction", "field kl --lengths 10,10 --grid 10x10 --energy -0.5", &[], 1, &["--energy -0.5", "must lie in (0, 1]"]),
+    c("an energy fraction above 1", "field kl --lengths 10,10 --grid 10x10 --energy 1.5", &[], 1, &["--energy 1.5", "(0, 1]"]),
+    c("a NaN energy fraction", "field kl --lengths 10,10 --grid 10x10 --energy nan", &[], 1, &["--energy NaN", "(0, 1]"]),
+    c("a negative spacing", "field kl --lengths 10,10 --grid 10x10 --spacing -1", &[], 1, &["--spacing -1", "positive and finite"]),
+    c("a negative correlation length", "field kl --lengths -1,10 --grid 10x10", &[], 1, &["--lengths `-1,10`", "positive and finite"]),
+    c("one correlation length", "field kl --lengths 3 --grid 4x4", &[], 1, &["--lengths `3`", "expected two values"]),
+    c("a negative grid side", "field kl --lengths 10,10 --grid -5x10", &[], 1, &["--grid `-5x10`", "at least 1"]),
+    c("a grid side of 0", "field kl --lengths 10,10 --grid 0x10", &[], 1, &["--grid `0x10`", "at least 1 cell"]),
+    c("a flag without its value", "field kl --lengths 10,10 --grid 10x10 --energy", &[], 2, &["--energy"]),
+    // field sample.
+    c("0 realizations", "field sample --spec {dir}/small.ron --out {dir}/out --n 0", &[SPEC_SMALL], 1, &["--n 0", "at least 1"]),
+    c("-3 realizations", "field sample --spec {dir}/small.ron --out {dir}/out --n -3", &[SPEC_SMALL], 1, &["--n -3", "at least 1"]),
+    c("2^63 realizations", "field sample --spec {dir}/small.ron --out {dir}/out --n 9223372036854775807", &[SPEC_SMALL], 1, &["9223372036854775807 realizations", "would need"]),
+    c("a 100000 x 100000 field", "field sample --spec {dir}/big.ron --out {dir}/out", &[SPEC_BIG], 1, &["100000 x 100000 grid", "would need", "TiB"]),
+    c("field sample --seed -1", "field sample --spec {dir}/small.ron --out {dir}/out --seed -1", &[SPEC_SMALL], 2, &["'--seed <SEED>'", "non-negative integer, 0 to 18446744073709551615"]),
+    c("a negative correlation length in a spec", "field sample --spec {dir}/bad.ron --out {dir}/out", &[SPEC_LX], 1, &["field spec ", "bad.ron: invalid parameter `lx` = -1"]),
+    // map render: sizes, names, legends.
+    c("a figure of size 0", "map render {dir}/height.asc --out {dir}/h.png --size 0", &[CONT], 1, &["--size 0", "between 16 and 10000 px"]),
+    c("a figure of size 1", "map render {dir}/height.asc --out {dir}/h.png --size 1", &[CONT], 1, &["--size 1", "between 16 and 10000 px"]),
+    c("a figure of size 15", "map render {dir}/height.asc --out {dir}/h.png --size 15", &[CONT], 1, &["--size 15", "between 16 and 10000 px"]),
+    c("a figure of size 100000", "map render {dir}/height.asc --out {dir}/h.png --size 100000", &[CONT], 1, &["--size 100000", "between 16 and 10000 px"]),
+    c("a figure of size -5", "map render {dir}/height.asc --out {dir}/h.png --size -5", &[CONT], 1, &["--size -5", "between 16 and 10000 px"]),
+    c("a categorical legend on a continuous map", "map render {dir}/height.asc --out {dir}/h.png --legend categorical", &[CONT], 1, &["--legend categorical", "continuous map", "holds 6.25"]),
+    c("an infinite colour-bar end", "map render {dir}/height.asc --out {dir}/h.png --range -inf,5", &[CONT], 1, &["--range `-inf,5`", "finite"]),
+    c("a reversed colour-bar range", "map render {dir}/height.asc --out {dir}/h.png --range -1,-5", &[CONT], 1, &["--range `-1,-5`", "MIN must be below MAX"]),
+    c("a figure named .jpg", "map render {dir}/height.asc --out {dir}/h.jpg", &[CONT], 1, &["h.jpg", "must end in `.png`"]),
+    c("a figure name without .png", "map render {dir}/height.asc --out {dir}/h", &[CONT], 1, &["must end in `.png`"]),
+    c("a figure in a missing directory", "map render {dir}/height.asc --out {dir}/no/such/dir/h.png", &[CONT], 1, &["cannot write the figure", "no/such/dir", "does not exist"]),
+    // sim speed / sweep / ride: vehicles, ranges, sizes.
+    c("an unknown vehicle (speed)", "sim speed --vehicle tank --slope 3 --soil {dir}/lete.ron", &[LETE], 1, &["unknown vehicle `tank`: not a built-in (hmmwv, gator) and no such file"]),
+    c("an unknown vehicle (sweep)", "sim sweep --vehicle tank --n 5 --out {dir}/s.csv", &[], 1, &["unknown vehicle `tank`", "hmmwv, gator"]),
+    c("an unknown vehicle (ride)", "sim ride --vehicle tank --height {dir}/h.asc --path {dir}/p.csv --out {dir}/r.csv", &[H2X2, PATH], 1, &["unknown vehicle `tank`", "hmmwv, gator"]),
+    c("a missing vehicle file", "sim speed --vehicle {dir}/none.ron --slope 3 --soil {dir}/lete.ron", &[LETE], 1, &["unknown vehicle", "none.ron", "no such file"]),
+    c("a malformed vehicle file", "sim speed --vehicle {dir}/v.ron --slope 3 --soil {dir}/lete.ron", &[VEHICLE_BAD, LETE], 1, &["v.ron:2:"]),
+    c("a downhill slope", "sim speed --slope -3 --soil {dir}/lete.ron", &[LETE], 1, &["slope_deg", "= -3", "must lie in [0, 90) degrees"]),
+    c("a vertical slope", "sim speed --slope 90 --soil {dir}/lete.ron", &[LETE], 1, &["slope_deg", "must lie in [0, 90) degrees"]),
+    c("a negative k_phi", "sim speed --slope 3 --kphi -1 --kc 1 --n 1 --c 1 --phi 30 --janosi 0.01", &[], 1, &["`k_phi`", "= -1", "must be >= 0"]),
+    c("a sinkage exponent above 5", "sim speed --slope 3 --kphi 1e6 --kc 1 --n 6 --c 1 --phi 30 --janosi 0.01", &[], 1, &["`n`", "must lie in (0, 5]"]),
+    c("soil parameters missing", "sim speed --slope 8 --kphi 1e7", &[], 1, &["missing --kc, --n, --c, --phi, --janosi"]),
+    c("sweep --seed -1", "sim sweep --n 5 --seed -1 --out {dir}/s.csv", &[], 2, &["'--seed <SEED>'", "the seed must be a non-negative integer, 0 to 18446744073709551615"]),
+    c("a sweep of 0 rows", "sim sweep --n 0 --out {dir}/s.csv", &[], 2, &["'--n <N>'", "must be at least 1"]),
+    c("a sweep of -4 rows", "sim sweep --n -4 --out {dir}/s.csv", &[], 2, &["'-4' for '--n <N>'", "whole number of at least 1"]),
+    c("a sweep of 2.5 rows", "sim sweep --n 2.5 --out {dir}/s.csv", &[], 2, &["'2.5' for '--n <N>'", "whole number of at least 1"]),
+    c("sweep bounds with lower > upper", "sim sweep --n 5 --bounds n=3:1 --out {dir}/s.csv", &[], 1, &["`n.upper` = 1: must be finite and greater than the lower bound"]),
+    c("sweep bounds on an unknown input", "sim sweep --n 5 --bounds foo=1:2 --out {dir}/s.csv", &[], 1, &["not an input of Table 4.2 (slope_deg, k_phi"]),
+    c("sweep bounds without a range", "sim sweep --n 5 --bounds n=0.8 --out {dir}/s.csv", &[], 1, &["expected NAME=LO:HI"]),
+    c("sweep bounds of a log input from zero", "sim sweep --n 5 --bounds k_phi=0:1e9 --out {dir}/s.csv", &[], 1, &["positive on a log10 scale"]),
+    c("a sweep --out that is a directory", "sim sweep --n 5 --out {dir}", &[], 1, &["is a directory"]),
+    c("a ride time step of 1 ns", "sim ride --height {dir}/h.asc --path {dir}/p.csv --throttle 1 --dt 1e-9 --out {dir}/r.csv", &[H2X2, PATH], 1, &["t_end / dt = 6.000e10 steps, over the limit"]),
+    c("a standing ride of 1e9 s", "sim ride --height {dir}/h.asc --path {dir}/p.csv --speed 0 --t-end 1e9 --out {dir}/r.csv", &[H2X2, PATH], 1, &["over the limit of 1e8"]),
+    c("a negative ride time step", "sim ride --height {dir}/h.asc --path {dir}/p.csv --dt -1 --out {dir}/r.csv", &[H2X2, PATH], 1, &["dt", "must be in (0, 0.01] s"]),
+    c("a throttle of 2", "sim ride --height {dir}/h.asc --path {dir}/p.csv --throttle 2 --out {dir}/r.csv", &[H2X2, PATH], 1, &["throttle", "must be in [0, 1]"]),
+    c("a negative target speed", "sim ride --height {dir}/h.asc --path {dir}/p.csv --speed -1 --out {dir}/r.csv", &[H2X2, PATH], 1, &["speed >= 0"]),
+    c("recording every 0th step", "sim ride --height {dir}/h.asc --path {dir}/p.csv --record-every 0 --out {dir}/r.csv", &[H2X2, PATH], 2, &["'--record-every <RECORD_EVERY>'", "must be at least 1"]),
+    c("a path leaving the height map", "sim ride --height {dir}/h.asc --path {dir}/far.csv --out {dir}/r.csv", &[H2X2, FAR_PATH], 1, &["outside the height field"]),
+    // gp fit: files, columns, cells, sizes, options.
+    c("a missing training file", "gp fit --train {dir}/nope.csv --target y --out {dir}/m.ron", &[], 1, &["nope.csv"]),
+    c("an empty training file", "gp fit --train {dir}/empty.csv --target y --out {dir}/m.ron", &[EMPTY], 1, &["empty.csv", "header"]),
+    c("a missing target column", "gp fit --train {dir}/t.csv --target speed --out {dir}/m.ron", &[T], 1, &["t.csv", "no column `speed`"]),
+    c("a missing --inputs column", "gp fit --train {dir}/t.csv --target y --inputs a,c --out {dir}/m.ron", &[T], 1, &["t.csv", "no column `c`"]),
+    c("the target among the inputs", "gp fit --train {dir}/t.csv --target y --inputs a,y --out {dir}/m.ron", &[T], 1, &["target column `y`"]),
+    c("no input columns", "gp fit --train {dir}/only.csv --target y --out {dir}/m.ron", &[ONLY_Y], 1, &["no input columns"]),
+    c("a column name twice", "gp fit --train {dir}/dupcol.csv --target y --out {dir}/m.ron", &[DUPCOL], 1, &["dupcol.csv:1", "`a` appears twice"]),
+    c("a word in a training cell", "gp fit --train {dir}/bad.csv --target y --out {dir}/m.ron", &[BAD_CELL], 1, &["bad.csv:3", "`b`", "oops"]),
+    c("an empty target cell", "gp fit --train {dir}/hole.csv --target y --out {dir}/m.ron", &[HOLE], 1, &["hole.csv:4", "`y`", "not a number"]),
+    c("a NaN target", "gp fit --train {dir}/nan.csv --target y --out {dir}/m.ron", &[NAN_Y], 1, &["nan.csv:3", "`y`", "not a finite number"]),
+    c("an infinite input", "gp fit --train {dir}/inf.csv --target y --out {dir}/m.ron", &[INF_B], 1, &["inf.csv:4", "`b`", "not a finite number"]),
+    c("a ragged row", "gp fit --train {dir}/ragged.csv --target y --out {dir}/m.ron", &[RAGGED], 1, &["ragged.csv:3", "2 cells where the header has 3"]),
+    c("one training point", "gp fit --train {dir}/one.csv --target y --out {dir}/m.ron", &[ONE], 1, &["one.csv", "1 training points given, at least 2 needed"]),
+    c("three points for a linear trend in 2-D", "gp fit --train {dir}/three.csv --target y --trend linear --out {dir}/m.ron", &[THREE], 1, &["3 training points given, at least 4 needed"]),
+    c("a header and no rows", "gp fit --train {dir}/header.csv --target y --out {dir}/m.ron", &[HEADER], 1, &["header.csv:1", "no data rows below the header"]),
+    c("a constant target", "gp fit --train {dir}/flat.csv --target y --out {dir}/m.ron", &[FLAT], 1, &["flat.csv", "all 3 targets equal 2"]),
+    c("zero optimiser starts", "gp fit --train {dir}/t.csv --target y --restarts 0 --out {dir}/m.ron", &[T], 1, &["restarts"]),
+    c("an unknown kernel", "gp fit --train {dir}/t.csv --target y --kernel cubic --out {dir}/m.ron", &[T], 2, &["cubic", "matern52"]),
+    c("gp fit --seed -1", "gp fit --train {dir}/t.csv --target y --seed -1 --out {dir}/m.ron", &[T], 2, &["'--seed <SEED>'", "non-negative integer"]),
+    c("a GP fit on 40 000 rows", "gp fit --train {dir}/t.csv --target y --out {dir}/gp.ron", &[ROWS_40K], 1, &["a GP fit on 40000 training points"]),
+    // gp predict (and smr-map) with a model.
+    c("a missing model file", "gp predict --model {dir}/none.ron --x {dir}/xq.csv --out {dir}/p.csv", &[XQ], 1, &["none.ron"]).needs(Need::Model),
+    c("a file that is not a model", "gp predict --model {dir}/junk.ron --x {dir}/xq.csv --out {dir}/p.csv", &[XQ, JUNK], 1, &["junk.ron:2:"]).needs(Need::Model),
+    c("a bare library model", "gp predict --model {dir}/bare.ron --x {dir}/xq.csv --out {dir}/p.csv", &[XQ], 1, &["bare.ron", "not an ORMP surrogate file"]).needs(Need::Model),
+    c("a missing query file", "gp predict --model {dir}/m.ron --x {dir}/nox.csv --out {dir}/p.csv", &[], 1, &["nox.csv"]).needs(Need::Model),
+    c("a query without an input column", "gp predict --model {dir}/m.ron --x {dir}/short.csv --out {dir}/p.csv", &[SHORT], 1, &["short.csv", "no column `x1`", "x0,x1"]).needs(Need::Model),
+    c("a word in a query cell", "gp predict --model {dir}/m.ron --x {dir}/badx.csv --out {dir}/p.csv", &[BADX], 1, &["badx.csv:4", "`x1`", "`x`"]).needs(Need::Model),
+    c("a NaN query cell", "gp predict --model {dir}/m.ron --x {dir}/nanx.csv --out {dir}/p.csv", &[NANX], 1, &["nanx.csv:3", "`x0`", "not a finite number"]).needs(Need::Model),
+    c("smr-map with a model of other inputs", "smr-map --model {dir}/m.ron --slope-ids {dir}/ids.asc --soil-ids {dir}/ids.asc --n-mcs 10 --out {dir}/smr", &[IDS], 1, &["inputs do not match", "first difference at input 0: expected `slope_deg`, got `x0`"]).needs(Need::Model),
+    // smr-map.
+    c("10^9 SMR samples per combination", "smr-map --simulator hmmwv --slope-ids {dir}/ids.asc --soil-ids {dir}/ids.asc --n-mcs 1e9 --out {dir}/smr", &[IDS], 1, &["1000000000 Monte Carlo samples of 7 inputs would need"]),
+    c("0 SMR samples", "smr-map --simulator hmmwv --slope-ids {dir}/ids.asc --soil-ids {dir}/ids.asc --n-mcs 0 --out {dir}/smr", &[IDS], 2, &["'--n-mcs <N_MCS>'", "must be at least 1"]),
+    c("smr-map --seed -1", "smr-map --simulator hmmwv --slope-ids {dir}/ids.asc --soil-ids {dir}/ids.asc --seed -1 --out {dir}/smr", &[IDS], 2, &["'--seed <SEED>'", "non-negative integer"]),
+    c("maps of different shapes", "smr-map --simulator hmmwv --n-mcs 10 --slope-ids {dir}/slope.asc --soil-ids {dir}/soil.asc --out {dir}/smr", &[SLOPE_IDS, SOIL_2X2], 1, &["soil.asc", "slope.asc", "2 x 2"]),
+    c("a soil ID the table lacks", "smr-map --simulator hmmwv --n-mcs 10 --slope-ids {dir}/slope.asc --soil-ids {dir}/soil.asc --out {dir}/smr", &[SLOPE_IDS, SOIL_ID9], 1, &["soil_id", "9"]),
+    c("a reliability target of 1.5", "smr-map --simulator hmmwv --slope-ids {dir}/slope.asc --soil-ids {dir}/soil.asc --rt 0.8,1.5 --out {dir}/smr", &[SLOPE_IDS, SOIL_ID9], 1, &["--rt `0.8,1.5`", "1.5 is not in [0, 1]"]),
+    c("a negative reliability target", "smr-map --simulator hmmwv --slope-ids {dir}/slope.asc --soil-ids {dir}/soil.asc --rt -0.5 --out {dir}/smr", &[SLOPE_IDS, SOIL_ID9], 1, &["--rt `-0.5`", "is not in [0, 1]"]),
+    c("a NaN mobility threshold", "smr-map --simulator hmmwv --slope-ids {dir}/ids.asc --soil-ids {dir}/ids.asc --threshold nan --out {dir}/smr", &[IDS], 1, &["threshold", "must be finite"]),
+    // reliability: models, populations, options.
+    c("an unknown built-in model", "reliability mcs --model nope --population 10", &[], 2, &["nope", "four-branch"]),
+    c("--dim against a built-in model", "reliability akmcs --model oscillator --dim 2 --population 100", &[], 1, &["--dim 2", "6 inputs"]),
+    c("a word in a population cell", "reliability mcs --model four-branch --population-file {dir}/pop.csv", &[POP_ABC], 1, &["pop.csv:3:2", "abc"]),
+    c("a population of the wrong width", "reliability mcs --model four-branch --population-file {dir}/wide.csv", &[WIDE], 1, &["3 columns", "expected 2"]),
+    c("a model command that does not exist", "reliability mcs --model-cmd '{dir}/no-such-simulator --fast' --dim 2 --population 10", &[], 1, &["cannot start", "no-such-simulator"]),
+    c("a model command without --dim", "reliability mcs --model-cmd true --population 10", &[], 1, &["--dim"]),
+    c("a population of -5", "reliability mcs --model four-branch --population -5", &[], 2, &["'-5' for '--population <N>'", "non-negative whole number"]),
+    c("a population of 0", "reliability mcs --model four-branch --population 0", &[], 1, &["--population must be at least 1"]),
+    c("reliability --seed -1", "reliability mcs --model four-branch --population 10 --seed -1", &[], 2, &["'--seed <SEED>'", "non-negative integer"]),
+    c("a negative COV target", "reliability mcs --model four-branch --population 100 --cov-target -1", &[], 1, &["--cov-target -1", "positive and finite"]),
+    c("an initial design of 0", "reliability akmcs --model four-branch --population 100 --initial 0", &[], 1, &["initial = 0", "need 2 <= initial <= population size"]),
+    // A misbehaving external model: its own words reach the user.
+    c("mcs: the model's own error", "reliability mcs --model-cmd '{echo} --mode error --after 3' --dim 7 --population-file {dir}/pop.csv", &[POP7], 1, &["refusing on purpose", "request 3", "input x = [3.0, 1000000.0"]).needs(Need::EchoSim),
+    c("akmcs: the model's own error", "reliability akmcs --model-cmd '{echo} --mode error --after 3' --dim 7 --population-file {dir}/pop.csv", &[POP7], 1, &["refusing on purpose", "request 3", "input x = [3.0, 1000000.0"]).needs(Need::EchoSim),
+    c("a reply with one output too many", "reliability mcs --model-cmd '{echo} --mode long --after 2' --dim 7 --population-file {dir}/pop.csv", &[POP7], 1, &["request 2", "has 2 outputs, expected 1 (as many as the first reply had)"]).needs(Need::EchoSim),
+    c("fewer outputs than --n-outputs", "reliability mcs --model-cmd '{echo} --outputs 2' --n-outputs 3 --dim 7 --population-file {dir}/pop.csv", &[POP7], 1, &["has 2 outputs, expected 3 (the configured number of outputs)"]).needs(Need::EchoSim),
+    c("--output beyond the replies", "reliability mcs --model-cmd '{echo} --outputs 2' --output 2 --dim 7 --population-file {dir}/pop.csv", &[POP7], 1, &["--output 2 does not exist", "answers with 2 outputs (numbered from 0: --output 0..1)"]).needs(Need::EchoSim),
+    c("--output beyond --n-outputs", "reliability mcs --model-cmd {echo} --output 2 --n-outputs 2 --dim 7 --population-file {dir}/pop.csv", &[POP7], 1, &["--output 2 is not an output of a model with --n-outputs 2"]).needs(Need::EchoSim),
+    c("a model that exits early", "reliability mcs --model-cmd '{echo} --mode die --after 2' --dim 7 --population-file {dir}/pop.csv", &[POP7], 1, &["exited early, exit status: 3", "echo-sim: exiting early on purpose at request 2"]).needs(Need::EchoSim),
+    c("a model that never answers", "reliability mcs --model-cmd '{echo} --mode hang' --timeout 0.5 --dim 7 --population-file {dir}/pop.csv", &[POP7], 1, &["gave no reply to request 0 within 0.5 s"]).needs(Need::EchoSim),
+    c("a timeout of 0", "reliability mcs --model-cmd {echo} --timeout 0 --dim 7 --population-file {dir}/pop.csv", &[POP7], 1, &["--timeout 0 is not a positive number of seconds"]).needs(Need::EchoSim),
+    c("a negative timeout", "reliability mcs --model-cmd {echo} --timeout -1 --dim 7 --population-file {dir}/pop.csv", &[POP7], 1, &["--timeout -1 is not a positive number of seconds"]).needs(Need::EchoSim),
+    c("a reply that is not JSON", "reliability mcs --model-cmd '{echo} --mode garbage --after 1' --dim 7 --population-file {dir}/pop.csv", &[POP7], 1, &["sent a bad reply \"this is not JSON {\"", "not a reply object"]).needs(Need::EchoSim),
+    c("a reply without outputs", "reliability mcs --model-cmd '{echo} --mode short' --dim 7 --population-file {dir}/pop.csv", &[POP7], 1, &["request 0", "no outputs"]).needs(Need::EchoSim),
+    c("a reply to a request never sent", "reliability mcs --model-cmd '{echo} --mode wrong-id --after 2' --dim 7 --population-file {dir}/pop.csv", &[POP7], 1, &["not asked for"]).needs(Need::EchoSim),
+    c("a model that chatters blank lines", "reliability mcs --model-cmd '{echo} --mode chatter' --timeout 0.5 --dim 7 --population-file {dir}/pop.csv", &[POP7], 1, &["gave no reply to request 0 within 0.5 s"]).needs(Need::EchoSim),
+    c("the README model given 3 inputs", "reliability akmcs --model-cmd 'python3 {root}/examples/my_model.py' --dim 3 --dist std-normal --population 1000 --seed 1", &[], 1, &["expected 2 inputs, got 3"]).needs(Need::Python3),
 ];
 
-/// Runs `ormp` with a deadline; `None` if it had to be killed.
-fn run(args: &[String], env: &[(&str, &str)], deadline: Duration) -> Option<(i32, String)> {
-    let mut cmd = Command::new(env!("CARGO_BIN_EXE_ormp"));
-    cmd.args(args)
-        .stdout(Stdio::null())
-        .stderr(Stdio::piped())
-        .stdin(Stdio::null());
-    for (k, v) in env {
-        cmd.env(k, v);
-    }
-    let mut child = cmd.spawn().expect("spawn ormp");
-    let start = Instant::now();
-    loop {
-        if let Some(status) = child.try_wait().expect("wait") {
-            let mut err = String::new();
-            if let Some(mut e) = child.stderr.take() {
-                use std::io::Read as _;
-                let _ = e.read_to_string(&mut err);
-            }
-            // A signal (abort, out-of-memory kill) has no code: report it as -1.
-            return Some((status.code().unwrap_or(-1), err));
-        }
-        if start.elapsed() > deadline {
-            let _ = child.kill();
-            let _ = child.wait();
-            return None;
-        }
-        std::thread::sleep(Duration::from_millis(10));
-    }
+/// The workspace root.
+fn root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .ancestors()
+        .nth(2)
+        .expect("the workspace root")
+        .to_path_buf()
 }
 
-fn write_files(dir: &Path, files: &[(&str, FileBody)]) {
+fn read_root(rel: &str) -> String {
+    std::fs::read_to_string(root().join(rel)).expect("fixture")
+}
+
+/// The `echo-sim` test binary of mobility-sim, when it was built next to `ormp`.
+fn echo_sim() -> Option<PathBuf> {
+    let dir = Path::new(env!("CARGO_BIN_EXE_ormp")).parent()?;
+    let p = dir.join(format!("echo-sim{}", std::env::consts::EXE_SUFFIX));
+    p.is_file().then_some(p)
+}
+
+fn have_python3() -> bool {
+    Command::new("python3")
+        .arg("--version")
+        .output()
+        .is_ok_and(|o| o.status.success())
+}
+
+/// A directory holding `m.ron` (`gp fit` of a smooth `y(x0, x1)` on 40 points) and
+/// `bare.ron` (its GP saved without the surrogate wrapper), made once per test run.
+fn model_dir() -> &'static Path {
+    static DIR: OnceLock<tempfile::TempDir> = OnceLock::new();
+    DIR.get_or_init(|| {
+        let tmp = tempfile::tempdir().expect("tmp");
+        let mut text = String::from("x0,x1,y\n");
+        for i in 0..40 {
+            let j = (17 * i + 5) % 40;
+            let x0 = (i as f64 + 0.5 + 0.3 * (i as f64 * 1.7).sin()) / 40.0;
+            let x1 = (j as f64 + 0.5 + 0.3 * (i as f64 * 2.3).cos()) / 40.0;
+            text.push_str(&format!("{x0},{x1},{}\n", (3.0 * x0).sin() + x1 * x1));
+        }
+        let train = tmp.path().join("train.csv");
+        std::fs::write(&train, text).expect("write");
+        let model = tmp.path().join("m.ron");
+        let out = Command::new(env!("CARGO_BIN_EXE_ormp"))
+            .args(["gp", "fit", "--train"])
+            .arg(&train)
+            .args(["--target", "y", "--restarts", "2", "--seed", "7", "--out"])
+            .arg(&model)
+            .output()
+            .expect("run ormp gp fit");
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let m = surrogate_gp::Surrogate::load(&model).expect("model");
+        m.gp()
+            .save(&tmp.path().join("bare.ron"))
+            .expect("save bare");
+        tmp
+    })
+    .path()
+}
+
+/// Splits a command on spaces, keeping `'...'` as one word.
+fn split_words(cmd: &str) -> Vec<String> {
+    let mut words = Vec::new();
+    let mut rest = cmd.trim();
+    while !rest.is_empty() {
+        let (word, tail) = match rest.strip_prefix('\'') {
+            Some(q) => q.split_once('\'').expect("closing quote"),
+            None => rest.split_once(' ').unwrap_or((rest, "")),
+        };
+        words.push(word.to_string());
+        rest = tail.trim_start();
+    }
+    words
+}
+
+fn write_files(dir: &Path, files: &[F]) {
     for (name, body) in files {
         let text = match *body {
-            FileBody::Text(t) => t.to_string(),
-            FileBody::Rows { header, rows } => {
+            Body::Text(t) => t.to_string(),
+            Body::Gen(f) => f(),
+            Body::Rows { header, rows } => {
                 let cols = header.split(',').count();
                 let mut s = format!("{header}\n");
                 for i in 0..rows {
@@ -359,32 +474,154 @@ fn write_files(dir: &Path, files: &[(&str, FileBody)]) {
     }
 }
 
-#[test]
-fn every_bad_input_ends_quickly_with_its_cause() {
-    let mut failures = Vec::new();
-    for case in CASES {
-        let tmp = tempfile::tempdir().expect("tmp");
-        write_files(tmp.path(), case.files);
-        let dir = tmp.path().to_str().expect("utf8");
-        let args: Vec<String> = case.args.iter().map(|a| a.replace("{dir}", dir)).collect();
-        let t = Instant::now();
-        match run(&args, case.env, Duration::from_secs(10)) {
-            None => failures.push(format!("{}: still running after 10 s", case.what)),
-            Some((code, err)) => {
-                let secs = t.elapsed().as_secs_f64();
-                let ok = code == case.code
-                    && err.contains(case.says)
-                    && !err.contains("panicked")
-                    && err.starts_with(if code == 1 { "error: " } else { "" });
-                if !ok {
-                    failures.push(format!(
-                        "{}: exit {code} (want {}) after {secs:.1} s, stderr:\n{err}",
-                        case.what, case.code
-                    ));
-                }
-            }
+/// Runs `ormp` with a deadline; `None` if it had to be killed.
+fn run(args: &[String], env: &[(&str, &str)], deadline: Duration) -> Option<(i32, String)> {
+    let mut cmd = Command::new(env!("CARGO_BIN_EXE_ormp"));
+    cmd.args(args)
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .stdin(Stdio::null());
+    for (k, v) in env {
+        cmd.env(k, v);
+    }
+    let mut child = cmd.spawn().expect("spawn ormp");
+    // Read stderr on a thread, so that a long message cannot block the child.
+    let mut pipe = child.stderr.take().expect("stderr");
+    let reader = std::thread::spawn(move || {
+        let mut err = String::new();
+        use std::io::Read as _;
+        let _ = pipe.read_to_string(&mut err);
+        err
+    });
+    let start = Instant::now();
+    loop {
+        if let Some(status) = child.try_wait().expect("wait") {
+            let err = reader.join().unwrap_or_default();
+            // A signal (abort, out-of-memory kill) has no code: report it as -1.
+            return Some((status.code().unwrap_or(-1), err));
+        }
+        if start.elapsed() > deadline {
+            let _ = child.kill();
+            let _ = child.wait();
+            return None;
+        }
+        std::thread::sleep(Duration::from_millis(5));
+    }
+}
+
+/// What a failed run must not leave behind: a file at its `--out` (an empty directory is
+/// fine) or a temporary file in the scratch directory.
+fn leftovers(dir: &Path, args: &[String]) -> Option<String> {
+    let out = args
+        .iter()
+        .position(|a| a == "--out")
+        .and_then(|k| args.get(k + 1));
+    if let Some(out) = out
+        .map(Path::new)
+        .filter(|p| p.starts_with(dir) && p != &dir)
+    {
+        let empty_dir = std::fs::read_dir(out).is_ok_and(|mut d| d.next().is_none());
+        if out.exists() && !empty_dir {
+            return Some(format!("{} was written", out.display()));
         }
     }
+    let names: Vec<String> = std::fs::read_dir(dir)
+        .expect("scratch dir")
+        .map(|e| e.expect("entry").file_name().to_string_lossy().into_owned())
+        .filter(|n| n.contains(".tmp"))
+        .collect();
+    (!names.is_empty()).then(|| format!("temporary files left: {names:?}"))
+}
+
+/// Runs one row; `Ok(false)` when skipped, `Err` with the reason when it fails.
+fn check(case: &Case) -> Result<bool, String> {
+    let echo = echo_sim();
+    match case.needs {
+        Need::EchoSim if echo.is_none() => return Ok(false),
+        Need::Python3 if !have_python3() => return Ok(false),
+        _ => {}
+    }
+    let tmp = tempfile::tempdir().expect("tmp");
+    let dir = tmp.path();
+    if case.needs == Need::Model {
+        for f in ["m.ron", "bare.ron"] {
+            std::fs::copy(model_dir().join(f), dir.join(f)).expect("copy model");
+        }
+    }
+    write_files(dir, case.files);
+    let subst = |w: String| {
+        let echo = echo
+            .as_deref()
+            .map_or(String::new(), |p| p.display().to_string());
+        w.replace("{dir}", &dir.display().to_string())
+            .replace("{root}", &root().display().to_string())
+            .replace("{echo}", &echo)
+    };
+    let args: Vec<String> = split_words(case.cmd).into_iter().map(subst).collect();
+    let t = Instant::now();
+    let Some((code, err)) = run(&args, case.env, Duration::from_secs(10)) else {
+        return Err("still running after 10 s".into());
+    };
+    let secs = t.elapsed().as_secs_f64();
+    let bad = [
+        "panicked",
+        "RUST_BACKTRACE",
+        "Os {",
+        "IoError",
+        "DrawingError",
+    ];
+    let missing: Vec<&&str> = case.says.iter().filter(|s| !err.contains(**s)).collect();
+    if code != case.code
+        || !missing.is_empty()
+        || bad.iter().any(|b| err.contains(b))
+        || !(err.starts_with("error: ") || err.contains("\nerror: "))
+    {
+        return Err(format!(
+            "exit {code} (want {}) after {secs:.1} s, missing {missing:?}, stderr:\n{err}",
+            case.code
+        ));
+    }
+    leftovers(dir, &args).map_or(Ok(true), Err)
+}
+
+#[test]
+fn every_bad_input_ends_quickly_with_its_cause() {
+    // Two workers: rows are independent processes.
+    let next = std::sync::atomic::AtomicUsize::new(0);
+    let results: Vec<(usize, Result<bool, String>)> = std::thread::scope(|s| {
+        let workers: Vec<_> = (0..2)
+            .map(|_| {
+                s.spawn(|| {
+                    let mut out = Vec::new();
+                    loop {
+                        let k = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+                        let Some(case) = CASES.get(k) else { break out };
+                        out.push((k, check(case)));
+                    }
+                })
+            })
+            .collect();
+        workers
+            .into_iter()
+            .flat_map(|w| w.join().expect("worker"))
+            .collect()
+    });
+    let skipped = results
+        .iter()
+        .filter(|(_, r)| matches!(r, Ok(false)))
+        .count();
+    let failures: Vec<String> = results
+        .iter()
+        .filter_map(|(k, r)| {
+            r.as_ref()
+                .err()
+                .map(|e| format!("[{k}] {}: {e}", CASES[*k].what))
+        })
+        .collect();
+    eprintln!(
+        "{} bad-input cases, {skipped} skipped (tool missing)",
+        CASES.len()
+    );
     assert!(
         failures.is_empty(),
         "{} of {} cases failed:\n{}",
@@ -392,4 +629,34 @@ fn every_bad_input_ends_quickly_with_its_cause() {
         CASES.len(),
         failures.join("\n")
     );
+}
+
+#[test]
+fn the_table_is_well_formed() {
+    assert_eq!(split_words("a 'b c' d"), ["a", "b c", "d"]);
+    assert_eq!(split_words("x  y "), ["x", "y"]);
+    let mut keys = std::collections::HashSet::new();
+    for (k, case) in CASES.iter().enumerate() {
+        assert!(
+            !case.says.is_empty(),
+            "[{k}] {}: no message fragment",
+            case.what
+        );
+        assert!(
+            matches!(case.code, 1 | 2),
+            "[{k}] {}: exit code {}",
+            case.what,
+            case.code
+        );
+        let files: Vec<String> = case
+            .files
+            .iter()
+            .map(|(name, body)| match body {
+                Body::Text(t) => format!("{name}={t}"),
+                _ => name.to_string(),
+            })
+            .collect();
+        let key = format!("{} {files:?} {:?}", case.cmd, case.env);
+        assert!(keys.insert(key), "[{k}] {}: the same row twice", case.what);
+    }
 }

@@ -1,10 +1,13 @@
-//! End-to-end tests of the `ormp` binary: JSON outputs, files written, and error messages
-//! for bad input (exit code 1, message naming the file and line, never a panic).
+//! End-to-end tests of the `ormp` binary: JSON outputs and files written, and that values at
+//! the ends of the accepted ranges still work. Bad input is in the table of `bad_input.rs`.
 
 use std::path::Path;
 
 mod common;
 use common::{json, ormp};
+
+/// The immobility reasons the quasi-static solver reports.
+const IMMOBILITY: [&str; 4] = ["bottomed", "tip_over", "no_breakaway", "engine_limited"];
 
 fn workspace() -> &'static Path {
     Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../.."))
@@ -166,50 +169,6 @@ fn map_slope_of_a_plane_and_render() {
 }
 
 #[test]
-fn bad_input_names_the_file_and_line() {
-    let dir = tempfile::tempdir().expect("tmp");
-    let bad = dir.path().join("bad.asc");
-    std::fs::write(
-        &bad,
-        "ncols 2\nnrows 2\nxllcorner 0\nyllcorner 0\ncellsize 1\n1 2\n3 oops\n",
-    )
-    .expect("write");
-    let out = ormp(&[
-        "map",
-        "slope",
-        "--height",
-        bad.to_str().expect("utf8"),
-        "--max",
-        "--out",
-        "/dev/null",
-    ]);
-    assert_eq!(out.status.code(), Some(1));
-    let err = String::from_utf8_lossy(&out.stderr);
-    assert!(err.contains("bad.asc:7") && err.contains("oops"), "{err}");
-
-    let ron = dir.path().join("bad.ron");
-    std::fs::write(&ron, "(grid: (ncols: 4, nrows: 4, cellsize: 1.0),\n mean: 0.0, std: 1.0,\n kernel: SquaredExponential(lx: -1.0, ly: 1.0))").expect("write");
-    let out = ormp(&[
-        "field",
-        "sample",
-        "--spec",
-        ron.to_str().expect("utf8"),
-        "--out",
-        dir.path().to_str().expect("utf8"),
-    ]);
-    assert_eq!(out.status.code(), Some(1));
-    assert!(
-        String::from_utf8_lossy(&out.stderr).contains("lx"),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-
-    let out = ormp(&["field", "kl", "--lengths", "3", "--grid", "4x4"]);
-    assert_eq!(out.status.code(), Some(1));
-    assert!(String::from_utf8_lossy(&out.stderr).contains("--lengths"));
-}
-
-#[test]
 fn sim_speed_static_and_time_domain_agree_and_flag_immobility() {
     let soil = workspace().join("fixtures/soils/lete_sand.ron");
     let soil = soil.to_str().expect("utf8");
@@ -235,19 +194,9 @@ fn sim_speed_static_and_time_domain_agree_and_flag_immobility() {
     let steep = json(&ormp(&["sim", "speed", "--slope", "60", "--soil", soil]));
     assert_eq!(steep["max_speed"].as_f64(), Some(0.0));
     assert!(steep["immobility"].is_string());
-    let known = [
-        "bottomed",
-        "tip_over",
-        "no_breakaway",
-        "engine_limited",
-        "no_traction_state",
-    ];
     let reason = steep["immobility"].as_str().expect("reason");
-    assert!(known.contains(&reason), "{reason}");
+    assert!(IMMOBILITY.contains(&reason), "{reason}");
     assert!(s["immobility"].is_null(), "mobile: {}", s["immobility"]);
-    let out = ormp(&["sim", "speed", "--slope", "8", "--kphi", "1e7"]);
-    assert_eq!(out.status.code(), Some(1));
-    assert!(String::from_utf8_lossy(&out.stderr).contains("--janosi"));
 }
 
 #[test]
@@ -259,18 +208,18 @@ fn sim_sweep_writes_a_seeded_latin_hypercube() {
         "sim",
         "sweep",
         "--n",
-        "20",
+        "130",
         "--seed",
         "5",
         "--out",
         a.to_str().expect("utf8"),
     ]));
-    assert_eq!(v["n"], 20);
+    assert_eq!(v["n"], 130);
     json(&ormp(&[
         "sim",
         "sweep",
         "--n",
-        "20",
+        "130",
         "--seed",
         "5",
         "--out",
@@ -296,26 +245,26 @@ fn sim_sweep_writes_a_seeded_latin_hypercube() {
             (nums, cells[8].to_string())
         })
         .unzip();
-    assert_eq!(rows.len(), 20);
+    assert_eq!(rows.len(), 130);
     for (r, why) in rows.iter().zip(&reasons) {
         assert_eq!(r[7] == 0.0, !why.is_empty(), "{r:?}: `{why}`");
         assert!(
-            why.is_empty()
-                || [
-                    "bottomed",
-                    "tip_over",
-                    "no_breakaway",
-                    "engine_limited",
-                    "no_traction_state"
-                ]
-                .contains(&why.as_str()),
+            why.is_empty() || IMMOBILITY.contains(&why.as_str()),
             "{why}"
         );
     }
-    // One sample per slope stratum of [0, 45] deg (Latin hypercube).
-    let mut strata: Vec<usize> = rows.iter().map(|r| (r[0] / 45.0 * 20.0) as usize).collect();
+    // One sample per slope stratum of [0, 45] deg (Latin hypercube), across three chunks.
+    let mut strata: Vec<usize> = rows
+        .iter()
+        .map(|r| (r[0] / 45.0 * 130.0) as usize)
+        .collect();
     strata.sort_unstable();
-    assert_eq!(strata, (0..20).collect::<Vec<_>>());
+    assert_eq!(strata, (0..130).collect::<Vec<_>>());
+    // Streamed in chunks of 64 rows, the design is the library's sweep design, row for row.
+    let want = mobility_sim::inputs::sweep_rows(130, 5);
+    for (k, (r, w)) in rows.iter().zip(&want).enumerate() {
+        assert_eq!(&r[..7], &w[..], "row {k}");
+    }
     assert!(rows.iter().all(|r| r[7] >= 0.0 && r[7].is_finite()));
     assert_eq!(
         v["immobile"].as_u64(),
@@ -369,18 +318,142 @@ fn sim_ride_on_flat_ground_accelerates_without_vertical_motion() {
         last[6]
     );
     assert!((last[4] - 0.5).abs() < 1e-12, "terrain height");
+}
 
-    std::fs::write(&p, "x,y\n10,20\n900,20\n").expect("write");
-    let bad = ormp(&[
-        "sim",
-        "ride",
-        "--height",
-        h.to_str().expect("utf8"),
-        "--path",
-        p.to_str().expect("utf8"),
+/// Writes `text` as `name` in `dir`.
+fn file(dir: &Path, name: &str, text: &str) -> std::path::PathBuf {
+    let p = dir.join(name);
+    std::fs::write(&p, text).expect("write");
+    p
+}
+
+#[test]
+fn values_at_the_ends_of_the_accepted_ranges_work() {
+    let dir = tempfile::tempdir().expect("tmp");
+    let s = |p: &Path| p.to_str().expect("utf8").to_string();
+    // field kl: energy 0.5 (the range is (0, 1]); negative numbers parse as values.
+    let v = json(&ormp(&[
+        "field",
+        "kl",
+        "--lengths",
+        "10,10",
+        "--grid",
+        "10x10",
+        "--energy",
+        "0.5",
+    ]));
+    assert!(v["energy"].as_f64().expect("energy") >= 0.5);
+    // field sample: a spec with a quantity and unit, --seed at the top of its range.
+    let spec = file(
+        dir.path(),
+        "small.ron",
+        "(grid: (ncols: 8, nrows: 6, cellsize: 1.0), mean: 1.3, std: 0.4, \
+         kernel: SquaredExponential(lx: 3.0, ly: 3.0), quantity: \"height\", unit: \"m\")",
+    );
+    let out = s(&dir.path().join("out"));
+    let v = json(&ormp(&[
+        "field",
+        "sample",
+        "--spec",
+        &s(&spec),
         "--out",
-        out.to_str().expect("utf8"),
-    ]);
-    assert_eq!(bad.status.code(), Some(1));
-    assert!(String::from_utf8_lossy(&bad.stderr).contains("outside the height field"));
+        &out,
+        "--n",
+        "2",
+        "--seed",
+        "18446744073709551615",
+        "--png",
+    ]));
+    assert_eq!(v["files"].as_array().expect("files").len(), 4);
+    assert_eq!(v["seed"].as_u64(), Some(u64::MAX));
+    // map render: the smallest size and negative colour-bar ends draw, nothing temporary
+    // is left behind.
+    let cont = file(
+        dir.path(),
+        "height.asc",
+        "ncols 3\nnrows 2\nxllcorner 0\nyllcorner 0\ncellsize 1\n1.5 2 3\n4 5 6.25\n",
+    );
+    let png = dir.path().join("h.png");
+    let v = json(&ormp(&[
+        "map",
+        "render",
+        &s(&cont),
+        "--out",
+        &s(&png),
+        "--size",
+        "16",
+        "--legend",
+        "continuous",
+        "--range",
+        "-1,10",
+    ]));
+    assert_eq!(v["ncols"].as_u64(), Some(3));
+    assert!(std::fs::metadata(&png).expect("png").len() > 100);
+    let names: Vec<_> = std::fs::read_dir(dir.path())
+        .expect("dir")
+        .map(|e| e.expect("entry").file_name().to_string_lossy().into_owned())
+        .collect();
+    assert!(
+        names.iter().all(|n| !n.contains(".tmp")),
+        "no temporary left: {names:?}"
+    );
+    // sim speed: slope 0 (the low end of [0, 90)); counts in scientific notation.
+    let soil = workspace().join("fixtures/soils/lete_sand.ron");
+    let flat = json(&ormp(&[
+        "sim",
+        "speed",
+        "--slope",
+        "0",
+        "--soil",
+        soil.to_str().expect("utf8"),
+    ]));
+    assert!(flat["max_speed"].as_f64().expect("v") > 1.0);
+    let pf = json(&ormp(&[
+        "reliability",
+        "mcs",
+        "--model",
+        "four-branch",
+        "--population",
+        "1e4",
+        "--seed",
+        "0",
+    ]));
+    assert_eq!(pf["population"].as_u64(), Some(10_000));
+}
+
+#[test]
+fn an_interrupted_sweep_leaves_nothing_at_its_out_path() {
+    let dir = tempfile::tempdir().expect("tmp");
+    let out = dir.path().join("s.csv");
+    // 10^8 rows: streamed, so it starts at once; killed once rows are being written.
+    let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_ormp"))
+        .args(["sim", "sweep", "--n", "1e8", "--seed", "1", "--out"])
+        .arg(&out)
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .expect("spawn");
+    let temp_size = || {
+        std::fs::read_dir(dir.path())
+            .expect("dir")
+            .filter_map(|e| e.ok())
+            .filter(|e| e.file_name().to_string_lossy().starts_with(".s.csv.tmp"))
+            .filter_map(|e| e.metadata().ok())
+            .map(|m| m.len())
+            .max()
+    };
+    let t0 = std::time::Instant::now();
+    while temp_size().unwrap_or(0) < 8192 && t0.elapsed() < std::time::Duration::from_secs(20) {
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    assert_eq!(
+        child.try_wait().expect("wait").map(|s| s.code()),
+        None,
+        "still running"
+    );
+    child.kill().expect("kill");
+    child.wait().expect("wait");
+    assert!(temp_size().unwrap_or(0) >= 8192, "rows were being written");
+    // The half-written CSV is only ever the hidden temporary, never the --out file.
+    assert!(!out.exists(), "no half-written {}", out.display());
 }

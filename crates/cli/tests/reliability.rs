@@ -1,22 +1,13 @@
 //! End-to-end tests of `ormp reliability mcs|akmcs` and `ormp smr-map`: published benchmark
 //! values, AK-MCS against Monte Carlo on the same population, an external model against its
-//! exact answer, map invariants, error messages for bad input and for misbehaving external
-//! models, and the README's example model `examples/my_model.py` (when `python3` is there).
+//! exact answer, map invariants, and the README's example model `examples/my_model.py` (when
+//! `python3` is there). Bad input and misbehaving models are in the table of `bad_input.rs`.
 
 use std::collections::{BTreeMap, HashMap};
 use std::path::{Path, PathBuf};
 
 mod common;
 use common::{json, ormp};
-
-/// Runs a command that must fail cleanly (no panic) and returns its stderr.
-fn fails(args: &[&str]) -> String {
-    let out = ormp(args);
-    let err = String::from_utf8_lossy(&out.stderr).into_owned();
-    assert!(!out.status.success(), "expected failure: {args:?}");
-    assert!(!err.contains("panicked"), "panic: {err}");
-    err
-}
 
 fn s(p: &Path) -> &str {
     p.to_str().expect("utf-8 path")
@@ -192,35 +183,10 @@ fn mcs_with_the_echo_sim_model_counts_exactly_the_slow_points() {
     assert_eq!(v["calls"].as_u64(), Some(n as u64));
     let (lo, hi) = ci95(&v);
     assert!(lo < num(&v, "pf") && num(&v, "pf") < hi);
-
-    // Arguments after the program are passed on: a faulty mode is a clear error, no panic.
-    let cmd = format!("{} --mode error --after 3", s(&echo));
-    let err = fails(&[
-        "reliability",
-        "mcs",
-        "--model-cmd",
-        &cmd,
-        "--dim",
-        "7",
-        "--threshold",
-        "2",
-        "--population-file",
-        s(&pop_path),
-    ]);
-    assert!(err.contains("refusing on purpose"), "{err}");
-}
-
-/// Runs a command that must fail with exit code 1 (no panic) and returns its stderr.
-fn fails_with_1(args: &[&str]) -> String {
-    let out = ormp(args);
-    let err = String::from_utf8_lossy(&out.stderr).into_owned();
-    assert_eq!(out.status.code(), Some(1), "{args:?}: {err}");
-    assert!(!err.contains("panicked"), "panic: {err}");
-    err
 }
 
 #[test]
-fn a_misbehaving_external_model_fails_the_run_naming_the_cause() {
+fn an_external_model_with_more_outputs_than_used_works() {
     let Some(echo) = echo_sim() else {
         eprintln!(
             "skipped: no echo-sim next to {} (build it with `cargo build -p mobility-sim --bin echo-sim`)",
@@ -236,102 +202,29 @@ fn a_misbehaving_external_model_fails_the_run_naming_the_cause() {
     }
     let pop_path = tmp.path().join("pop.csv");
     std::fs::write(&pop_path, pop).expect("write population");
-    let run = |method: &str, model: &str, extra: &[&str]| {
-        let cmd = format!("{} {model}", s(&echo));
-        let mut args = vec![
+    // Output 2 of `--outputs 3` is `v + 2`, so g = v + 2 - 4 fails exactly where v < 2.
+    let cmd = format!("{} --outputs 3", s(&echo));
+    let run = |output: &str, threshold: &str| {
+        json(&ormp(&[
             "reliability",
-            method,
+            "mcs",
             "--model-cmd",
             &cmd,
             "--dim",
             "7",
+            "--timeout",
+            "1e300",
+            "--output",
+            output,
+            "--threshold",
+            threshold,
             "--population-file",
             s(&pop_path),
-        ];
-        args.extend(extra);
-        fails_with_1(&args)
+        ]))
     };
-
-    // The model's own error, with the request and its input; no stale reply is read after
-    // it (that used to read `unexpected id 4 (pending 5..6)`).
-    for method in ["mcs", "akmcs"] {
-        let err = run(method, "--mode error --after 3", &[]);
-        assert!(
-            err.contains("refusing on purpose")
-                && err.contains("request 3")
-                && err.contains("input x = [3.0, 1000000.0"),
-            "{method}: {err}"
-        );
-        assert!(!err.contains("not asked for"), "{method}: {err}");
-    }
-
-    // The wrong number of outputs, against the first reply or --n-outputs.
-    let err = run("mcs", "--mode long --after 2", &[]);
-    assert!(
-        err.contains("request 2")
-            && err.contains("has 2 outputs, expected 1 (as many as the first reply had)"),
-        "{err}"
-    );
-    let err = run("mcs", "--outputs 2", &["--n-outputs", "3"]);
-    assert!(
-        err.contains("has 2 outputs, expected 3 (the configured number of outputs)"),
-        "{err}"
-    );
-
-    // --output beyond the model's outputs.
-    let err = run("mcs", "--outputs 2", &["--output", "2"]);
-    assert!(
-        err.contains("--output 2 does not exist")
-            && err.contains("answers with 2 outputs (numbered from 0: --output 0..1)"),
-        "{err}"
-    );
-    let err = run("mcs", "", &["--output", "2", "--n-outputs", "2"]);
-    assert!(
-        err.contains("--output 2 is not an output of a model with --n-outputs 2"),
-        "{err}"
-    );
-
-    // A model that exits early: its status and the end of its stderr.
-    let err = run("mcs", "--mode die --after 2", &[]);
-    assert!(
-        err.contains("exited early, exit status: 3")
-            && err.contains("echo-sim: exiting early on purpose at request 2"),
-        "{err}"
-    );
-
-    // A model that never answers: the timeout.
-    let t0 = std::time::Instant::now();
-    let err = run("mcs", "--mode hang", &["--timeout", "0.5"]);
-    assert!(
-        err.contains("gave no reply to request 0 within 0.5 s"),
-        "{err}"
-    );
-    assert!(t0.elapsed() < std::time::Duration::from_secs(20));
-    let err = run("mcs", "", &["--timeout", "0"]);
-    assert!(
-        err.contains("--timeout 0 is not a positive number of seconds"),
-        "{err}"
-    );
-
-    // And a good run of the same model works (with outputs beyond the one used).
-    let cmd = format!("{} --outputs 3", s(&echo));
-    let v = json(&ormp(&[
-        "reliability",
-        "mcs",
-        "--model-cmd",
-        &cmd,
-        "--dim",
-        "7",
-        "--timeout",
-        "1e300",
-        "--output",
-        "2",
-        "--threshold",
-        "4",
-        "--population-file",
-        s(&pop_path),
-    ]));
+    let v = run("2", "4");
     assert_eq!(v["calls"].as_u64(), Some(20));
+    assert_eq!(v["failures"], run("0", "2")["failures"]);
 }
 
 /// Whether `python3` runs.
@@ -398,17 +291,6 @@ fn the_readme_example_model_matches_the_built_in_four_branch() {
     assert_eq!(py["model"], "python3 examples/my_model.py");
     let pf = num(&py, "pf");
     assert!((pf - 4.416e-3).abs() < 1e-3, "pf {pf}");
-
-    // Its error replies reach the user.
-    let mut wrong_dim = readme;
-    wrong_dim[5] = "3";
-    let out = ormp_in_root(&wrong_dim);
-    let err = String::from_utf8_lossy(&out.stderr);
-    assert_eq!(out.status.code(), Some(1), "{err}");
-    assert!(
-        err.contains("expected 2 inputs, got 3") && !err.contains("panicked"),
-        "{err}"
-    );
 }
 
 /// Writes an ESRI ASCII grid with `rows` listed north first.
@@ -562,139 +444,4 @@ fn smr_map_with_the_simulator_is_consistent_across_outputs() {
     }
     assert_eq!(v["combos"].as_array().map(Vec::len), Some(rows.len()));
     assert_eq!(v["cells"].as_u64(), Some(6));
-}
-
-#[test]
-fn bad_input_is_a_clear_error() {
-    let tmp = tempfile::tempdir().expect("tmp");
-
-    let err = fails(&[
-        "reliability",
-        "mcs",
-        "--model",
-        "nope",
-        "--population",
-        "10",
-    ]);
-    assert!(err.contains("nope") && err.contains("four-branch"), "{err}");
-
-    let err = fails(&[
-        "reliability",
-        "akmcs",
-        "--model",
-        "oscillator",
-        "--dim",
-        "2",
-        "--population",
-        "100",
-    ]);
-    assert!(err.contains("--dim 2") && err.contains("6 inputs"), "{err}");
-
-    let pop = tmp.path().join("pop.csv");
-    std::fs::write(&pop, "x1,x2\n0.5,1.0\n0.1,abc\n").expect("write");
-    let err = fails(&[
-        "reliability",
-        "mcs",
-        "--model",
-        "four-branch",
-        "--population-file",
-        s(&pop),
-    ]);
-    assert!(err.contains("pop.csv:3:2") && err.contains("abc"), "{err}");
-
-    let wide = tmp.path().join("wide.csv");
-    std::fs::write(&wide, "a,b,c\n1,2,3\n").expect("write");
-    let err = fails(&[
-        "reliability",
-        "mcs",
-        "--model",
-        "four-branch",
-        "--population-file",
-        s(&wide),
-    ]);
-    assert!(
-        err.contains("3 columns") && err.contains("expected 2"),
-        "{err}"
-    );
-
-    let missing = tmp.path().join("no-such-simulator");
-    let cmd = format!("{} --fast", s(&missing));
-    let err = fails(&[
-        "reliability",
-        "mcs",
-        "--model-cmd",
-        &cmd,
-        "--dim",
-        "2",
-        "--population",
-        "10",
-    ]);
-    assert!(
-        err.contains("cannot start") && err.contains("no-such-simulator"),
-        "{err}"
-    );
-
-    let err = fails(&[
-        "reliability",
-        "mcs",
-        "--model-cmd",
-        "true",
-        "--population",
-        "10",
-    ]);
-    assert!(err.contains("--dim"), "{err}");
-
-    let slope = tmp.path().join("slope.asc");
-    let soil = tmp.path().join("soil.asc");
-    write_asc(&slope, &[&[6, 6, 5], &[6, 1, 5]]);
-    write_asc(&soil, &[&[1, 1], &[1, 4]]);
-    let err = fails(&[
-        "smr-map",
-        "--simulator",
-        "hmmwv",
-        "--n-mcs",
-        "10",
-        "--slope-ids",
-        s(&slope),
-        "--soil-ids",
-        s(&soil),
-        "--out",
-        s(&tmp.path().join("out")),
-    ]);
-    assert!(
-        err.contains("soil.asc") && err.contains("slope.asc") && err.contains("2 x 2"),
-        "{err}"
-    );
-
-    // An ID the table does not have.
-    write_asc(&soil, &[&[1, 1, 9], &[1, 4, 2]]);
-    let err = fails(&[
-        "smr-map",
-        "--simulator",
-        "hmmwv",
-        "--n-mcs",
-        "10",
-        "--slope-ids",
-        s(&slope),
-        "--soil-ids",
-        s(&soil),
-        "--out",
-        s(&tmp.path().join("out")),
-    ]);
-    assert!(err.contains("soil_id") && err.contains('9'), "{err}");
-
-    let err = fails(&[
-        "smr-map",
-        "--simulator",
-        "hmmwv",
-        "--slope-ids",
-        s(&slope),
-        "--soil-ids",
-        s(&soil),
-        "--rt",
-        "0.8,1.5",
-        "--out",
-        s(&tmp.path().join("out")),
-    ]);
-    assert!(err.contains("1.5"), "{err}");
 }

@@ -2,10 +2,13 @@
 //!
 //! - [`streams`]: the one seed namespace (named ChaCha8 streams, `Streams::new(seed)
 //!   .domain(d).stream(k)`).
-//! - [`doe`]: the one Latin hypercube ([`doe::lhs`], Eq. 3.18's `u^(l)`) and the marginal
+//! - [`doe`]: the one Latin hypercube (Eq. 3.18's `u^(l)`): [`doe::LatinHypercube`] computes
+//!   any row on its own from a 64-bit key (designs of any size stream in O(1) memory),
+//!   [`doe::lhs`] materialises it for a key drawn from a generator; and the marginal
 //!   distributions designs and populations are drawn from.
 //! - [`normal`]: the standard normal density, distribution function and quantile.
-//! - [`schema`]: typed descriptions of a model's inputs (name, unit, bounds, scale).
+//! - [`schema`]: typed descriptions of a model's inputs (name, unit, bounds, scale) and
+//!   their Latin hypercubes, whole or streamed ([`schema::DesignStream`]).
 //! - [`ron_io`] and [`table`]: RON and CSV readers whose errors name file, line and column.
 //! - [`simd`]: a guard against a faer kernel's SIMD-state slowdown.
 //! - [`budget`]: refuse work whose memory would exceed a limit, before allocating.

@@ -14,7 +14,7 @@ use std::path::Path;
 use rand::Rng;
 use serde::{Deserialize, Serialize};
 
-use crate::doe::{Marginal, lhs};
+use crate::doe::{LatinHypercube, Marginal};
 use crate::error::{CoreError, Result};
 
 /// The scale an input is designed and modelled on.
@@ -266,15 +266,20 @@ impl InputSchema {
     }
 
     /// `n` rows (values, row-major) of a Latin hypercube that is uniform in every input's
-    /// scale: one point per stratum of each axis.
+    /// scale: one point per stratum of each axis. The rows of
+    /// [`InputSchema::latin_hypercube_stream`] with the same generator, materialised.
     pub fn latin_hypercube<R: Rng + ?Sized>(&self, n: usize, rng: &mut R) -> Vec<f64> {
-        let d = self.dim();
-        let marginals = self.marginals();
-        let mut x = lhs(n, d, rng);
-        for (k, v) in x.iter_mut().enumerate() {
-            *v = marginals[k % d].from_unit(*v);
+        self.latin_hypercube_stream(n, rng).to_vec()
+    }
+
+    /// The design of [`InputSchema::latin_hypercube`] as a stream: its key is one `u64`
+    /// drawn from `rng`, and any row of values can be computed on its own, so a design of
+    /// `10^8` rows takes no memory.
+    pub fn latin_hypercube_stream<R: Rng + ?Sized>(&self, n: usize, rng: &mut R) -> DesignStream {
+        DesignStream {
+            unit: LatinHypercube::from_rng(n, self.dim(), rng),
+            marginals: self.marginals(),
         }
-        x
     }
 
     /// Row and input of the first value of `x` (row-major) outside the bounds, and how many
@@ -294,6 +299,71 @@ impl InputSchema {
             }
         }
         (count, first)
+    }
+}
+
+/// A Latin hypercube over a schema, row by row ([`InputSchema::latin_hypercube_stream`]):
+/// row `i`'s values are the schema's marginals applied to row `i` of a unit
+/// [`LatinHypercube`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct DesignStream {
+    unit: LatinHypercube,
+    marginals: Vec<Marginal>,
+}
+
+impl DesignStream {
+    /// Number of rows.
+    pub fn len(&self) -> usize {
+        self.unit.n()
+    }
+
+    /// Whether there are no rows.
+    pub fn is_empty(&self) -> bool {
+        self.unit.n() == 0
+    }
+
+    /// Values per row (the schema's dimension).
+    pub fn dim(&self) -> usize {
+        self.unit.dim()
+    }
+
+    /// The design in `[0, 1)^d` behind the values.
+    pub fn unit(&self) -> &LatinHypercube {
+        &self.unit
+    }
+
+    /// Writes the values of row `i` into `out` (`dim` values). Panics if `i >= len` or
+    /// `out.len() != dim`.
+    pub fn row(&self, i: usize, out: &mut [f64]) {
+        self.unit.row(i, out);
+        for (v, m) in out.iter_mut().zip(&self.marginals) {
+            *v = m.from_unit(*v);
+        }
+    }
+
+    /// Rows `start..start + count` (clipped to `len`), row-major: one chunk of a stream.
+    pub fn chunk(&self, start: usize, count: usize) -> Vec<f64> {
+        let end = start.saturating_add(count).min(self.len());
+        let d = self.dim();
+        let mut x = vec![0.0; end.saturating_sub(start) * d];
+        for (r, row) in x.chunks_exact_mut(d.max(1)).enumerate() {
+            self.row(start + r, row);
+        }
+        x
+    }
+
+    /// The rows in order, one `Vec` each.
+    pub fn rows(&self) -> impl ExactSizeIterator<Item = Vec<f64>> + '_ {
+        (0..self.len()).map(|i| {
+            let mut r = vec![0.0; self.dim()];
+            self.row(i, &mut r);
+            r
+        })
+    }
+
+    /// Every row, row-major.
+    pub fn to_vec(&self) -> Vec<f64> {
+        self.chunk(0, self.len())
     }
 }
 
@@ -344,6 +414,16 @@ mod tests {
             assert_eq!(strata, (0..n).collect::<Vec<_>>(), "input {k}");
         }
         assert_eq!(s.outside(&pts), (0, None));
+        // The stream gives the same rows, each on its own and in chunks.
+        let stream = s.latin_hypercube_stream(n, &mut rand_chacha::ChaCha8Rng::seed_from_u64(3));
+        assert_eq!((stream.len(), stream.dim()), (n, 2));
+        assert_eq!(stream.to_vec(), pts);
+        let mut r = [0.0; 2];
+        stream.row(n - 1, &mut r);
+        assert_eq!(&r[..], &pts[2 * (n - 1)..]);
+        assert_eq!(stream.chunk(50, 64), &pts[100..]);
+        assert_eq!(stream.rows().nth(7).expect("row 7"), &pts[14..16]);
+        assert!(stream.chunk(n, 5).is_empty());
         assert_eq!(
             s.outside(&[1.0, 10.0, 3.0, 10.0, 1.0, 0.5]),
             (2, Some((1, 0)))

@@ -55,6 +55,19 @@ pub enum SimError {
         /// Details.
         message: String,
     },
+    /// A failure while evaluating one input vector: the vector in full, with the input
+    /// names, and the underlying error (a solver failure, a rejected value), so that the row
+    /// of a sweep or batch that failed can be rerun as it is.
+    #[error("at input [{}]: {source}", named_values(.names, .input))]
+    AtInput {
+        /// Input names, in order (may be shorter than `input`).
+        names: Vec<String>,
+        /// The input vector.
+        input: Vec<f64>,
+        /// What went wrong there.
+        #[source]
+        source: Box<SimError>,
+    },
     /// The external simulator process could not be started.
     #[error("external simulator `{command}` could not be started: {source}")]
     ExternalSpawn {
@@ -144,6 +157,27 @@ impl SimError {
         }
     }
 
+    /// This error located at input vector `input` (named by `names`): a
+    /// [`SimError::AtInput`], unless it already is one.
+    pub fn at_input(self, names: &[&str], input: &[f64]) -> Self {
+        match self {
+            SimError::AtInput { .. } => self,
+            other => SimError::AtInput {
+                names: names.iter().map(|n| n.to_string()).collect(),
+                input: input.to_vec(),
+                source: Box::new(other),
+            },
+        }
+    }
+
+    /// The input vector this error names, if it is a [`SimError::AtInput`].
+    pub fn input(&self) -> Option<&[f64]> {
+        match self {
+            SimError::AtInput { input, .. } => Some(input),
+            _ => None,
+        }
+    }
+
     /// Shorthand for a [`SimError::Numerical`].
     pub(crate) fn numerical(what: impl Into<String>, message: impl Into<String>) -> Self {
         SimError::Numerical {
@@ -151,4 +185,17 @@ impl SimError {
             message: message.into(),
         }
     }
+}
+
+/// `name = value, ...` with each value in full (round-trip) precision.
+fn named_values(names: &[String], input: &[f64]) -> String {
+    input
+        .iter()
+        .enumerate()
+        .map(|(k, v)| match names.get(k) {
+            Some(n) => format!("{n} = {v:?}"),
+            None => format!("{v:?}"),
+        })
+        .collect::<Vec<_>>()
+        .join(", ")
 }

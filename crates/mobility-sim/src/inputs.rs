@@ -4,7 +4,8 @@
 
 use std::path::Path;
 
-use ormp_core::schema::InputSchema;
+use ormp_core::schema::{DesignStream, InputSchema};
+use ormp_core::streams::{Streams, domains};
 
 /// RON text of the Table 4.2 schema.
 pub const TABLE_4_2_RON: &str = include_str!("../../../fixtures/tables/table_4_2.ron");
@@ -42,11 +43,17 @@ pub fn sweep_rows(n: usize, seed: u64) -> Vec<Vec<f64>> {
 }
 
 /// [`sweep_rows`] over another box of the same inputs (e.g. Table 4.2 with `n` widened to
-/// cover Table 4.3's soils, see [`InputSchema::with_bounds`]).
+/// cover Table 4.3's soils, see [`InputSchema::with_bounds`]): the rows of
+/// [`sweep_design`], collected.
 pub fn sweep_rows_over(schema: &InputSchema, n: usize, seed: u64) -> Vec<Vec<f64>> {
-    use ormp_core::streams::{Streams, domains};
-    let x = schema.latin_hypercube(n, &mut Streams::new(seed).domain(domains::SWEEP).stream(0));
-    x.chunks(schema.dim()).map(<[f64]>::to_vec).collect()
+    sweep_design(schema, n, seed).rows().collect()
+}
+
+/// The sweep design of `n` rows over `schema` from the seed's `sweep` stream, row by row:
+/// row `i` is computed on its own (same seed, same rows, whatever the chunking or thread
+/// count), so `ormp sim sweep --n 100000000` holds one chunk at a time.
+pub fn sweep_design(schema: &InputSchema, n: usize, seed: u64) -> DesignStream {
+    schema.latin_hypercube_stream(n, &mut Streams::new(seed).domain(domains::SWEEP).stream(0))
 }
 
 #[cfg(test)]
@@ -83,5 +90,29 @@ mod tests {
         let bad = TABLE_4_2_RON.replace("lower: 1.0, upper: 1e9", "lower: 0.0, upper: 1e9");
         let e = InputSchema::from_ron_str(&bad, Path::new("b.ron")).expect_err("log from zero");
         assert!(e.to_string().contains("k_phi"), "{e}");
+    }
+
+    #[test]
+    fn the_sweep_design_streams_the_rows_of_sweep_rows() {
+        let t = table_4_2();
+        let rows = sweep_rows(300, 5);
+        assert_eq!(rows, sweep_rows_over(&t, 300, 5));
+        let design = sweep_design(&t, 300, 5);
+        assert_eq!(design.len(), 300);
+        let mut r = [0.0; 7];
+        for i in [0, 63, 64, 299] {
+            design.row(i, &mut r);
+            assert_eq!(&r[..], &rows[i][..], "row {i}");
+        }
+        assert_eq!(design.chunk(256, 64), rows[256..].concat());
+        // Inside the box, one slope per stratum of [0, 45] deg, other seeds other rows.
+        assert_eq!(t.outside(&rows.concat()), (0, None));
+        let mut strata: Vec<usize> = rows
+            .iter()
+            .map(|r| (r[0] / 45.0 * 300.0) as usize)
+            .collect();
+        strata.sort_unstable();
+        assert_eq!(strata, (0..300).collect::<Vec<_>>());
+        assert_ne!(sweep_rows(300, 6)[0], rows[0]);
     }
 }

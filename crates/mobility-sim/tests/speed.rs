@@ -323,14 +323,15 @@ fn gator_rear_drive_direct_coupling_agrees_too() {
     assert!((6.0..=9.5).contains(&v), "{v}");
 }
 
-/// A Table 4.2 point (soft soil, `n < 1`) where the quasi-static traction balance finds no
-/// wheel state at any torque, its bracket shrinking to `[0, ~1e-21]`: it used to be the
-/// error "no convergence on torque in [0, 2.4e-21]" and is now speed 0 with
-/// [`Immobility::NoTractionState`]. (The time-domain solver gives about 5.31 m/s here; a
-/// known discrepancy, tracked separately, so only the quasi-static result is pinned.)
+/// Regression (issue #9, item 3): a Table 4.2 point (soft soil, `n < 1`) where the
+/// quasi-static solver used to fail with "no convergence on torque in [0, 2.8e-21]" (then
+/// reported it as immobile) while the time-domain run reaches 5.31 m/s. A warm-started torque
+/// inversion stepped onto a braking slip where the wheel bottoms out and reported the torque
+/// unreachable; the traction balance shrank its bracket to zero. Now quasi-static and time
+/// domain agree within 2 %, on the joint Newton path, the bracketed path alone and batched.
 #[test]
-fn no_traction_state_is_an_immobility_not_an_error() {
-    let (qs, _) = simulators(Vehicle::hmmwv().expect("fixture"));
+fn soft_soil_point_that_failed_the_traction_balance_agrees_with_the_time_domain() {
+    let (qs, td) = simulators(Vehicle::hmmwv().expect("fixture"));
     let x = [
         4.480219588581306,
         32236.479210930018,
@@ -341,30 +342,108 @@ fn no_traction_state_is_an_immobility_not_an_error() {
         0.009582367065618977,
     ];
     let r = qs.run_inputs(&x).expect("a result, not an error");
-    assert_eq!(
-        (r.speed(), r.immobility()),
-        (0.0, Some(Immobility::NoTractionState))
+    let t = td.run_inputs(&x).expect("time domain");
+    let (vq, vt) = (r.speed(), t.speed());
+    assert_eq!((r.immobility(), t.immobility()), (None, None));
+    assert!((vt - 5.31).abs() < 0.01, "time domain {vt}");
+    assert!(
+        (vq - vt).abs() <= 0.02 * vt,
+        "quasi-static {vq}, time domain {vt}"
     );
-    assert_eq!(Immobility::NoTractionState.name(), "no_traction_state");
     let SpeedReport::QuasiStatic(s) = &r else {
         panic!("quasi-static report expected")
     };
-    assert_eq!((s.wheels, s.wheel_torque), (None, 0.0));
+    assert!(s.wheels.is_some() && s.wheel_torque > 0.0, "{s:?}");
     // The same through the simulator interface, single and batched, and with the bracketed
     // solver alone (no joint Newton fast path).
-    assert_eq!(qs.eval(&x).expect("eval"), vec![0.0]);
+    assert_eq!(qs.eval(&x).expect("eval"), vec![vq]);
     let mut two = x.to_vec();
     two.extend_from_slice(&[10.0, 5.301e6, 1.02e5, 0.79, 1300.0, 31.1, 0.012]);
     let ys = qs.eval_batch(&two).expect("batch");
-    assert_eq!(ys[0], 0.0);
+    assert_eq!(ys[0], vq);
     assert!(ys[1] > 5.0, "LETE sand at 10 deg is drivable: {}", ys[1]);
     let v = Vehicle::hmmwv().expect("fixture");
     let pt = mobility_sim::powertrain::Powertrain::new(&v).expect("powertrain");
     let soil = Soil::from_inputs(&x[1..], 1).expect("valid");
     let p = SpeedProblem::new(&v, &pt, &soil, x[0], WongReeceOptions::default()).expect("problem");
     let slow = quasi_static::solve_with(&p, false).expect("slow path");
+    assert_eq!(slow.immobility, None);
+    assert!(
+        (slow.speed - vq).abs() <= 1e-6 * vq,
+        "bracketed {} vs {vq}",
+        slow.speed
+    );
+}
+
+/// Regression (issue #9, item 3): two Table 4.2 points where the weakest driven wheel's
+/// torque-slip curve is flat to 0.1 % and peaks at zero slip. The quasi-static launch used
+/// to hold exactly the peak torque and report 5.61 and 4.81 m/s while the time-domain run
+/// spun the front wheels up and stayed at rest. With the launch torque reserve and the
+/// launch checked under its own load transfer, the first launches in both solvers (the
+/// steady state is engine-limited, below the held torque, so the speed is unchanged) and the
+/// second, whose surplus exists only within 0.03 % of the peak torque, is immobile in both.
+#[test]
+fn knife_edge_launches_agree_between_the_solvers() {
+    let (qs, td) = simulators(Vehicle::hmmwv().expect("fixture"));
+    let mobile = [
+        5.787297922528607,
+        2047486.4002638075,
+        74.36052736298656,
+        1.5872982191621938,
+        660.2438124843532,
+        33.07667748830922,
+        0.0043478344916212785,
+    ];
+    let stuck = [
+        8.967278456475126,
+        87743.61365354511,
+        172400.22346124088,
+        1.1081360781070688,
+        171.30576268874128,
+        35.845362831944406,
+        0.005263358800271397,
+    ];
+    let (vq, vt) = (
+        qs.eval(&mobile).expect("qs")[0],
+        td.eval(&mobile).expect("td")[0],
+    );
+    assert!((vq - 5.6087).abs() < 1e-3, "quasi-static {vq}");
+    assert!(
+        (vq - vt).abs() <= 1e-3 * vq,
+        "quasi-static {vq}, time domain {vt}"
+    );
+    let v = Vehicle::hmmwv().expect("fixture");
+    let pt = mobility_sim::powertrain::Powertrain::new(&v).expect("powertrain");
+    let soil = Soil::from_inputs(&mobile[1..], 1).expect("valid");
+    let p =
+        SpeedProblem::new(&v, &pt, &soil, mobile[0], WongReeceOptions::default()).expect("problem");
+    let l = quasi_static::launch(&p).expect("launches");
+    assert!(l.limited);
+    // The held torque sits at least the reserve below the peak torque of the front wheel at
+    // rest (the largest torque of a slip scan up to 0.3: the curve dips after it and rises
+    // again, to 1592 N m at full slip), on the rising branch.
+    let loads = p.wheel_loads(0.0, 0.0);
+    let peak = (-30..=30)
+        .filter_map(
+            |j| match p.wheels[0].at_slip(loads[0], f64::from(j) * 0.01, None) {
+                mobility_sim::terramechanics::wheel::WheelSolve::State(s) => Some(s.torque),
+                _ => None,
+            },
+        )
+        .fold(f64::MIN, f64::max);
+    assert!((1547.0..1549.0).contains(&peak), "{peak}");
+    let reserve = 1.0 - l.t_cap / peak;
+    assert!((0.02..0.03).contains(&reserve), "{} vs {peak}", l.t_cap);
+    assert!(l.states[0].dtorque_dslip > 1000.0, "{:?}", l.states[0]);
+    let rq = qs.run_inputs(&stuck).expect("qs");
+    let rt = td.run_inputs(&stuck).expect("td");
     assert_eq!(
-        (slow.speed, slow.immobility),
-        (0.0, Some(Immobility::NoTractionState))
+        (rq.speed(), rq.immobility(), rt.speed(), rt.immobility()),
+        (
+            0.0,
+            Some(Immobility::NoBreakaway),
+            0.0,
+            Some(Immobility::NoBreakaway)
+        )
     );
 }

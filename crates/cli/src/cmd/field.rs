@@ -83,7 +83,7 @@ pub struct SampleArgs {
     #[arg(long, default_value_t = 1, allow_negative_numbers = true)]
     n: i64,
     /// Seed (0 to 2^64 - 1); realization k uses stream k of it.
-    #[arg(long, default_value_t = 0, allow_negative_numbers = true)]
+    #[arg(long, default_value_t = 0, allow_negative_numbers = true, value_parser = super::args::seed)]
     seed: u64,
     /// Output directory for `realization_NNNN.asc`.
     #[arg(long)]
@@ -187,7 +187,17 @@ fn kl(a: KlArgs) -> anyhow::Result<()> {
 }
 
 fn sample(a: SampleArgs) -> anyhow::Result<()> {
-    let (spec, label) = FieldSpec::load_with_label(&a.spec)?;
+    let (spec, label) = FieldSpec::load_with_label(&a.spec).map_err(|e| {
+        // Parse errors name `file:line:column`; a bad value names only its field.
+        let file = a.spec.display().to_string();
+        let named = e.to_string().contains(&file);
+        let e = anyhow::Error::from(e);
+        if named {
+            e
+        } else {
+            e.context(format!("field spec {file}"))
+        }
+    })?;
     let n = match usize::try_from(a.n) {
         Ok(n) if n >= 1 => n,
         _ => bail!("--n {}: the number of realizations must be at least 1", a.n),

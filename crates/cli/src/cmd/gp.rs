@@ -93,10 +93,10 @@ pub struct FitArgs {
     #[arg(long, value_enum, default_value = "constant")]
     trend: TrendArg,
     /// Optimiser starts (at least 1).
-    #[arg(long, default_value_t = 5)]
+    #[arg(long, default_value_t = 5, allow_negative_numbers = true, value_parser = super::args::count)]
     restarts: usize,
-    /// Seed of the start design (same seed and data: same model).
-    #[arg(long, default_value_t = 0)]
+    /// Seed of the start design, 0 to 2^64 - 1 (same seed and data: same model).
+    #[arg(long, default_value_t = 0, allow_negative_numbers = true, value_parser = super::args::seed)]
     seed: u64,
     /// Model file to write (RON).
     #[arg(long)]

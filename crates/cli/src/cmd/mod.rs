@@ -1,5 +1,6 @@
 //! The command tree of `ormp` and its dispatch.
 
+mod args;
 mod field;
 mod gp;
 mod map;

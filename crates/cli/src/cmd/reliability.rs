@@ -94,34 +94,41 @@ struct CommonArgs {
     /// A built-in limit state.
     #[arg(long, value_enum, value_name = "NAME")]
     model: Option<ModelArg>,
-    /// Number of inputs (required with --model-cmd; checked against a built-in model).
-    #[arg(long, value_name = "D")]
+    /// Number of inputs, at least 1 (required with --model-cmd; checked against a built-in
+    /// model).
+    #[arg(long, value_name = "D", allow_negative_numbers = true, value_parser = super::args::count)]
     dim: Option<usize>,
     /// Input distribution (default: std-normal for --model-cmd, native for built-ins).
     #[arg(long, value_enum)]
     dist: Option<DistArg>,
-    /// Output of the external model that g is made of (0-based).
-    #[arg(long, value_name = "K", default_value_t = 0)]
+    /// Output of the external model that g is made of (0-based, below the number of outputs).
+    #[arg(long, value_name = "K", default_value_t = 0, allow_negative_numbers = true, value_parser = super::args::count)]
     output: usize,
-    /// Number of outputs the external model answers with (default: as many as its first
-    /// reply; every reply must have the same number).
-    #[arg(long, value_name = "M")]
+    /// Number of outputs the external model answers with, at least 1 (default: as many as its
+    /// first reply; every reply must have the same number).
+    #[arg(long, value_name = "M", allow_negative_numbers = true, value_parser = super::args::count)]
     n_outputs: Option<usize>,
-    /// Threshold E of the external model: g = y_K - E, y_K the output picked by --output (default 0: g = y_K).
+    /// Threshold E of the external model, any finite number: g = y_K - E, y_K the output
+    /// picked by --output (default 0: g = y_K).
     #[arg(long, value_name = "E", allow_negative_numbers = true)]
     threshold: Option<f64>,
     /// Longest wait for one reply of the external model, in seconds (`inf`: no limit); the
-    /// model is killed and the run stops when it passes.
-    #[arg(long, value_name = "SECONDS", default_value_t = 60.0)]
+    /// model is killed and the run stops when it passes. Positive.
+    #[arg(
+        long,
+        value_name = "SECONDS",
+        default_value_t = 60.0,
+        allow_negative_numbers = true
+    )]
     timeout: f64,
-    /// Draw a population of N points from --dist.
-    #[arg(long, value_name = "N")]
+    /// Draw a population of N points from --dist (N at least 1, e.g. 100000 or 1e5).
+    #[arg(long, value_name = "N", allow_negative_numbers = true, value_parser = super::args::count)]
     population: Option<usize>,
     /// Read the population from a CSV file (header row, D numeric columns).
     #[arg(long, value_name = "F.csv")]
     population_file: Option<PathBuf>,
-    /// Seed of the population draw (and of AK-MCS's initial design).
-    #[arg(long, default_value_t = 0)]
+    /// Seed of the population draw (and of AK-MCS's initial design), 0 to 2^64 - 1.
+    #[arg(long, default_value_t = 0, allow_negative_numbers = true, value_parser = super::args::seed)]
     seed: u64,
     /// Write the JSON here instead of stdout.
     #[arg(long)]
@@ -132,9 +139,9 @@ struct CommonArgs {
 pub struct McsArgs {
     #[command(flatten)]
     common: CommonArgs,
-    /// Sample in batches of 4096 until the coefficient of variation of Pf is at most this
-    /// (drawn populations only; --population is then the most samples).
-    #[arg(long)]
+    /// Sample in batches of 4096 until the coefficient of variation of Pf is at most this,
+    /// positive and finite (drawn populations only; --population is then the most samples).
+    #[arg(long, allow_negative_numbers = true)]
     cov_target: Option<f64>,
 }
 
@@ -142,17 +149,18 @@ pub struct McsArgs {
 pub struct AkmcsArgs {
     #[command(flatten)]
     common: CommonArgs,
-    /// Size of the initial design (random population points).
-    #[arg(long, value_name = "N0", default_value_t = 12)]
+    /// Size of the initial design (random population points), from 2 to the population size.
+    #[arg(long, value_name = "N0", default_value_t = 12, allow_negative_numbers = true, value_parser = super::args::count)]
     initial: usize,
     /// Learning function.
     #[arg(long, value_enum, default_value = "u")]
     learning: LearningArg,
-    /// Most calls of the true model, initial design included.
-    #[arg(long, default_value_t = 1000)]
+    /// Most calls of the true model, initial design included (at least --initial).
+    #[arg(long, default_value_t = 1000, allow_negative_numbers = true, value_parser = super::args::count)]
     max_calls: usize,
-    /// Also require COV(Pf) <= this to stop (a drawn population grows until it holds).
-    #[arg(long)]
+    /// Also require COV(Pf) <= this to stop, positive and finite (a drawn population grows
+    /// until it holds).
+    #[arg(long, allow_negative_numbers = true)]
     cov_target: Option<f64>,
 }
 
@@ -504,8 +512,19 @@ fn report(setup: &Setup, c: &CommonArgs, o: &Outcome<'_>) -> serde_json::Value {
     })
 }
 
+/// `--cov-target`, when given, must be positive and finite.
+fn check_cov_target(target: Option<f64>) -> anyhow::Result<()> {
+    match target {
+        Some(t) if !(t.is_finite() && t > 0.0) => {
+            bail!("--cov-target {t}: the coefficient of variation must be positive and finite")
+        }
+        _ => Ok(()),
+    }
+}
+
 fn mcs(a: McsArgs) -> anyhow::Result<()> {
     let c = &a.common;
+    check_cov_target(a.cov_target)?;
     let setup = Setup::new(c)?;
     let (est, stop) = setup.with_ls(c, |ls| {
         if let Some(target) = a.cov_target {
@@ -544,6 +563,7 @@ fn mcs(a: McsArgs) -> anyhow::Result<()> {
 
 fn akmcs(a: AkmcsArgs) -> anyhow::Result<()> {
     let c = &a.common;
+    check_cov_target(a.cov_target)?;
     let setup = Setup::new(c)?;
     let mut pop = setup.population(c)?;
     let options = AkMcsOptions {

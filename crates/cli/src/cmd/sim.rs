@@ -6,13 +6,14 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{Context as _, bail};
 use clap::{Args, Subcommand, ValueEnum};
-use mobility_sim::inputs::{sweep_rows_over, table_4_2};
+use mobility_sim::inputs::{sweep_design, table_4_2};
 use mobility_sim::simulator::{MaxSpeedSimulator, SpeedMethod};
 use mobility_sim::speed::time_domain::TimeDomainOptions;
 use mobility_sim::{Soil, Vehicle};
 use ormp_core::schema::InputSchema;
 use serde_json::json;
 
+use super::args;
 use crate::output::emit_json;
 
 #[derive(Debug, Subcommand)]
@@ -28,7 +29,7 @@ pub enum SimCmd {
 #[derive(Debug, Args)]
 #[command(group(clap::ArgGroup::new("drive").args(["throttle", "speed"])))]
 pub struct RideArgs {
-    /// Vehicle RON file, or a built-in name: `hmmwv` (default) or `gator`.
+    /// Vehicle: a built-in name (`hmmwv`, the default, or `gator`) or a vehicle RON file.
     #[arg(long, default_value = "hmmwv")]
     vehicle: String,
     /// Height map (.asc, m).
@@ -38,19 +39,20 @@ pub struct RideArgs {
     #[arg(long)]
     path: PathBuf,
     /// Fixed throttle in [0, 1] (Ch. 2 drives at 1.0; the default when --speed is not given).
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     throttle: Option<f64>,
-    /// Track a constant target speed (m/s) instead of a fixed throttle.
-    #[arg(long)]
+    /// Track a constant target speed (m/s, finite and >= 0) instead of a fixed throttle.
+    #[arg(long, allow_negative_numbers = true)]
     speed: Option<f64>,
-    /// Time step (s).
-    #[arg(long, default_value_t = 1e-3)]
+    /// Time step (s), in (0, 0.01].
+    #[arg(long, default_value_t = 1e-3, allow_negative_numbers = true)]
     dt: f64,
-    /// Time limit (s); the run also ends at the end of the path.
-    #[arg(long, default_value_t = 60.0)]
+    /// Time limit (s), finite and >= 0, at most 1e8 steps of --dt; the run also ends at the
+    /// end of the path.
+    #[arg(long, default_value_t = 60.0, allow_negative_numbers = true)]
     t_end: f64,
-    /// Write every k-th step.
-    #[arg(long, default_value_t = 10)]
+    /// Write every k-th step (k at least 1).
+    #[arg(long, default_value_t = 10, allow_negative_numbers = true, value_parser = args::positive_count)]
     record_every: usize,
     /// Output CSV: t, s, x, y, terrain height, vertical acceleration, speed, lateral error.
     #[arg(long)]
@@ -67,7 +69,7 @@ enum MethodArg {
 
 #[derive(Debug, Args)]
 struct VehicleArg {
-    /// Vehicle RON file, or a built-in name: `hmmwv` (default) or `gator`.
+    /// Vehicle: a built-in name (`hmmwv`, the default, or `gator`) or a vehicle RON file.
     #[arg(long, default_value = "hmmwv")]
     vehicle: String,
     /// Solver.
@@ -79,29 +81,29 @@ struct VehicleArg {
 pub struct SpeedArgs {
     #[command(flatten)]
     vehicle: VehicleArg,
-    /// Slope (deg), positive uphill.
+    /// Slope (deg, uphill), in [0, 90).
     #[arg(long, allow_negative_numbers = true)]
     slope: f64,
     /// Soil RON file (e.g. fixtures/soils/lete_sand.ron); or give all six parameters below.
     #[arg(long, conflicts_with_all = ["kphi", "kc", "n", "c", "phi", "janosi"])]
     soil: Option<PathBuf>,
-    /// Bekker k_phi, N/m^(n+2).
-    #[arg(long)]
+    /// Bekker k_phi (N/m^(n+2)), >= 0.
+    #[arg(long, allow_negative_numbers = true)]
     kphi: Option<f64>,
-    /// Bekker k_c, N/m^(n+1).
-    #[arg(long)]
+    /// Bekker k_c (N/m^(n+1)), >= 0.
+    #[arg(long, allow_negative_numbers = true)]
     kc: Option<f64>,
-    /// Bekker sinkage exponent n.
-    #[arg(long)]
+    /// Bekker sinkage exponent n, in (0, 5].
+    #[arg(long, allow_negative_numbers = true)]
     n: Option<f64>,
-    /// Cohesion c, Pa.
-    #[arg(long)]
+    /// Cohesion c (Pa), >= 0.
+    #[arg(long, allow_negative_numbers = true)]
     c: Option<f64>,
-    /// Friction angle phi, deg.
-    #[arg(long)]
+    /// Friction angle phi (deg), in [0, 90).
+    #[arg(long, allow_negative_numbers = true)]
     phi: Option<f64>,
-    /// Janosi shear modulus K, m.
-    #[arg(long)]
+    /// Janosi shear modulus K (m), > 0.
+    #[arg(long, allow_negative_numbers = true)]
     janosi: Option<f64>,
     /// Write the JSON here instead of stdout.
     #[arg(long)]
@@ -112,11 +114,12 @@ pub struct SpeedArgs {
 pub struct SweepArgs {
     #[command(flatten)]
     vehicle: VehicleArg,
-    /// Number of Latin-hypercube samples.
-    #[arg(long)]
+    /// Number of Latin-hypercube samples, at least 1 (e.g. 1000 or 1e6; rows are streamed
+    /// to the CSV, so any number fits in memory).
+    #[arg(long, allow_negative_numbers = true, value_parser = args::positive_count)]
     n: usize,
-    /// Seed of the design.
-    #[arg(long, default_value_t = 0)]
+    /// Seed of the design, 0 to 2^64 - 1.
+    #[arg(long, default_value_t = 0, allow_negative_numbers = true, value_parser = args::seed)]
     seed: u64,
     /// Replace Table 4.2's bounds of some inputs, e.g. `n=0.8:3.0` (comma separated; the
     /// names of the CSV's columns; raw units, k_phi and k_c stay log-uniform). Widen the box
@@ -137,13 +140,23 @@ pub fn run(cmd: SimCmd) -> anyhow::Result<()> {
     }
 }
 
+/// The built-in vehicles of `--vehicle`.
+const BUILT_IN_VEHICLES: [&str; 2] = ["hmmwv", "gator"];
+
+/// `--vehicle`: a file of that name if there is one, else a built-in name.
 fn load_vehicle(name: &str) -> anyhow::Result<Vehicle> {
     let path = Path::new(name);
-    Ok(match name {
-        "hmmwv" if !path.exists() => Vehicle::hmmwv()?,
-        "gator" if !path.exists() => Vehicle::gator()?,
-        _ => Vehicle::from_ron_file(path)?,
-    })
+    if path.exists() {
+        return Ok(Vehicle::from_ron_file(path)?);
+    }
+    match name {
+        "hmmwv" => Ok(Vehicle::hmmwv()?),
+        "gator" => Ok(Vehicle::gator()?),
+        _ => bail!(
+            "unknown vehicle `{name}`: not a built-in ({}) and no such file",
+            BUILT_IN_VEHICLES.join(", ")
+        ),
+    }
 }
 
 fn simulator(v: &VehicleArg) -> anyhow::Result<MaxSpeedSimulator> {
@@ -220,18 +233,19 @@ fn sweep_schema(bounds: Option<&str>) -> anyhow::Result<InputSchema> {
     Ok(schema)
 }
 
+/// Rows simulated (in parallel) and written per step of a sweep.
+const SWEEP_CHUNK: usize = 64;
+
 fn sweep(a: SweepArgs) -> anyhow::Result<()> {
     if a.n == 0 {
-        bail!("--n must be at least 1");
+        bail!("--n 0: a sweep needs at least 1 row");
     }
     let schema = sweep_schema(a.bounds.as_deref())?;
     let sim = simulator(&a.vehicle)?;
-    // The design is held in memory (rows and the LHS's permutation); results are streamed.
-    ormp_core::budget::check(
-        format!("a sweep design of {} rows", a.n),
-        ormp_core::budget::bytes_for::<f64>(&[a.n, schema.dim() + 1]),
-    )?;
-    let xs = sweep_rows_over(&schema, a.n, a.seed);
+    // The design is streamed: each chunk of rows is computed on its own, simulated and
+    // written, so memory does not grow with --n.
+    let design = sweep_design(&schema, a.n, a.seed);
+    let d = schema.dim();
     let mut w = crate::output::csv_out(&a.out)?;
     let mut header = schema.names();
     header.push("max_speed".into());
@@ -245,23 +259,31 @@ fn sweep(a: SweepArgs) -> anyhow::Result<()> {
         .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
     );
     let mut immobile = 0usize;
-    // Chunks keep the progress bar moving; the batch evaluation is deterministic.
-    for chunk in xs.chunks(64) {
-        let reports = sim.run_batch(&chunk.concat())?;
-        for (x, r) in chunk.iter().zip(reports) {
+    let mut rec: Vec<String> = Vec::with_capacity(d + 2);
+    for start in (0..a.n).step_by(SWEEP_CHUNK) {
+        let x = design.chunk(start, SWEEP_CHUNK);
+        let rows = x.len() / d;
+        let reports = sim
+            .run_batch(&x)
+            .with_context(|| format!("sweep rows {start}..{} (--seed {})", start + rows, a.seed))?;
+        for (k, (row, r)) in x.chunks_exact(d).zip(reports).enumerate() {
             let v = r.speed();
             if !v.is_finite() {
-                bail!("non-finite speed {v} for input {x:?}");
+                bail!(
+                    "sweep row {}: non-finite speed {v} for input {row:?}",
+                    start + k
+                );
             }
             if v == 0.0 {
                 immobile += 1;
             }
-            let mut rec: Vec<String> = x.iter().map(|v| format!("{v}")).collect();
+            rec.clear();
+            rec.extend(row.iter().map(|v| format!("{v}")));
             rec.push(format!("{v}"));
             rec.push(r.immobility().map_or("", |i| i.name()).to_string());
             w.write_record(&rec)?;
         }
-        bar.inc(chunk.len() as u64);
+        bar.inc(rows as u64);
     }
     crate::output::finish_csv(w)?;
     bar.finish_and_clear();

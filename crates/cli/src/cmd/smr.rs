@@ -70,20 +70,26 @@ pub struct SmrMapArgs {
     /// Slope/soil statistics table (RON; default: the built-in Table 4.3).
     #[arg(long, value_name = "T.ron")]
     table: Option<PathBuf>,
-    /// Mobility threshold e (m/s): mobile when V >= e.
-    #[arg(long, default_value_t = 2.0)]
+    /// Mobility threshold e (m/s), any finite number: mobile when V >= e.
+    #[arg(long, default_value_t = 2.0, allow_negative_numbers = true)]
     threshold: f64,
-    /// Monte Carlo samples per ID combination (or per cell for --slope/--height).
-    #[arg(long, default_value_t = 10_000)]
+    /// Monte Carlo samples per ID combination (or per cell for --slope/--height), at least 1
+    /// (e.g. 10000 or 1e4).
+    #[arg(long, default_value_t = 10_000, allow_negative_numbers = true, value_parser = super::args::positive_count)]
     n_mcs: usize,
     /// How a speed sample counts towards SMR.
     #[arg(long, value_enum, default_value = "mean")]
     mode: ModeArg,
-    /// Seed of the Monte Carlo samples.
-    #[arg(long, default_value_t = 0)]
+    /// Seed of the Monte Carlo samples, 0 to 2^64 - 1.
+    #[arg(long, default_value_t = 0, allow_negative_numbers = true, value_parser = super::args::seed)]
     seed: u64,
     /// Reliability targets of the GO/NO-GO maps, comma separated, each in [0, 1].
-    #[arg(long, default_value = "0.8,0.9,0.95", value_name = "R,...")]
+    #[arg(
+        long,
+        default_value = "0.8,0.9,0.95",
+        value_name = "R,...",
+        allow_hyphen_values = true
+    )]
     rt: String,
     /// Output directory.
     #[arg(long, value_name = "DIR")]

@@ -2,29 +2,18 @@
 //! dimension, placed uniformly within its stratum; optionally the best of several designs by
 //! the maximin (largest smallest pairwise distance) criterion.
 
+use crate::doe::LatinHypercube;
 use crate::error::{CoreError, Result};
 use rand::Rng;
-use rand::seq::SliceRandom;
 
 /// A random Latin hypercube design of `n` points in `d` dimensions, row-major `n x d` in
-/// `[0, 1)^d`: column `k` holds `(pi_k(i) + U_ik) / n` for an independent random permutation
-/// `pi_k` and independent uniforms `U_ik` (the design of Eq. 3.18's `u^(l)`). Empty when
+/// `[0, 1)^d`: column `k` holds `(pi_k(i) + U_ik) / n` for a pseudo-random permutation
+/// `pi_k` of the strata and uniforms `U_ik` (the design of Eq. 3.18's `u^(l)`). It is the
+/// [`LatinHypercube`] whose key is one `u64` drawn from `rng`, materialised; row `i` of it
+/// can be had on its own from `LatinHypercube::new(n, d, key).row(i, ..)`. Empty when
 /// `n == 0` or `d == 0`.
 pub fn lhs<R: Rng + ?Sized>(n: usize, d: usize, rng: &mut R) -> Vec<f64> {
-    let mut x = vec![0.0; n * d];
-    if n == 0 || d == 0 {
-        return x;
-    }
-    let mut perm: Vec<usize> = (0..n).collect();
-    let nf = n as f64;
-    for k in 0..d {
-        perm.shuffle(rng);
-        for (i, &p) in perm.iter().enumerate() {
-            let u: f64 = rng.random();
-            x[i * d + k] = (p as f64 + u) / nf;
-        }
-    }
-    x
+    LatinHypercube::from_rng(n, d, rng).to_vec()
 }
 
 /// The smallest Euclidean distance between two rows of the row-major `n x d` design `x`
@@ -81,7 +70,15 @@ mod tests {
     #[test]
     fn every_stratum_holds_exactly_one_point_per_dimension() {
         let mut rng = ChaCha8Rng::seed_from_u64(3);
-        for &(n, d) in &[(1usize, 1usize), (7, 3), (100, 5)] {
+        for &(n, d) in &[
+            (1usize, 1usize),
+            (2, 2),
+            (3, 4),
+            (5, 2),
+            (7, 3),
+            (17, 3),
+            (100, 5),
+        ] {
             let x = lhs(n, d, &mut rng);
             assert_eq!(x.len(), n * d);
             for k in 0..d {
@@ -97,6 +94,24 @@ mod tests {
             }
         }
         assert!(lhs(0, 3, &mut rng).is_empty());
+        assert!(lhs(5, 0, &mut rng).is_empty());
+        assert!(lhs(0, 0, &mut rng).is_empty());
+    }
+
+    #[test]
+    fn lhs_is_the_streamed_design_of_one_drawn_key() {
+        use rand::RngCore as _;
+        let x = lhs(1000, 3, &mut ChaCha8Rng::seed_from_u64(8));
+        let key = ChaCha8Rng::seed_from_u64(8).next_u64();
+        let lh = LatinHypercube::new(1000, 3, key);
+        assert_eq!(x, lh.to_vec());
+        let mut r = [0.0; 3];
+        lh.row(999, &mut r);
+        assert_eq!(&r[..], &x[999 * 3..]);
+        // One draw per design: consecutive designs of one generator differ.
+        let mut rng = ChaCha8Rng::seed_from_u64(8);
+        assert_eq!(lhs(1000, 3, &mut rng), x);
+        assert_ne!(lhs(1000, 3, &mut rng), x);
     }
 
     #[test]

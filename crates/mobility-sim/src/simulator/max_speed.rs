@@ -96,8 +96,17 @@ impl MaxSpeedSimulator {
         }
     }
 
-    /// Full result for slope `slope_deg` (deg) on `soil`.
+    /// Full result for slope `slope_deg` (deg) on `soil`. Every error is a
+    /// [`SimError::AtInput`] naming the Table 4.2 input vector `[slope_deg, soil]`.
     pub fn run(&self, slope_deg: f64, soil: &Soil) -> Result<SpeedReport> {
+        self.solve(slope_deg, soil).map_err(|e| {
+            let s = soil.to_inputs();
+            let x = [slope_deg, s[0], s[1], s[2], s[3], s[4], s[5]];
+            e.at_input(&TABLE_4_2_INPUTS, &x)
+        })
+    }
+
+    fn solve(&self, slope_deg: f64, soil: &Soil) -> Result<SpeedReport> {
         let p = SpeedProblem::new(&self.vehicle, &self.powertrain, soil, slope_deg, self.wheel)?;
         match &self.method {
             SpeedMethod::QuasiStatic => {
@@ -109,7 +118,8 @@ impl MaxSpeedSimulator {
         }
     }
 
-    /// Full result for a Table 4.2 input vector.
+    /// Full result for a Table 4.2 input vector. Errors other than a wrong length are
+    /// [`SimError::AtInput`]s naming `x`.
     pub fn run_inputs(&self, x: &[f64]) -> Result<SpeedReport> {
         if x.len() != 7 {
             return Err(SimError::InputLength {
@@ -118,14 +128,15 @@ impl MaxSpeedSimulator {
                 got: x.len(),
             });
         }
-        let soil = Soil::from_inputs(&x[1..], 1)?;
-        self.run(x[0], &soil)
+        let soil = Soil::from_inputs(&x[1..], 1).map_err(|e| e.at_input(&TABLE_4_2_INPUTS, x))?;
+        self.solve(x[0], &soil)
+            .map_err(|e| e.at_input(&TABLE_4_2_INPUTS, x))
     }
 
     /// Full results for a flat row-major batch of Table 4.2 input vectors (the
     /// [`Simulator`] batch convention), in parallel, in row order: the reports behind
     /// [`Simulator::eval_batch`], with the reason for each immobility. The first error in
-    /// row order is returned.
+    /// row order is returned, naming its row ([`SimError::AtInput`]).
     pub fn run_batch(&self, x: &[f64]) -> Result<Vec<SpeedReport>> {
         let d = batch_rows(self, x)?;
         let out: Vec<Result<SpeedReport>> =
@@ -155,10 +166,10 @@ impl Simulator for MaxSpeedSimulator {
         let r = self.run_inputs(x)?;
         let v = r.speed();
         if !v.is_finite() {
-            return Err(SimError::numerical(
-                "maximum speed",
-                format!("non-finite speed for input {x:?}"),
-            ));
+            return Err(
+                SimError::numerical("maximum speed", format!("non-finite speed {v}"))
+                    .at_input(&TABLE_4_2_INPUTS, x),
+            );
         }
         Ok(vec![v])
     }

@@ -10,8 +10,10 @@
 //!
 //! The Jacobian is analytic for the wheels (the contact gradient) and a one-sided difference
 //! for the engine envelope. The result is accepted only when every residual vanishes to
-//! `1e-9` relative and the solution is admissible; the caller then checks breakaway and the
-//! first crossing of the envelope, and falls back to the bracketed solver otherwise.
+//! `1e-9` relative and the solution is admissible; the caller then checks breakaway, the
+//! first crossing of the envelope and that every driven wheel sits where its torque rises
+//! with slip (a root where it falls is a wheel-spin state no run from rest settles in), and
+//! falls back to the bracketed solver otherwise.
 
 use super::SpeedProblem;
 use crate::numeric::linalg;

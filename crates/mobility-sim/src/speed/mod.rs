@@ -26,6 +26,7 @@
 mod joint;
 pub mod quasi_static;
 pub mod time_domain;
+mod traction;
 
 use crate::error::{Result, SimError};
 use crate::powertrain::Powertrain;
@@ -51,38 +52,25 @@ pub enum Immobility {
     NoBreakaway,
     /// The engine cannot supply the torque the steady state needs.
     EngineLimited,
-    /// No wheel state carries even a vanishing drive torque at these loads: the
-    /// quasi-static traction balance ([`quasi_static`]) found no reachable driven-wheel
-    /// torque while its bracket shrank to zero (the wheels are at full slip or bottom out
-    /// at any torque).
-    ///
-    /// Reported by the quasi-static solver only. The time-domain solver may disagree at
-    /// such points and find a positive speed (e.g. 5.31 m/s for the HMMWV at slope 4.48 deg,
-    /// `k_phi` 32236, `k_c` 102836, `n` 0.866, `c` 315 Pa, `phi` 31.0 deg, `K` 0.0096 m):
-    /// a known discrepancy of the wheel model, tracked as a separate issue.
-    NoTractionState,
 }
 
 impl Immobility {
     /// Every variant, in declaration order.
-    pub const ALL: [Immobility; 5] = [
+    pub const ALL: [Immobility; 4] = [
         Immobility::Bottomed,
         Immobility::TipOver,
         Immobility::NoBreakaway,
         Immobility::EngineLimited,
-        Immobility::NoTractionState,
     ];
 
     /// A short, stable snake_case name for CSV and JSON (`"bottomed"`, `"tip_over"`,
-    /// `"no_breakaway"`, `"engine_limited"`, `"no_traction_state"`); the same string serde
-    /// writes.
+    /// `"no_breakaway"`, `"engine_limited"`); the same string serde writes.
     pub fn name(self) -> &'static str {
         match self {
             Immobility::Bottomed => "bottomed",
             Immobility::TipOver => "tip_over",
             Immobility::NoBreakaway => "no_breakaway",
             Immobility::EngineLimited => "engine_limited",
-            Immobility::NoTractionState => "no_traction_state",
         }
     }
 }
@@ -190,13 +178,7 @@ mod tests {
         let names: Vec<&str> = Immobility::ALL.iter().map(|r| r.name()).collect();
         assert_eq!(
             names,
-            [
-                "bottomed",
-                "tip_over",
-                "no_breakaway",
-                "engine_limited",
-                "no_traction_state"
-            ]
+            ["bottomed", "tip_over", "no_breakaway", "engine_limited"]
         );
         for r in Immobility::ALL {
             let json = serde_json::to_string(&r).expect("serialises");

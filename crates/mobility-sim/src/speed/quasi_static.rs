@@ -9,9 +9,9 @@
 //!    where `F` is grade, rolling and aerodynamic resistance; Newton steps on `T` with
 //!    `dPhi/dT = sum 2 (dDP/di)/(dT/di)`, safeguarded by the bracket `[0, T_start]`
 //!    (`Phi(T_start) > 0`). Each `DP_k(T)` is an exact Wong-Reece (or flexible-tyre) state
-//!    at vertical equilibrium. When no torque in the bracket has such a state, down to a
-//!    bracket collapsed to zero, the vehicle is immobile
-//!    ([`Immobility::NoTractionState`]; the time-domain solver may disagree there).
+//!    at vertical equilibrium, found by the robust torque inversion of [`super::traction`]
+//!    (warm start, cold start, slip bisection). A bracket that closes without a balance is
+//!    an error, not an immobility.
 //! 3. Engine: the gearbox output speed at which the full-throttle envelope (best gear) falls
 //!    to the required output torque; vehicle speed from the wheel slips,
 //!    `V = r omega (1 - i)`.
@@ -23,6 +23,10 @@
 //!    traction-limited, at the speed where `Phi(t_cap; V) = 0` (drag makes `Phi` fall with
 //!    speed).
 
+use super::traction::{
+    Equilibrium, TowedUnreachable, equilibrium, interior_peak, torque_by_slip_bisection,
+    torque_state,
+};
 use super::{Immobility, SpeedProblem, joint};
 use crate::error::{Result, SimError};
 use crate::numeric::roots::{Bracket, RootOptions, brent};
@@ -57,25 +61,6 @@ impl QuasiStaticSolution {
     }
 }
 
-/// Why [`equilibrium`] found no balance at fixed loads.
-enum NoBalance {
-    /// An undriven wheel has no state at zero torque (reported as engine-limited, as the
-    /// other failures of the speed map).
-    Unreachable,
-    /// No driven-wheel torque is reachable at all: the bracket on the torque collapsed to
-    /// zero without a single wheel state ([`Immobility::NoTractionState`]).
-    NoTractionState,
-}
-
-/// Traction equilibrium at fixed loads: the common driven-wheel torque and wheel states.
-struct Equilibrium {
-    torque: f64,
-    states: [WheelState; 2],
-    /// True when even the cap torque leaves a deficit (`Phi(t_hi) < 0`): the balance then
-    /// holds only at a lower resistance (speed) with the wheels at the cap.
-    capped: bool,
-}
-
 /// How the vehicle gets going from rest (shared by both solvers).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Launch {
@@ -98,8 +83,17 @@ pub struct Launch {
 /// less drawbar pull than at moderate slip. The vehicle is mobile when *some* common
 /// driven-wheel torque `T <= t_start` gives `Phi(T) = sum 2 DP_k(T) - F > 0` ("immobile
 /// only when no slip gives enough thrust", DESIGN.md). `Phi(t_start)` is tried first; if it
-/// is not positive, `Phi` is maximised over `[0, t_start]` by a secant search on `dPhi/dT`
-/// and the maximiser is the launch torque (the largest traction margin).
+/// is not positive, `Phi` is maximised, over the slip of the weakest driven wheel when it
+/// limits the start (its torque may fall towards full slip, so `Phi` is searched whatever
+/// the sign of `dPhi/dT` at `t_start`), else over `[0, t_start]` by a secant search on
+/// `dPhi/dT`; the maximiser is the launch torque (the largest traction margin). Every wheel
+/// state comes from the robust torque inversion of [`super::traction`].
+///
+/// When a driven wheel's torque-slip curve has an interior first peak below the stall
+/// torque (full throttle would spin it past the peak), the launch holds the torque
+/// [`LAUNCH_TORQUE_RESERVE`] below the lowest such peak with those wheels on the rising
+/// branch, lowered further until it keeps that reserve at the loads of the acceleration
+/// its own surplus gives (`hold_under_transfer`).
 pub fn launch(p: &SpeedProblem) -> std::result::Result<Launch, Immobility> {
     let driven = p.driven();
     let loads0 = p.wheel_loads(0.0, 0.0);
@@ -121,14 +115,55 @@ pub fn launch(p: &SpeedProblem) -> std::result::Result<Launch, Immobility> {
     if !(t_start > 0.0) {
         return Err(Immobility::NoBreakaway);
     }
+    // A driven wheel whose torque-slip curve peaks inside the slip range, below what the
+    // engine delivers at stall, would spin past the peak to full slip at full throttle: the
+    // launch control then holds the torque the reserve below the lowest such peak, with
+    // those wheels on the rising branch of their curves.
+    let mut max_slip = [1.0; 2];
+    let mut t_hold = f64::INFINITY;
+    for k in 0..2 {
+        if driven[k]
+            && let Some((i_peak, t_peak)) = interior_peak(&p.wheels[k], loads0[k])
+            && t_peak < t_stall
+        {
+            max_slip[k] = i_peak;
+            t_hold = t_hold.min((1.0 - LAUNCH_TORQUE_RESERVE) * t_peak);
+        }
+    }
     let rest = RestBalance {
         p,
         driven,
         loads0,
         f0,
         full,
+        max_slip,
     };
     let mut states = rest.towed_states()?;
+    if t_hold.is_finite() {
+        let t = t_hold.min(t_start);
+        let (phi, dphi) = rest
+            .eval(t, &mut states, true)
+            .ok_or(Immobility::Bottomed)?;
+        if phi > 0.0 {
+            let (t_cap, states) = hold_under_transfer(p, &rest, t, states)?;
+            return Ok(Launch {
+                t_start,
+                t_cap,
+                limited: true,
+                states,
+            });
+        }
+        if dphi >= 0.0 {
+            return Err(Immobility::NoBreakaway);
+        }
+        let best = rest.maximize_by_torque(states, t, dphi)?;
+        let (t_cap, states) = hold_under_transfer(p, &rest, best.t_cap, best.states)?;
+        return Ok(Launch {
+            t_cap,
+            states,
+            ..best
+        });
+    }
     let (phi_s, dphi_s) = rest
         .eval(t_start, &mut states, true)
         .ok_or(Immobility::Bottomed)?;
@@ -140,17 +175,77 @@ pub fn launch(p: &SpeedProblem) -> std::result::Result<Launch, Immobility> {
             states,
         });
     }
-    if dphi_s >= 0.0 {
-        return Err(Immobility::NoBreakaway);
-    }
     // When the weakest driven wheel limits the start, search over its slip instead (no
-    // torque inversion for it; the other driven axle follows by a warm Newton solve).
+    // torque inversion for it; the other driven axle follows by a warm Newton solve). Its
+    // torque may fall towards full slip (`dT/di < 0` there), so the sign of `dPhi/dT` at
+    // `t_start` says nothing about the surplus at lower slips: search whatever that sign.
     if t_full <= t_stall
         && let Some(result) = maximize_by_weak_slip(p, loads0, f0, states, t_start)
     {
         return result;
     }
+    if dphi_s >= 0.0 {
+        return Err(Immobility::NoBreakaway);
+    }
     rest.maximize_by_torque(states, t_start, dphi_s)
+}
+
+/// Torque reserve of the launch control, as a fraction of the first peak of a driven
+/// wheel's torque-slip curve.
+///
+/// On some soils `T(i)` peaks near zero slip, dips and rises again towards full slip. A
+/// wheel held at a torque near that first peak is marginally stable (`dT/di = 0`): any
+/// disturbance, e.g. the load transfer of the launch acceleration itself (1-3 % of the
+/// front load for the HMMWV), lowers the peak below the held torque and the wheel spins up
+/// to a high slip with less (often negative) pull. The launch control therefore holds the
+/// torque this margin below the first peak, at the loads of the launch acceleration. With
+/// it, the time-domain run from rest reproduces the quasi-static launch verdict (issue #9,
+/// item 3: without it, points that launched quasi-statically at the peak torque spun in
+/// place in the time domain).
+pub const LAUNCH_TORQUE_RESERVE: f64 = 0.02;
+
+/// The held launch torque `t` (the reserve below the interior torque peaks at rest) checked
+/// under the load transfer of the acceleration its surplus gives, `a = Phi / m`: the peaks
+/// of the held wheels at the transferred loads are lower (the front axle unloads), so `t`
+/// is lowered to the reserve below them, a few fixed-point steps, while the surplus stays
+/// positive; every other driven wheel must carry `t` on a rising branch. Returns the torque
+/// and the wheel states at rest; [`Immobility::NoBreakaway`] when the surplus vanishes.
+fn hold_under_transfer(
+    p: &SpeedProblem,
+    rest: &RestBalance,
+    t: f64,
+    states: [WheelState; 2],
+) -> std::result::Result<(f64, [WheelState; 2]), Immobility> {
+    let (mut t, mut states) = (t, states);
+    for _ in 0..6 {
+        let (phi, _) = rest
+            .eval(t, &mut states, false)
+            .ok_or(Immobility::NoBreakaway)?;
+        if !(phi > 0.0) {
+            return Err(Immobility::NoBreakaway);
+        }
+        let loads = p.wheel_loads(phi / p.vehicle.mass, 0.0);
+        if !(loads[0] > 0.0) {
+            return Err(Immobility::TipOver);
+        }
+        let t_ok = (0..2)
+            .filter(|&k| rest.driven[k] && rest.max_slip[k] < 1.0)
+            .filter_map(|k| interior_peak(&p.wheels[k], loads[k]))
+            .map(|(_, peak)| (1.0 - LAUNCH_TORQUE_RESERVE) * peak)
+            .fold(t, f64::min);
+        if t_ok >= t * (1.0 - 1e-6) {
+            return Ok((t, states));
+        }
+        t = t_ok;
+    }
+    let (phi, _) = rest
+        .eval(t, &mut states, false)
+        .ok_or(Immobility::NoBreakaway)?;
+    if phi > 0.0 {
+        Ok((t, states))
+    } else {
+        Err(Immobility::NoBreakaway)
+    }
 }
 
 /// Mohr-Coulomb bound on the thrust at rest (N): `H <= Fz tan(phi) + c b x` per wheel, with
@@ -197,6 +292,9 @@ struct RestBalance<'p, 'a> {
     f0: f64,
     /// Full-slip states of the driven wheels.
     full: [Option<WheelState>; 2],
+    /// Largest admissible slip per wheel: the slip of an interior torque peak the launch
+    /// holds below (states on the rising branch), else 1.
+    max_slip: [f64; 2],
 }
 
 impl RestBalance<'_, '_> {
@@ -215,8 +313,7 @@ impl RestBalance<'_, '_> {
         ];
         for k in 0..2 {
             if !self.driven[k] {
-                states[k] = p.wheels[k]
-                    .at_torque(loads0[k], 0.0, None)
+                states[k] = torque_state(&p.wheels[k], loads0[k], 0.0, None, None)
                     .ok_or(Immobility::Bottomed)?;
             }
         }
@@ -230,15 +327,20 @@ impl RestBalance<'_, '_> {
         for (k, state) in states.iter_mut().enumerate() {
             if self.driven[k] {
                 let s = match self.full[k] {
-                    Some(fs) if (fs.torque - t).abs() <= 1e-12 * t.abs() => fs,
+                    Some(fs)
+                        if self.max_slip[k] >= 1.0 && (fs.torque - t).abs() <= 1e-12 * t.abs() =>
+                    {
+                        fs
+                    }
                     _ => {
                         let guess = if first { None } else { Some(&*state) };
-                        self.p.wheels[k].at_torque_saturating(
-                            self.loads0[k],
-                            t,
-                            guess,
-                            self.t_sat(k),
-                        )?
+                        let w = &self.p.wheels[k];
+                        let s = torque_state(w, self.loads0[k], t, guess, self.t_sat(k))?;
+                        if s.slip > self.max_slip[k] {
+                            torque_by_slip_bisection(w, self.loads0[k], t, self.max_slip[k])?
+                        } else {
+                            s
+                        }
                     }
                 };
                 if s.dtorque_dslip > 0.0 {
@@ -362,7 +464,7 @@ fn maximize_by_weak_slip(
         };
         st[weak] = w;
         if let Some(o) = other {
-            st[o] = p.wheels[o].at_torque(loads0[o], w.torque, Some(&st[o]))?;
+            st[o] = torque_state(&p.wheels[o], loads0[o], w.torque, Some(&st[o]), None)?;
         }
         Some((
             2.0 * (st[0].drawbar_pull + st[1].drawbar_pull) - f0,
@@ -429,7 +531,8 @@ fn maximize_by_weak_slip(
 
 /// Solves the quasi-static maximum speed: the joint Newton fast path (the crate-private
 /// module `speed::joint`: one damped Newton iteration on all unknowns at once) when it
-/// converges to an admissible first crossing, else the bracketed sequence of the module docs.
+/// converges to an admissible first crossing with every driven wheel on the rising branch
+/// of its torque-slip curve (`dT/di > 0`), else the bracketed sequence of the module docs.
 pub fn solve(p: &SpeedProblem) -> Result<QuasiStaticSolution> {
     solve_with(p, true)
 }
@@ -443,9 +546,13 @@ pub fn solve_with(p: &SpeedProblem, fast: bool) -> Result<QuasiStaticSolution> {
     };
     let t_start = l.t_cap;
     let start = l.states;
-    // Fast path.
+    // Fast path, accepted only on the rising branch of every driven wheel's torque-slip
+    // curve: where `dT/di < 0` (the torque may fall past a peak near zero slip) the wheel
+    // spin is unstable, no run from rest settles there, and the bracketed solve finds the
+    // steady state the vehicle reaches.
     if fast
         && let Some(js) = joint::solve_joint(p, t_start)
+        && (0..2).all(|k| !p.driven()[k] || js.states[k].dtorque_dslip > 0.0)
         && first_crossing(p, &js.states, js.torque)
             .is_some_and(|v| (v - js.speed).abs() <= 1e-6 * js.speed.max(1e-3))
     {
@@ -469,8 +576,9 @@ pub fn solve_with(p: &SpeedProblem, fast: bool) -> Result<QuasiStaticSolution> {
         let f = p.external_resistance(loads, drag);
         let eq = match equilibrium(p, loads, f, t_start, warm)? {
             Ok(eq) => eq,
-            Err(NoBalance::Unreachable) => return Ok(Err(Immobility::EngineLimited)),
-            Err(NoBalance::NoTractionState) => return Ok(Err(Immobility::NoTractionState)),
+            // An undriven wheel bottoms out towed (reported as engine-limited, as the other
+            // failures of the speed map).
+            Err(TowedUnreachable) => return Ok(Err(Immobility::EngineLimited)),
         };
         *warm = eq.states;
         let Some((vel, gear)) = speed_for(p, &eq) else {
@@ -545,17 +653,26 @@ fn capped_speed(
         }
         for k in 0..2 {
             let target = if driven[k] { t_cap } else { 0.0 };
-            warm[k] = p.wheels[k].at_torque(loads[k], target, Some(&warm[k]))?;
+            warm[k] = torque_state(&p.wheels[k], loads[k], target, Some(&warm[k]), None)?;
         }
         Some(
             2.0 * (warm[0].drawbar_pull + warm[1].drawbar_pull)
                 - p.external_resistance(loads, drag),
         )
     };
-    let f0 = surplus(0.0, warm).unwrap_or(f64::NAN);
-    let f1 = surplus(v_engine, warm).unwrap_or(f64::NAN);
-    let Some(br) = Bracket::new(0.0, f0, v_engine, f1) else {
-        return Ok(QuasiStaticSolution::immobile(Immobility::NoBreakaway));
+    let fail = |message: String| Err(SimError::numerical("traction-limited speed", message));
+    let (Some(f0), Some(f1)) = (surplus(0.0, warm), surplus(v_engine, warm)) else {
+        return fail(format!(
+            "no wheel state at the cap torque {t_cap} N m at rest or at {v_engine} m/s"
+        ));
+    };
+    // The launch found a surplus at the cap at rest; `capped` means a deficit at the engine's
+    // speed: anything else is a solver inconsistency, not a verdict.
+    let Some(br) = Bracket::new(0.0, f0, v_engine, f1).filter(|_| f0 > 0.0) else {
+        return fail(format!(
+            "the surplus at the cap torque {t_cap} N m, {f0} N at rest and {f1} N at \
+             {v_engine} m/s, brackets no speed"
+        ));
     };
     let mut states = *warm;
     let root = brent(
@@ -567,6 +684,13 @@ fn capped_speed(
             max_iter: 100,
         },
     );
+    if !(root.converged && root.fx.is_finite()) {
+        return fail(format!(
+            "no convergence in [0, {v_engine}] m/s at the cap torque {t_cap} N m (last {} m/s, \
+             surplus {} N)",
+            root.x, root.fx
+        ));
+    }
     let v = root.x;
     let mut states = *warm;
     surplus(v, &mut states);
@@ -591,96 +715,6 @@ fn capped_speed(
         wheel_torque: t_cap,
     })
 }
-
-/// Traction equilibrium at fixed `loads` and resistance `f`, with the driven-wheel torque in
-/// `[0, t_hi]`; `warm` holds the previous states (the breakaway states on the first call).
-///
-/// [`NoBalance::NoTractionState`] when no torque is reachable even as the bracket shrinks to
-/// zero; an error only for a genuine non-convergence (a bracket that did not collapse to 0).
-fn equilibrium(
-    p: &SpeedProblem,
-    loads: [f64; 2],
-    f: f64,
-    t_hi: f64,
-    warm: &[WheelState; 2],
-) -> Result<std::result::Result<Equilibrium, NoBalance>> {
-    let driven = p.driven();
-    // Undriven axles: towed at zero torque.
-    let mut states = *warm;
-    for k in 0..2 {
-        if !driven[k] {
-            match p.wheels[k].at_torque(loads[k], 0.0, Some(&warm[k])) {
-                Some(s) => states[k] = s,
-                None => return Ok(Err(NoBalance::Unreachable)),
-            }
-        }
-    }
-    let eval = |t: f64, states: &mut [WheelState; 2]| -> Option<(f64, f64)> {
-        let mut phi = -f;
-        let mut dphi = 0.0;
-        for k in 0..2 {
-            if driven[k] {
-                let s = p.wheels[k].at_torque(loads[k], t, Some(&states[k]))?;
-                states[k] = s;
-                if s.dtorque_dslip > 0.0 {
-                    dphi += 2.0 * s.ddp_dslip / s.dtorque_dslip;
-                }
-            }
-            phi += 2.0 * states[k].drawbar_pull;
-        }
-        Some((phi, dphi))
-    };
-    let (mut lo, mut hi) = (0.0, t_hi);
-    // Start from the warm torque (the previous solution or T_start).
-    let mut t = driven
-        .iter()
-        .zip(warm)
-        .filter(|(d, _)| **d)
-        .map(|(_, s)| s.torque)
-        .fold(0.0, f64::max)
-        .clamp(0.0, t_hi);
-    let tol_f = 1e-10 * p.weight;
-    for _ in 0..80 {
-        let Some((phi, dphi)) = eval(t, &mut states) else {
-            // Torque not reachable at these loads (full slip or bottoming): shrink.
-            hi = t;
-            t = 0.5 * (lo + hi);
-            continue;
-        };
-        if phi.abs() <= tol_f || hi - lo <= COLLAPSED * t_hi {
-            let capped = phi < -tol_f && t >= t_hi * (1.0 - 1e-9);
-            return Ok(Ok(Equilibrium {
-                torque: t,
-                states,
-                capped,
-            }));
-        }
-        if phi > 0.0 {
-            hi = t;
-        } else {
-            lo = t;
-        }
-        let newton = if dphi > 0.0 { t - phi / dphi } else { f64::NAN };
-        t = if newton > lo && newton < hi {
-            newton
-        } else {
-            0.5 * (lo + hi)
-        };
-    }
-    // Every torque tried down to ~0 was unreachable (each failure halves `hi`): no wheel
-    // state carries even a vanishing drive torque at these loads.
-    if hi <= COLLAPSED * t_hi {
-        return Ok(Err(NoBalance::NoTractionState));
-    }
-    Err(SimError::numerical(
-        "traction balance",
-        format!("no convergence on torque in [{lo}, {hi}]"),
-    ))
-}
-
-/// Relative width (of `t_hi`) below which the torque bracket of [`equilibrium`] counts as
-/// collapsed to zero: the convergence tolerance of the bracket.
-const COLLAPSED: f64 = 1e-13;
 
 /// Vehicle speed and gear at which the engine delivers the equilibrium torque.
 fn speed_for(p: &SpeedProblem, eq: &Equilibrium) -> Option<(f64, usize)> {

@@ -26,9 +26,9 @@
 //!   control holds the net torque of each driven wheel at the launch analysis'
 //!   best-traction torque (as an electronic traction control does by braking the spinning
 //!   wheels, or a driver by feathering the throttle); it is inactive at every steady state;
-//! * a wheel that is not turning while the vehicle is at rest sticks: the soil balances the
-//!   applied torque (the Wong-Reece state of that torque) instead of reacting as if rolling
-//!   at zero slip.
+//! * a wheel that is not turning while the vehicle is at rest (or creeping slower than its
+//!   stuck slip allows, see `Run::stick`) sticks: the soil balances the applied torque (the
+//!   Wong-Reece state of that torque) instead of reacting as if rolling at zero slip.
 //!
 //! Integration: linearly implicit (Rosenbrock-)Euler with the analytic Jacobian, fixed step
 //! (default 0.02 s). The wheel-slip dynamics are stiff (relaxation times of milliseconds);
@@ -501,27 +501,34 @@ impl<'p, 'a> Run<'p, 'a> {
         })
     }
 
-    /// At rest a wheel that is not turning sticks: the soil balances the `applied` torque
-    /// (the state of equal soil torque, at a non-positive equivalent slip) rather than
-    /// reacting as if rolling at zero slip. The stuck state of wheel `k`, if it sticks.
+    /// A wheel that is not turning sticks while the vehicle is at rest or still creeping:
+    /// the soil balances the `applied` torque (the state of equal soil torque, at a
+    /// non-positive equivalent slip `i_s`) rather than reacting as if rolling at zero slip.
+    /// It keeps sticking while its kinematic slip at zero spin, `-V / max(V, v_eps)`, is
+    /// not below `i_s`: the handover to rolling is then continuous in the slip (at
+    /// `V = -i_s v_eps`), where an earlier release would meet a far more negative
+    /// regularised slip and throw the wheel into a spin. The stuck state of wheel `k`, if
+    /// it sticks.
     fn stick(&self, s: &mut State, k: usize, load: f64, applied: f64) -> Option<WheelState> {
-        if s.v <= 0.0
-            && s.w[k] <= 0.0
-            && let Some(ws) = self.p.wheels[k].at_torque(load, applied, s.stick_cache[k].as_ref())
-            && ws.slip <= 0.0
-        {
-            s.stick_cache[k] = Some(ws);
-            if ws.theta1 > 0.0 {
-                s.theta[k] = ws.theta1;
-            }
-            return Some(WheelState {
-                torque: applied,
-                dtorque_dslip: 0.0,
-                ddp_dslip: 0.0,
-                ..ws
-            });
+        if s.w[k] > 0.0 {
+            return None;
         }
-        None
+        let w = &self.p.wheels[k];
+        let ws = super::traction::torque_state(w, load, applied, s.stick_cache[k].as_ref(), None)?;
+        let creep = slip(s.v, 0.0, self.radii[k], self.opt.v_eps).0;
+        if ws.slip > 0.0 || (s.v > 0.0 && creep < ws.slip) {
+            return None;
+        }
+        s.stick_cache[k] = Some(ws);
+        if ws.theta1 > 0.0 {
+            s.theta[k] = ws.theta1;
+        }
+        Some(WheelState {
+            torque: applied,
+            dtorque_dslip: 0.0,
+            ddp_dslip: 0.0,
+            ..ws
+        })
     }
 
     /// Residuals `F` and Jacobian `J` of the equations of motion (`y = [V, w_f, w_r, w_e]`);
