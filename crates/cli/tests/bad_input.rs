@@ -533,12 +533,13 @@ fn leftovers(dir: &Path, args: &[String]) -> Option<String> {
     (!names.is_empty()).then(|| format!("temporary files left: {names:?}"))
 }
 
-/// Runs one row; `Ok(false)` when skipped, `Err` with the reason when it fails.
-fn check(case: &Case) -> Result<bool, String> {
+/// Runs one row; `Ok(None)` when skipped, else `Ok(Some(seconds))`; `Err` with the reason
+/// when it fails.
+fn check(case: &Case) -> Result<Option<f64>, String> {
     let echo = echo_sim();
     match case.needs {
-        Need::EchoSim if echo.is_none() => return Ok(false),
-        Need::Python3 if !have_python3() => return Ok(false),
+        Need::EchoSim if echo.is_none() => return Ok(None),
+        Need::Python3 if !have_python3() => return Ok(None),
         _ => {}
     }
     let tmp = tempfile::tempdir().expect("tmp");
@@ -581,14 +582,14 @@ fn check(case: &Case) -> Result<bool, String> {
             case.code
         ));
     }
-    leftovers(dir, &args).map_or(Ok(true), Err)
+    leftovers(dir, &args).map_or(Ok(Some(secs)), Err)
 }
 
 #[test]
 fn every_bad_input_ends_quickly_with_its_cause() {
     // Two workers: rows are independent processes.
     let next = std::sync::atomic::AtomicUsize::new(0);
-    let results: Vec<(usize, Result<bool, String>)> = std::thread::scope(|s| {
+    let results: Vec<(usize, Result<Option<f64>, String>)> = std::thread::scope(|s| {
         let workers: Vec<_> = (0..2)
             .map(|_| {
                 s.spawn(|| {
@@ -608,7 +609,7 @@ fn every_bad_input_ends_quickly_with_its_cause() {
     });
     let skipped = results
         .iter()
-        .filter(|(_, r)| matches!(r, Ok(false)))
+        .filter(|(_, r)| matches!(r, Ok(None)))
         .count();
     let failures: Vec<String> = results
         .iter()
@@ -618,9 +619,16 @@ fn every_bad_input_ends_quickly_with_its_cause() {
                 .map(|e| format!("[{k}] {}: {e}", CASES[*k].what))
         })
         .collect();
+    let slowest = results
+        .iter()
+        .filter_map(|(k, r)| r.as_ref().ok().copied().flatten().map(|t| (t, *k)))
+        .fold((0.0, 0), |a, b| if b.0 > a.0 { b } else { a });
     eprintln!(
-        "{} bad-input cases, {skipped} skipped (tool missing)",
-        CASES.len()
+        "{} bad-input cases, {skipped} skipped (tool missing); slowest {:.2} s: [{}] {}",
+        CASES.len(),
+        slowest.0,
+        slowest.1,
+        CASES[slowest.1].what
     );
     assert!(
         failures.is_empty(),
