@@ -116,6 +116,70 @@ fn akmcs_four_branch_agrees_with_mcs_on_the_same_population() {
     assert!(lo < pf_ak && pf_ak < hi);
 }
 
+/// Without --population, AK-MCS starts from 10^4 points and grows them until COV(Pf) <= 5 %
+/// (geometric refits and the bounded screen by default); the history records the size.
+#[test]
+fn akmcs_without_a_population_grows_one_to_the_cov_target() {
+    let v = json(&ormp(&[
+        "reliability",
+        "akmcs",
+        "--model",
+        "four-branch",
+        "--seed",
+        "1",
+    ]));
+    assert_eq!(v["stop"], "Converged");
+    let (pf, cov) = (num(&v, "pf"), num(&v, "cov"));
+    assert!(cov <= 0.05, "cov {cov}");
+    // Published Pf 4.416e-3 from 10^6 samples (COV 1.5 %).
+    let z = (pf - 4.416e-3).abs() / (pf * (cov * cov + 0.015 * 0.015).sqrt());
+    assert!(z <= 3.0, "pf {pf}: {z} COV from the published value");
+    let history = v["history"].as_array().expect("history");
+    assert_eq!(history[0]["population"].as_u64(), Some(10_000));
+    let n = v["population"].as_u64().expect("population");
+    assert!(n > 10_000, "{n}");
+    assert_eq!(
+        history.last().expect("last")["population"].as_u64(),
+        Some(n)
+    );
+    // COV = sqrt((1 - Pf) / (N Pf)) of the final population.
+    assert!((cov - ((1.0 - pf) / (n as f64 * pf)).sqrt()).abs() < 1e-12);
+}
+
+/// --population N is a fixed population: a COV target it misses is reported, not chased;
+/// a bad --refit-ratio is refused.
+#[test]
+fn akmcs_fixed_population_does_not_grow() {
+    let v = json(&ormp(&[
+        "reliability",
+        "akmcs",
+        "--model",
+        "four-branch",
+        "--population",
+        "20000",
+        "--cov-target",
+        "0.05",
+        "--refit-ratio",
+        "1.1",
+        "--seed",
+        "3",
+    ]));
+    assert_eq!(v["stop"], "CovTargetUnmet");
+    assert_eq!(v["population"].as_u64(), Some(20_000));
+    assert!(num(&v, "cov") > 0.05);
+    let out = ormp(&[
+        "reliability",
+        "akmcs",
+        "--model",
+        "four-branch",
+        "--refit-ratio",
+        "1",
+    ]);
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("--refit-ratio 1"), "{err}");
+}
+
 #[test]
 fn mcs_with_the_echo_sim_model_counts_exactly_the_slow_points() {
     let Some(echo) = echo_sim() else {

@@ -3,23 +3,17 @@
 //! decay against the linear model's heave damping ratio, energy in drop tests, path
 //! following on a line and an arc, full-throttle driving, and bad input.
 
+mod common;
+use common::geo;
+
 use mobility_sim::ride::linear::modal_parameters;
 use mobility_sim::ride::{
-    Complex, Drive, LinearRide, Path, RideOptions, RideParams, RideSim, simulate_ride,
+    Complex, Drive, LinearRide, Path, RideOptions, RideParams, RideSim, TyreContact, simulate_ride,
 };
 use mobility_sim::{SimError, Vehicle};
-use terrain_field::{GeoRef, Grid};
+use terrain_field::Grid;
 
 const G: f64 = 9.80665;
-
-fn geo(xll: f64, yll: f64, cellsize: f64) -> GeoRef {
-    GeoRef {
-        xll,
-        yll,
-        cellsize,
-        nodata: -9999.0,
-    }
-}
 
 fn flat(xll: f64, yll: f64, w: f64, h: f64) -> Grid<f64> {
     let cs = 0.5;
@@ -135,9 +129,11 @@ fn sinusoidal_road_matches_linear_frequency_response() {
     let v = hmmwv_symmetric_dampers();
     let lin = LinearRide::new(&RideParams::from_vehicle(&v).expect("params"));
     let (amp, speed, cs) = (0.005, 10.0, 0.025);
-    // Body heave/pitch (1.0 and 1.7 Hz) and near wheel hop (8 Hz). At 8 Hz the error is
-    // the integrator's, first order in dt: 1.04 % at 1e-3 s, 0.52 % at 5e-4, 0.26 % at 2.5e-4.
-    for wavelength in [10.0, 6.0, 1.25] {
+    // Body heave (1.0 Hz), pitch (2.2 Hz; not 6 m = 1.7 Hz, where front and rear inputs are
+    // 200 deg apart and the heave response nearly cancels) and near wheel hop (8 Hz). At 8 Hz
+    // the error is the integrator's, first order in dt: 1.04 % at 1e-3 s, 0.52 % at 5e-4,
+    // 0.26 % at 2.5e-4.
+    for wavelength in [10.0, 4.5, 1.25] {
         let k = 2.0 * std::f64::consts::TAU / (2.0 * wavelength);
         let (x0, y0) = (-10.0, -2.0);
         let map = Grid::from_fn(6000, 160, geo(x0, y0, cs), |c, _| {
@@ -147,6 +143,8 @@ fn sinusoidal_road_matches_linear_frequency_response() {
         let path = Path::new(&[[0.0, 0.0], [140.0, 0.0]]).expect("path");
         let mut o = cruise(speed);
         o.t_end = 12.0;
+        // The linear model's road input is the height under the wheel centre.
+        o.contact = TyreContact::Point;
         let rec = simulate_ride(&v, &map, &path, o).expect("ride");
         let steady: Vec<_> = rec.iter().filter(|r| r.t > 5.0).collect();
         let xs: Vec<f64> = steady.iter().map(|r| r.x).collect();
@@ -449,52 +447,61 @@ fn bad_input_is_a_clear_error() {
 }
 
 #[test]
-fn linear_modes_match_uncoupled_estimates() {
-    // Hand estimates with each tyre in series with its spring: heave sqrt(sum k / m_s),
-    // roll sqrt(sum k y^2 / I_x), pitch sqrt(sum k x^2 / I_y); wheel hop
-    // sqrt((k_s + k_t) / m_u). PHYSICS-NOTES §7 quotes body modes of 1.2-2.2 Hz; with the
-    // fixture's near-static wheel rates (93 / 125 kN/m) and Chrono's chassis inertias the
-    // roll and pitch modes come out higher (about 2.6 and 3.0 Hz).
+fn linear_modes_match_hand_estimates() {
+    // Hand estimates with each tyre in series with its spring (k per corner): roll
+    // sqrt(sum k y^2 / I_x); heave and pitch from the coupled bounce-pitch pair
+    // det([[sum k, -sum k x], [-sum k x, sum k x^2]] - w^2 diag(m_s, I_y)) = 0 (the HMMWV's
+    // front and rear rates differ by 2x, so bounce and pitch couple strongly); wheel hop
+    // sqrt((k_s + k_t) / m_u). Compared with the undamped 7-DOF modes; the damped modes
+    // must have body damping ratios in (0.1, 0.5).
     let p = RideParams::from_vehicle(&hmmwv_symmetric_dampers()).expect("params");
-    let modes = LinearRide::new(&p).modes();
+    let mut lin = LinearRide::new(&p);
     let hz = |w: f64| w / std::f64::consts::TAU;
-    let got: Vec<(f64, f64)> = modes
+    let damped: Vec<(f64, f64)> = lin
+        .modes()
         .iter()
         .map(|&l| {
             let (w, z) = modal_parameters(l);
             (hz(w), z)
         })
         .collect();
+    lin.damping = [[0.0; 7]; 7];
+    let got: Vec<f64> = lin.modes().iter().map(|l| hz(l.abs())).collect();
     let keq = |c: &mobility_sim::ride::Corner| {
         c.spring_rate * c.tyre_stiffness / (c.spring_rate + c.tyre_stiffness)
     };
     let sum = |f: &dyn Fn(&mobility_sim::ride::Corner) -> f64| p.corners.iter().map(f).sum::<f64>();
-    let heave = hz((sum(&|c| keq(c)) / p.sprung_mass).sqrt());
+    let (k0, k1, k2) = (
+        sum(&|c| keq(c)),
+        sum(&|c| keq(c) * c.x),
+        sum(&|c| keq(c) * c.x * c.x),
+    );
+    let (m, iy) = (p.sprung_mass, p.pitch_inertia);
+    let (a, b, c) = (m * iy, -(k0 * iy + k2 * m), k0 * k2 - k1 * k1);
+    let disc = (b * b - 4.0 * a * c).sqrt();
+    let heave = hz(((-b - disc) / (2.0 * a)).sqrt());
+    let pitch = hz(((-b + disc) / (2.0 * a)).sqrt());
     let roll = hz((sum(&|c| keq(c) * c.y * c.y) / p.roll_inertia).sqrt());
-    let pitch = hz((sum(&|c| keq(c) * c.x * c.x) / p.pitch_inertia).sqrt());
     let hop: Vec<f64> = p
         .corners
         .iter()
         .map(|c| hz(((c.spring_rate + c.tyre_stiffness) / c.unsprung_mass).sqrt()))
         .collect();
     eprintln!(
-        "modes (Hz, zeta): {got:.3?}; estimates heave {heave:.3}, roll {roll:.3}, pitch {pitch:.3}, hop {hop:.3?}"
+        "undamped modes (Hz): {got:.3?}; estimates heave {heave:.3}, roll {roll:.3}, pitch {pitch:.3}, hop {hop:.3?}; damped (|lambda| Hz, zeta) {damped:.3?}"
     );
-    assert_eq!(got.len(), 7, "seven oscillatory modes");
+    assert_eq!(got.len(), 7, "seven undamped modes");
+    assert_eq!(damped.len(), 7, "seven oscillatory modes");
     for (k, est) in [heave, roll, pitch].into_iter().enumerate() {
         assert!(
-            (got[k].0 / est - 1.0).abs() < 0.06,
+            (got[k] / est - 1.0).abs() < 0.03,
             "body mode {k}: {} vs {est}",
-            got[k].0
+            got[k]
         );
-        assert!(got[k].1 > 0.1 && got[k].1 < 0.5);
+        assert!(damped[k].1 > 0.1 && damped[k].1 < 0.5);
     }
     let (lo, hi) = (hop[0].min(hop[2]), hop[0].max(hop[2]));
-    assert!(
-        got[3..]
-            .iter()
-            .all(|&(f, _)| f > 0.95 * lo && f < 1.05 * hi)
-    );
+    assert!(got[3..].iter().all(|&f| f > 0.97 * lo && f < 1.03 * hi));
 }
 
 #[test]

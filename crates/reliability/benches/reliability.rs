@@ -1,13 +1,18 @@
-//! Criterion benchmarks of the reliability layer's two targets: AK-MCS on the four-branch
-//! series system with a 10^6 population (<= 30 s), and the SMR map of the 60 x 60 six-ID
-//! map of Table 4.3 with 10^4 samples per cell (<= 1 s).
+//! Criterion benchmarks of the reliability layer's targets: AK-MCS on the four-branch
+//! series system with a 10^6 population (<= 30 s); AK-MCS from a 10^4 population grown to
+//! COV 5 % with geometric refits and the bounded screen on the three-branch series system
+//! and the kinked problem (issue 16: <= 10 s each outside the limit-state calls, which are
+//! negligible here); and the SMR map of the 60 x 60 six-ID map of Table 4.3 with 10^4
+//! samples per cell (<= 1 s). The per-iteration time on a 10^6 population is printed by
+//! `examples/akmcs_timing.rs`.
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use mobility_sim::{MaxSpeedSimulator, Simulator, SpeedMethod, Vehicle};
 use ormp_core::streams::{Streams, domains};
-use reliability::benchmarks::FourBranch;
+use reliability::akmcs::START_POPULATION;
+use reliability::benchmarks::{FourBranch, Kinked, SeriesThree};
 use reliability::smr::{GpSpeedModel, SmrOptions, smr_map_by_id};
-use reliability::{AkMcs, AkMcsOptions, Population};
+use reliability::{AkMcs, AkMcsOptions, LimitState, Population, Refit};
 use std::hint::black_box;
 use surrogate_gp::{Gp, GpParams, Surrogate, Target};
 use terrain_field::synth::{argmax_classes, quantise, smooth_field};
@@ -27,6 +32,34 @@ fn bench_akmcs(c: &mut Criterion) {
             black_box(ak.run(&FourBranch::K6, &mut p, &mut |_| {}).expect("akmcs"))
         })
     });
+    let growing = |seed| AkMcsOptions {
+        seed,
+        refit: Refit::Geometric { ratio: 1.1 },
+        cov_target: Some(0.05),
+        max_calls: 500,
+        ..AkMcsOptions::default()
+    };
+    let problems: [(&str, &dyn LimitState, Vec<surrogate_gp::Marginal>); 2] = [
+        (
+            "series3_growing_U",
+            &SeriesThree::STANDARD,
+            SeriesThree::marginals(),
+        ),
+        ("kinked_growing_U", &Kinked::STANDARD, Kinked::marginals()),
+    ];
+    for (name, ls, m) in problems {
+        let start = Population::sample(&m, START_POPULATION, 1).expect("population");
+        g.bench_function(name, |b| {
+            b.iter(|| {
+                let mut p = start.clone();
+                black_box(
+                    AkMcs::new(growing(1))
+                        .run(ls, &mut p, &mut |_| {})
+                        .expect("akmcs"),
+                )
+            })
+        });
+    }
     g.finish();
 }
 

@@ -107,6 +107,107 @@ impl LimitState for Oscillator {
     }
 }
 
+/// A series system of three orthogonal linear branches in standard normal space (a problem
+/// of this crate, for the population-growth and screening tests):
+///
+/// `g = min{ beta - x1, beta - x2, beta - x3 }`, `Pf = 1 - Phi(beta)^3` exactly.
+///
+/// With `beta = 3.15` (the [`SeriesThree::STANDARD`] problem) `Pf = 2.45e-3`; the failure
+/// domain is the union of three half-spaces, with kinks of the limit state where two
+/// branches meet.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SeriesThree {
+    /// Reliability index `beta` of each branch.
+    pub beta: f64,
+}
+
+impl SeriesThree {
+    /// `beta = 3.15`, `Pf = 2.45e-3`.
+    pub const STANDARD: SeriesThree = SeriesThree { beta: 3.15 };
+
+    /// The exact `Pf = 1 - Phi(beta)^3`.
+    pub fn exact_pf(&self) -> f64 {
+        // 1 - (1 - q)^3 with q = Phi(-beta), without the cancellation.
+        let q = ormp_core::normal::cdf(-self.beta);
+        q * (3.0 - 3.0 * q + q * q)
+    }
+
+    /// Three independent standard normals.
+    pub fn marginals() -> Vec<Marginal> {
+        vec![Marginal::STANDARD_NORMAL; 3]
+    }
+}
+
+impl LimitState for SeriesThree {
+    fn dim(&self) -> usize {
+        3
+    }
+    fn name(&self) -> String {
+        format!("three-branch series system (beta = {})", self.beta)
+    }
+    fn eval(&self, x: &[f64]) -> Result<f64> {
+        let g = (self.beta - x[0])
+            .min(self.beta - x[1])
+            .min(self.beta - x[2]);
+        checked("three-branch series", g, x)
+    }
+}
+
+/// A two-input problem with `Pf` about one half and a long limit state with two kinks (a
+/// problem of this crate), in standard normal space:
+///
+/// `g = x2 + |x1 - 1| + |x1 + 1| - c`, failure below the broken line
+/// `x2 = c - |x1 - 1| - |x1 + 1|` (flat at `c - 2` for `|x1| < 1`, slopes `-+2` outside), so
+/// `Pf = E[Phi(c - |X1 - 1| - |X1 + 1|)]`, a one-dimensional integral
+/// ([`Kinked::exact_pf`]). With `c = 2.1` ([`Kinked::STANDARD`]) `Pf = 0.446`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Kinked {
+    /// The offset `c`.
+    pub c: f64,
+}
+
+impl Kinked {
+    /// `c = 2.1`.
+    pub const STANDARD: Kinked = Kinked { c: 2.1 };
+
+    /// `Pf` by composite Simpson quadrature of `phi(x) Phi(c - |x - 1| - |x + 1|)` over
+    /// `[-12, 12]`, split at the kinks `-1, 1` (error below `1e-12`).
+    pub fn exact_pf(&self) -> f64 {
+        let f = |x: f64| {
+            ormp_core::normal::pdf(x)
+                * ormp_core::normal::cdf(self.c - (x - 1.0).abs() - (x + 1.0).abs())
+        };
+        let simpson = |a: f64, b: f64| {
+            let m = 20_000;
+            let h = (b - a) / m as f64;
+            let mut acc = f(a) + f(b);
+            for k in 1..m {
+                acc += if k % 2 == 1 { 4.0 } else { 2.0 } * f(a + k as f64 * h);
+            }
+            acc * h / 3.0
+        };
+        simpson(-12.0, -1.0) + simpson(-1.0, 1.0) + simpson(1.0, 12.0)
+    }
+
+    /// Two independent standard normals.
+    pub fn marginals() -> Vec<Marginal> {
+        vec![Marginal::STANDARD_NORMAL; 2]
+    }
+}
+
+impl LimitState for Kinked {
+    fn dim(&self) -> usize {
+        2
+    }
+    fn name(&self) -> String {
+        format!("kinked two-input problem (c = {})", self.c)
+    }
+    fn eval(&self, x: &[f64]) -> Result<f64> {
+        let g = x[1] + (x[0] - 1.0).abs() + (x[0] + 1.0).abs() - self.c;
+        checked("kinked", g, x)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -132,5 +233,29 @@ mod tests {
         let w0 = 1.1f64.sqrt();
         let want = 1.5 - (2.0 / 1.1 * (w0 / 2.0).sin()).abs();
         assert!((Oscillator.eval(&x).expect("eval") - want).abs() < 1e-15);
+    }
+
+    #[test]
+    fn own_benchmarks_against_plain_monte_carlo() {
+        use crate::mc::monte_carlo;
+        let s3 = SeriesThree::STANDARD;
+        let pf = s3.exact_pf();
+        assert!((pf - 2.446e-3).abs() < 1e-5, "{pf}");
+        assert!((pf - (1.0 - ormp_core::normal::cdf(3.15).powi(3))).abs() < 1e-12);
+        let k = Kinked::STANDARD;
+        let pk = k.exact_pf();
+        assert!((0.4..0.6).contains(&pk), "{pk}");
+        for (ls, m, exact) in [
+            (&s3 as &dyn LimitState, SeriesThree::marginals(), pf),
+            (&k, Kinked::marginals(), pk),
+        ] {
+            let est = monte_carlo(ls, &m, 2_000_000, 3).expect("mc");
+            assert!(
+                (est.pf - exact).abs() < 3.0 * est.cov * est.pf,
+                "{}: mc {} vs {exact}",
+                ls.name(),
+                est.pf
+            );
+        }
     }
 }

@@ -6,12 +6,15 @@
 //!   a Wilson 95 % interval, parallel and thread-count independent ([`population`] for the
 //!   seeded chunked draws).
 //! - [`akmcs`]: AK-MCS active learning (Eqs. 4.11-4.13) with the U, EFF and variance
-//!   learning functions, plus the global-surrogate comparator of Fig. 4.16b.
+//!   learning functions, a population grown to a COV target and a bounded prediction
+//!   screen ([`akmcs::screen`]), plus the global-surrogate comparator of Fig. 4.16b.
 //! - [`smr`]: state mobility reliability per slope/soil ID (Eqs. 4.6, 4.8), SMR and
 //!   mean-speed maps (Fig. 4.17), GO/NO-GO maps (Eqs. 4.15-4.16) and the worst-case-slope
 //!   map from a height field (Eqs. 5.33-5.36).
 //! - [`benchmarks`]: the four-branch series system and the non-linear oscillator of Echard
-//!   et al. (2011), with their published results.
+//!   et al. (2011), with their published results, and two problems of this crate with exact
+//!   `Pf` (a three-branch series system, `Pf = 2.45e-3`; a kinked two-input problem,
+//!   `Pf = 0.446`).
 //!
 //! Sign convention: a limit state `g(x) >= 0` is safe; for mobility `g = V - e`.
 //!

@@ -2,7 +2,10 @@
 //! al. (2011), plus the options that change its course (EFF, variance, refit schedule, COV
 //! target) and its behaviour on degenerate input.
 
-use reliability::akmcs::global_surrogate;
+mod common;
+use common::in_pool;
+
+use reliability::akmcs::{global_surrogate, grown_size};
 use reliability::benchmarks::{FourBranch, Oscillator};
 use reliability::mc::monte_carlo_population;
 use reliability::{
@@ -206,23 +209,18 @@ fn global_surrogate_on_the_akmcs_design_gives_the_same_pf() {
 fn same_seed_same_result_whatever_the_thread_count() {
     let ls = FourBranch::K6;
     let go = |threads: usize| {
-        rayon::ThreadPoolBuilder::new()
-            .num_threads(threads)
-            .build()
-            .expect("pool")
-            .install(|| {
-                let mut pop =
-                    Population::sample(&FourBranch::marginals(), 40_000, 17).expect("pop");
-                let r = run(
-                    AkMcsOptions {
-                        seed: 17,
-                        ..Default::default()
-                    },
-                    &ls,
-                    &mut pop,
-                );
-                (r.estimate, r.calls, r.history, pop)
-            })
+        in_pool(threads, || {
+            let mut pop = Population::sample(&FourBranch::marginals(), 40_000, 17).expect("pop");
+            let r = run(
+                AkMcsOptions {
+                    seed: 17,
+                    ..Default::default()
+                },
+                &ls,
+                &mut pop,
+            );
+            (r.estimate, r.calls, r.history, pop)
+        })
     };
     let a = go(1);
     let b = go(3);
@@ -246,9 +244,25 @@ fn cov_target_grows_a_drawn_population() {
     let res = run(opts.clone(), &ls, &mut pop);
     assert_eq!(res.stop, StopReason::Converged);
     assert!(res.estimate.cov <= 0.05, "{}", res.estimate.cov);
-    // COV 5 % at Pf ~ 4.4e-3 needs N >= (1 - Pf) / (0.05^2 Pf) ~ 9.0e4: 2e4 doubled thrice.
-    assert_eq!(res.population, 160_000);
-    assert_eq!(pop.len(), 160_000);
+    // COV 5 % at Pf ~ 4.4e-3 needs N >= (1 - Pf) / (0.05^2 Pf) ~ 9.0e4: each growth goes
+    // to 1.1 times what the Pf estimate of the converged smaller population asks for
+    // (formerly the population doubled thrice, to 160,000).
+    let mut sizes = vec![20_000];
+    for w in res.history.windows(2) {
+        if w[1].population != w[0].population {
+            let want = grown_size(w[0].population, w[0].pf, 0.05, None, 10_000_000);
+            assert_eq!(Some(w[1].population), want, "{:?}", w);
+            assert!(w[0].cov > 0.05 && w[0].full_pass && w[0].refit);
+            sizes.push(w[1].population);
+        }
+    }
+    assert!(sizes.len() >= 2, "{sizes:?}");
+    assert_eq!(res.population, *sizes.last().expect("size"));
+    assert!((85_000..130_000).contains(&res.population), "{sizes:?}");
+    assert_eq!(pop.len(), res.population);
+    // The grown population starts with the rows of the first one.
+    let first = Population::sample(&FourBranch::marginals(), 20_000, 19).expect("pop");
+    assert_eq!(&pop.as_slice()[..40_000], first.as_slice());
     let mc = monte_carlo_population(&ls, &pop).expect("mc");
     assert!((res.estimate.pf - mc.pf).abs() / mc.pf <= 0.02);
 

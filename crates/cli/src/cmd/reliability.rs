@@ -5,7 +5,8 @@
 //! or an external simulator (`--model-cmd "PROGRAM ARGS"`, the JSON-lines protocol of
 //! `mobility_sim::simulator::external`) whose output `--output K` minus `--threshold E` is
 //! `g`. The Monte Carlo population is drawn (`--population N`, `--seed S`) or read from a CSV
-//! file (`--population-file F.csv`).
+//! file (`--population-file F.csv`); without either, `akmcs` starts from 10^4 drawn points
+//! and enlarges them until COV(Pf) <= --cov-target (default 0.05).
 
 use std::path::{Path, PathBuf};
 
@@ -13,13 +14,14 @@ use anyhow::{Context as _, bail};
 use clap::{Args, Subcommand, ValueEnum};
 use mobility_sim::Simulator as _;
 use mobility_sim::simulator::external::{ExternalOptions, ExternalSimulator};
+use reliability::akmcs::START_POPULATION;
 use reliability::benchmarks::{FourBranch, Oscillator};
 use reliability::limit_state::checked;
 use reliability::mc::{monte_carlo, monte_carlo_population, monte_carlo_until_cov};
 use reliability::population::CHUNK;
 use reliability::{
-    AkMcs, AkMcsOptions, Estimate, Iteration, Learning, LimitState, Population, ReliabilityError,
-    StopReason,
+    AkMcs, AkMcsOptions, Estimate, Iteration, Learning, LimitState, Population, Refit,
+    ReliabilityError, StopReason,
 };
 use serde_json::json;
 use surrogate_gp::{GpParams, Marginal};
@@ -86,7 +88,7 @@ enum LearningArg {
 
 #[derive(Debug, Args)]
 #[command(group(clap::ArgGroup::new("limit_state").required(true).args(["model_cmd", "model"])))]
-#[command(group(clap::ArgGroup::new("pop").required(true).args(["population", "population_file"])))]
+#[command(group(clap::ArgGroup::new("pop").required(false).args(["population", "population_file"])))]
 struct CommonArgs {
     /// External simulator command, e.g. "./my-sim --fast" (split on whitespace).
     #[arg(long, value_name = "CMD ARGS")]
@@ -121,7 +123,9 @@ struct CommonArgs {
         allow_negative_numbers = true
     )]
     timeout: f64,
-    /// Draw a population of N points from --dist (N at least 1, e.g. 100000 or 1e5).
+    /// Draw a population of N points from --dist (N at least 1, e.g. 100000 or 1e5). For
+    /// `akmcs` a fixed population; without it (and without --population-file) `akmcs` starts
+    /// from 10^4 points and grows them to --cov-target.
     #[arg(long, value_name = "N", allow_negative_numbers = true, value_parser = super::args::count)]
     population: Option<usize>,
     /// Read the population from a CSV file (header row, D numeric columns).
@@ -158,10 +162,20 @@ pub struct AkmcsArgs {
     /// Most calls of the true model, initial design included (at least --initial).
     #[arg(long, default_value_t = 1000, allow_negative_numbers = true, value_parser = super::args::count)]
     max_calls: usize,
-    /// Also require COV(Pf) <= this to stop, positive and finite (a drawn population grows
-    /// until it holds).
+    /// Also require COV(Pf) <= this to stop, positive and finite. Default 0.05 with the
+    /// growing population (no --population / --population-file), which is enlarged until it
+    /// holds (Echard et al. 2011); a fixed population stops with CovTargetUnmet if it does not.
     #[arg(long, allow_negative_numbers = true)]
     cov_target: Option<f64>,
+    /// Largest size the growing population may reach (at least 10^4).
+    #[arg(long, value_name = "N", default_value_t = 10_000_000, allow_negative_numbers = true, value_parser = super::args::count)]
+    max_population: usize,
+    /// Re-fit the GP hyperparameters only when the design has grown by this factor (> 1),
+    /// with one-row updates and the bounded prediction screen in between. Default 1.1 with
+    /// the growing population; with a fixed population the default is a re-fit at every
+    /// iteration (as before).
+    #[arg(long, value_name = "R", allow_negative_numbers = true)]
+    refit_ratio: Option<f64>,
 }
 
 pub fn run(cmd: ReliabilityCmd) -> anyhow::Result<()> {
@@ -491,6 +505,7 @@ fn report(setup: &Setup, c: &CommonArgs, o: &Outcome<'_>) -> serde_json::Value {
                 "refit": h.refit,
                 "full_pass": h.full_pass,
                 "predicted": h.predicted,
+                "population": h.population,
             })
         })
         .collect();
@@ -525,6 +540,9 @@ fn check_cov_target(target: Option<f64>) -> anyhow::Result<()> {
 fn mcs(a: McsArgs) -> anyhow::Result<()> {
     let c = &a.common;
     check_cov_target(a.cov_target)?;
+    if c.population.is_none() && c.population_file.is_none() {
+        bail!("give --population N or --population-file F.csv");
+    }
     let setup = Setup::new(c)?;
     let (est, stop) = setup.with_ls(c, |ls| {
         if let Some(target) = a.cov_target {
@@ -565,7 +583,24 @@ fn akmcs(a: AkmcsArgs) -> anyhow::Result<()> {
     let c = &a.common;
     check_cov_target(a.cov_target)?;
     let setup = Setup::new(c)?;
-    let mut pop = setup.population(c)?;
+    // No population given: a modest one, grown to the COV target.
+    let growing = c.population.is_none() && c.population_file.is_none();
+    let mut pop = if growing {
+        if a.max_population < START_POPULATION {
+            bail!("--max-population must be at least {START_POPULATION}");
+        }
+        Population::sample(&setup.marginals, START_POPULATION, c.seed)?
+    } else {
+        setup.population(c)?
+    };
+    let refit = match a.refit_ratio {
+        Some(r) if !(r.is_finite() && r > 1.0) => {
+            bail!("--refit-ratio {r}: the growth factor must be finite and greater than 1")
+        }
+        Some(ratio) => Refit::Geometric { ratio },
+        None if growing => Refit::Geometric { ratio: 1.1 },
+        None => Refit::Every,
+    };
     let options = AkMcsOptions {
         learning: match a.learning {
             LearningArg::U => Learning::U,
@@ -573,8 +608,11 @@ fn akmcs(a: AkmcsArgs) -> anyhow::Result<()> {
             LearningArg::Variance => Learning::Variance,
         },
         initial: a.initial,
-        cov_target: a.cov_target,
+        cov_target: a.cov_target.or(growing.then_some(0.05)),
+        // A given population is fixed.
+        max_population: if growing { a.max_population } else { pop.len() },
         max_calls: a.max_calls,
+        refit,
         gp: GpParams {
             seed: c.seed,
             ..GpParams::default()

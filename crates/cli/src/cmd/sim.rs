@@ -54,6 +54,10 @@ pub struct RideArgs {
     /// Write every k-th step (k at least 1).
     #[arg(long, default_value_t = 10, allow_negative_numbers = true, value_parser = args::positive_count)]
     record_every: usize,
+    /// Ground height under each tyre: `envelope` (default), the rigid-circle envelope of the
+    /// terrain along the wheel's heading, or `point`, the height under the wheel centre.
+    #[arg(long, default_value = "envelope", value_parser = ["envelope", "point"])]
+    contact: String,
     /// Output CSV: t, s, x, y, terrain height, vertical acceleration, speed, lateral error.
     #[arg(long)]
     out: PathBuf,
@@ -348,6 +352,9 @@ fn ride(a: RideArgs) -> anyhow::Result<()> {
     opts.dt = a.dt;
     opts.t_end = a.t_end;
     opts.record_every = a.record_every;
+    opts.contact = mobility_sim::ride::TyreContact::parse(&a.contact).ok_or_else(|| {
+        anyhow::anyhow!("--contact must be envelope or point, got {:?}", a.contact)
+    })?;
     let records = simulate_ride(&vehicle, &terrain, &path, opts)?;
     let mut w = crate::output::csv_out(&a.out)?;
     for r in &records {

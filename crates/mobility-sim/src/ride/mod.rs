@@ -15,8 +15,10 @@
 //!   angles, inertias from the fixture) and four unsprung heights; per corner a linear
 //!   spring, an asymmetric damper and stops (the fixture's table, beyond `bump_travel` and
 //!   `rebound_travel` from static); tyres `F_t = max(0, k_t delta + c_t delta')` for
-//!   `delta = h_i + r_0 - z_ui > 0`, else 0 (lift-off, no tension); `h_i` by bilinear
-//!   interpolation of the [`terrain_field::Grid`] at each wheel's world position. Inertial
+//!   `delta = h_i + r_0 - z_ui > 0`, else 0 (lift-off, no tension); `h_i` is the
+//!   rigid-circle envelope of the [`terrain_field::Grid`]'s bilinear surface along the
+//!   wheel's heading (default, [`TyreContact::Envelope`], equations in [`contact`]) or the
+//!   bilinear height at the wheel centre ([`TyreContact::Point`]). Inertial
 //!   load transfer `-m_s a_x h`, `m_s a_y h` acts on pitch and roll.
 //! * Integration: semi-implicit (symplectic) Euler with a fixed step (default 1e-3 s). It
 //!   costs one force evaluation per step, keeps the undamped energy bounded (no drift) and
@@ -46,12 +48,14 @@
 //! position); the run stops cleanly at `t_end` or when the CoG reaches the end of an open
 //! path.
 
+pub mod contact;
 pub mod linear;
 pub mod params;
 pub mod path;
 pub mod sim;
 pub mod vertical;
 
+pub use contact::{Envelope, TyreContact, envelope_of_profile};
 pub use linear::{Complex, LinearRide};
 pub use params::{Corner, RideParams};
 pub use path::{Path, Projection, PurePursuit};

@@ -1,11 +1,13 @@
 //! The ride simulation of Fig. 2.2 / Sec. 2.1.1.2: a kinematic bicycle (rear-axle
 //! reference) steered by pure pursuit along a [`Path`], longitudinal dynamics under fixed
 //! throttle (Ch. 2 uses 100 %) or a PI speed-profile tracker, and the 7-DOF
-//! [`VerticalModel`] fed with bilinear ground heights under the four tyres, advanced with
-//! one fixed step.
+//! [`VerticalModel`] fed with the ground heights under the four tyres (the rigid-circle
+//! envelope of [`super::contact`] by default, or the bilinear height at the wheel centre),
+//! advanced with one fixed step.
 
 use terrain_field::Grid;
 
+use super::contact::{Envelope, TyreContact};
 use super::params::{CORNER_NAMES, RideParams};
 use super::path::{Path, PurePursuit};
 use super::vertical::{VerticalModel, VerticalState};
@@ -67,6 +69,10 @@ pub struct RideOptions {
     pub friction: f64,
     /// Apply the inertial pitch and roll moments `-m_s a_x h` and `m_s a_y h`. Default true.
     pub load_transfer: bool,
+    /// Ground height under each tyre: [`TyreContact::Envelope`] (default), the
+    /// rigid-circle envelope of the terrain along the heading, or [`TyreContact::Point`],
+    /// the bilinear height under the wheel centre (see [`super::contact`]).
+    pub contact: TyreContact,
 }
 
 impl RideOptions {
@@ -83,6 +89,7 @@ impl RideOptions {
             initial_lift: 0.0,
             friction: 0.9,
             load_transfer: true,
+            contact: TyreContact::Envelope,
         }
     }
 
@@ -219,6 +226,7 @@ pub struct RideSim<'a> {
     state: VerticalState,
     ground: [f64; 4],
     prev_ground: [f64; 4],
+    envelope: Envelope,
     t: f64,
     steps: usize,
     s_com: f64,
@@ -303,6 +311,7 @@ impl<'a> RideSim<'a> {
             state: VerticalState::default(),
             ground: [0.0; 4],
             prev_ground: [0.0; 4],
+            envelope: Envelope::new(),
             t: 0.0,
             steps: 0,
             s_com: 0.0,
@@ -358,22 +367,27 @@ impl<'a> RideSim<'a> {
         [self.rear[0] + self.b * c, self.rear[1] + self.b * s]
     }
 
-    fn wheel_ground(&self) -> Result<[f64; 4]> {
+    fn wheel_ground(&mut self) -> Result<[f64; 4]> {
         let com = self.com();
         let (sn, cs) = self.yaw_sc;
+        let terrain = self.terrain;
+        let contact = self.options.contact;
         let mut h = [0.0; 4];
         for (i, c) in self.model.params().corners.iter().enumerate() {
             let x = com[0] + c.x * cs - c.y * sn;
             let y = com[1] + c.x * sn + c.y * cs;
-            h[i] = self
-                .terrain
-                .sample_bilinear(x, y)
-                .ok_or_else(|| SimError::OffMap {
-                    what: format!("{} wheel", CORNER_NAMES[i]),
-                    x,
-                    y,
-                    t: self.t,
-                })?;
+            let z = match contact {
+                TyreContact::Point => terrain.sample_bilinear(x, y),
+                TyreContact::Envelope => {
+                    self.envelope.height(terrain, x, y, [cs, sn], c.tyre_radius)
+                }
+            };
+            h[i] = z.ok_or_else(|| SimError::OffMap {
+                what: format!("{} wheel", CORNER_NAMES[i]),
+                x,
+                y,
+                t: self.t,
+            })?;
         }
         Ok(h)
     }

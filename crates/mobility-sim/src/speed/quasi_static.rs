@@ -9,8 +9,8 @@
 //!    where `F` is grade, rolling and aerodynamic resistance; Newton steps on `T` with
 //!    `dPhi/dT = sum 2 (dDP/di)/(dT/di)`, safeguarded by the bracket `[0, T_start]`
 //!    (`Phi(T_start) > 0`). Each `DP_k(T)` is an exact Wong-Reece (or flexible-tyre) state
-//!    at vertical equilibrium, found by the robust torque inversion of [`super::traction`]
-//!    (warm start, cold start, slip bisection). A bracket that closes without a balance is
+//!    at vertical equilibrium, found by the robust torque inversion of the crate-private
+//!    `speed::traction` module (warm start, cold start, slip bisection). A bracket that closes without a balance is
 //!    an error, not an immobility.
 //! 3. Engine: the gearbox output speed at which the full-throttle envelope (best gear) falls
 //!    to the required output torque; vehicle speed from the wheel slips,
@@ -87,7 +87,7 @@ pub struct Launch {
 /// limits the start (its torque may fall towards full slip, so `Phi` is searched whatever
 /// the sign of `dPhi/dT` at `t_start`), else over `[0, t_start]` by a secant search on
 /// `dPhi/dT`; the maximiser is the launch torque (the largest traction margin). Every wheel
-/// state comes from the robust torque inversion of [`super::traction`].
+/// state comes from the robust torque inversion of the crate-private `speed::traction` module.
 ///
 /// When a driven wheel's torque-slip curve has an interior first peak below the stall
 /// torque (full throttle would spin it past the peak), the launch holds the torque

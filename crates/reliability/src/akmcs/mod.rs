@@ -15,16 +15,29 @@
 //! - **Variance**: next point `argmax sigma` (the variance-minimisation comparator of Fig.
 //!   4.16b); stops at `max sigma <= variance_stop`, or at the call budget.
 //!
-//! Optionally the stop also needs the coefficient of variation of `Pf` over the population
-//! to be at most `cov_target` (5 % in Echard et al.); a population drawn from marginals is
-//! then enlarged and learning goes on.
+//! *Population sized to the target* (Echard et al. 2011, stages 7-8). Optionally the stop
+//! also needs the coefficient of variation of `Pf` over the population,
+//! `COV = sqrt((1 - Pf) / (N Pf))` (their Eq. 4), to be at most `cov_target` (5 % in Echard
+//! et al.). A population drawn from marginals (start it modest, e.g.
+//! [`START_POPULATION`] rows) is then enlarged to the size [`grown_size`] gives (enough for
+//! the target at the current `Pf`, at most `max_population`), the learned design is kept,
+//! and learning resumes on the enlarged population. The population is drawn in fixed chunks
+//! of the seed's streams ([`Population`]), so a grown population starts with the rows of the
+//! smaller one and the run does not depend on the thread count. A population of
+//! `max_population` rows (or a given one) is fixed.
 //!
 //! *Speed.* Predicting a large population at every iteration is the cost that matters
-//! (`O(N n^2)`). Points with `U` above `screen_u` at the last full prediction are far from
-//! the limit state; between full predictions only the others (the *active* set) are
-//! re-predicted. A full prediction is made every `full_pass_every` iterations and always
-//! before the stop is accepted, so the stopping rule and the final `Pf` hold for the whole
-//! population; only the intermediate `Pf` of the history uses the far points' last
+//! (`O(N n^2)`). With U learning and one-row updates between refits ([`Refit::Geometric`])
+//! the *bounded screen* of [`screen`] re-predicts after each added point only the rows
+//! whose `U` can have fallen below `u_stop + 0.1` (a bound from the Kriging update: `U`
+//! falls by at most the standardised innovation `|y* - mu(x*)| / s*` of the new point),
+//! with a full pass at each refit, at least every `refresh_every` iterations and whenever
+//! no re-predicted row is below that level, so the stop is decided on an up-to-date
+//! population; next point, stop, `Pf` and history are those of a full prediction. Otherwise
+//! a heuristic screen is used: points with `U` above `screen_u` at the last full prediction
+//! are far from the limit state and between full predictions (every `full_pass_every`
+//! iterations, and always before the stop is accepted) only the others (the *active* set)
+//! are re-predicted; only the intermediate `Pf` of the history uses the far points' last
 //! predicted signs. Hyperparameters are re-fitted by maximum likelihood every iteration
 //! ([`Refit::Every`]) or when the design has grown by a factor ([`Refit::Geometric`]),
 //! in between by [`Gp::add_point`] at fixed hyperparameters; the model at the stop is
@@ -32,6 +45,7 @@
 
 pub mod learning;
 pub mod options;
+pub mod screen;
 
 pub use learning::{eff, u_value};
 pub use options::{AkMcsOptions, Learning, Refit, ValidAkMcsOptions};
@@ -39,7 +53,7 @@ pub use options::{AkMcsOptions, Learning, Refit, ValidAkMcsOptions};
 use ormp_core::streams::{Streams, domains};
 use rand::seq::index::sample as sample_indices;
 use serde::{Deserialize, Serialize};
-use surrogate_gp::{Gp, GpParams};
+use surrogate_gp::{AddOutcome, Gp, GpParams};
 
 use crate::error::{ReliabilityError, Result};
 use crate::limit_state::LimitState;
@@ -50,6 +64,47 @@ use crate::population::Population;
 /// from the population when none is given; the domain's other streams are free for other
 /// random choices of AK-MCS.
 const INITIAL_DRAW_STREAM: u64 = 0;
+
+/// A modest first population for a run with a COV target (`10^4` rows), to be enlarged by
+/// the run as the target needs.
+pub const START_POPULATION: usize = 10_000;
+
+/// Headroom of the population enlargement: the population grows to 10 % more rows than the
+/// current `Pf` estimate needs, so that a slightly smaller `Pf` on the larger population
+/// does not cost another enlargement.
+const GROWTH_HEADROOM: f64 = 1.1;
+
+/// The population size the COV target asks for (Echard et al. 2011, stage 8): Eq. 4,
+/// `COV = sqrt((1 - Pf) / (N Pf))`, solved for `N` at the current estimate `pf` and
+/// `cov_target`, times 1.1, at least one row more than `len`; twice `len` when no failure
+/// was seen; `len + growth` when a fixed increment is given; capped at `max_population`.
+/// `None` when the population cannot grow (it has `max_population` rows, or the fixed
+/// increment would pass it).
+pub fn grown_size(
+    len: usize,
+    pf: f64,
+    cov_target: f64,
+    growth: Option<usize>,
+    max_population: usize,
+) -> Option<usize> {
+    if len >= max_population {
+        return None;
+    }
+    if let Some(g) = growth {
+        return (len + g <= max_population).then_some(len + g);
+    }
+    let need = if pf > 0.0 && pf < 1.0 {
+        ((1.0 - pf) / (cov_target * cov_target * pf) * GROWTH_HEADROOM).ceil()
+    } else {
+        2.0 * len as f64
+    };
+    let need = if need.is_finite() && need < max_population as f64 {
+        need as usize
+    } else {
+        max_population
+    };
+    Some(need.max(len + 1).min(max_population))
+}
 
 /// One iteration of the history (after the model of that iteration was built and the
 /// population predicted, before the next point is evaluated).
@@ -67,8 +122,11 @@ pub struct Iteration {
     pub refit: bool,
     /// Whether the whole population was predicted (else the active set only).
     pub full_pass: bool,
-    /// Points predicted at this iteration.
+    /// Points predicted at this iteration (under the bounded screen: rows given a fresh
+    /// mean; the active ones among them also a fresh variance).
     pub predicted: usize,
+    /// Population size at this iteration (it grows under a COV target).
+    pub population: usize,
 }
 
 /// Why AK-MCS stopped.
@@ -123,6 +181,8 @@ struct State {
     active: Vec<usize>,
     /// Design size at the last maximum-likelihood fit.
     n_at_fit: usize,
+    /// The bounded screen's bookkeeping.
+    bound: screen::Bound,
 }
 
 impl AkMcs {
@@ -186,13 +246,9 @@ impl ValidAkMcsOptions {
         let mut history = Vec::new();
         let mut since_full = usize::MAX; // forces a full pass first
         loop {
-            // Predict: the whole population, or the active set.
-            let full = since_full >= o.full_pass_every || o.learning == Learning::Variance;
-            let predicted = if full {
-                self.full_pass(&model, pop, &mut st)?
-            } else {
-                self.active_pass(&model, pop, &mut st)?
-            };
+            // Predict: the whole population, the active set or the screened rows.
+            let pass = self.predict_step(&model, pop, &mut st, since_full)?;
+            let full = pass.full;
             since_full = if full { 1 } else { since_full + 1 };
             let (best, criterion) = self.select(&st);
             let est = Estimate::from_counts(
@@ -206,27 +262,23 @@ impl ValidAkMcsOptions {
                 cov: est.cov,
                 refit,
                 full_pass: full,
-                predicted,
+                predicted: pass.predicted,
+                population: pop.len(),
             };
             history.push(it);
             observe(&it);
 
             let stop_holds = self.stop_holds(criterion, &st);
             if best.is_none() && !stop_holds {
-                return Ok(self.finish(
-                    est,
-                    st,
-                    StopReason::PopulationExhausted,
-                    history,
-                    model,
-                    pop,
-                ));
+                let stop = StopReason::PopulationExhausted;
+                return Ok(self.finish(est, st, stop, history, model, pop));
             }
             if stop_holds || best.is_none() {
                 // Accept only on a fresh fit and a full pass.
                 if !refit {
                     model = Gp::fit(&st.x, st.g.len(), d, &st.g, gp_params)?;
                     st.n_at_fit = st.g.len();
+                    st.bound.valid = false;
                     refit = true;
                     since_full = usize::MAX;
                     continue;
@@ -237,33 +289,30 @@ impl ValidAkMcsOptions {
                 }
                 match o.cov_target {
                     Some(target) if !(est.cov <= target) => {
-                        let extra = o.growth.unwrap_or(pop.len());
-                        if pop.marginals().is_none() || pop.len() + extra > o.max_population {
-                            return Ok(self.finish(
-                                est,
-                                st,
-                                StopReason::CovTargetUnmet,
-                                history,
-                                model,
-                                pop,
-                            ));
-                        }
-                        pop.grow(extra)?;
+                        let next = pop.marginals().and(grown_size(
+                            pop.len(),
+                            est.pf,
+                            target,
+                            o.growth,
+                            o.max_population,
+                        ));
+                        let Some(next) = next else {
+                            let stop = StopReason::CovTargetUnmet;
+                            return Ok(self.finish(est, st, stop, history, model, pop));
+                        };
+                        pop.grow(next - pop.len())?;
                         st.in_design.resize(pop.len(), false);
                         st.mean.resize(pop.len(), 0.0);
                         st.sd.resize(pop.len(), 0.0);
+                        st.bound.a.resize(pop.len(), f64::NEG_INFINITY);
+                        st.bound.unit_sd.resize(pop.len(), f64::INFINITY);
+                        st.bound.valid = false;
                         since_full = usize::MAX;
                         continue;
                     }
                     _ => {
-                        return Ok(self.finish(
-                            est,
-                            st,
-                            StopReason::Converged,
-                            history,
-                            model,
-                            pop,
-                        ));
+                        let stop = StopReason::Converged;
+                        return Ok(self.finish(est, st, stop, history, model, pop));
                     }
                 }
             }
@@ -273,14 +322,8 @@ impl ValidAkMcsOptions {
             let Some(i) = best else {
                 // Reached only when the accept branch above was skipped, which needs a
                 // candidate; kept as a clean stop rather than a panic.
-                return Ok(self.finish(
-                    est,
-                    st,
-                    StopReason::PopulationExhausted,
-                    history,
-                    model,
-                    pop,
-                ));
+                let stop = StopReason::PopulationExhausted;
+                return Ok(self.finish(est, st, stop, history, model, pop));
             };
             refit = self.learn_point(ls, pop, i, &mut st, &mut model)?;
         }
@@ -305,6 +348,7 @@ impl ValidAkMcsOptions {
             sd: vec![0.0; n_pop],
             active: Vec::new(),
             n_at_fit: 0,
+            bound: screen::Bound::new(n_pop),
         };
         match initial_x {
             Some(x0) => {
@@ -378,6 +422,7 @@ impl ValidAkMcsOptions {
         st.x.extend_from_slice(&xi);
         st.g.push(gi);
         st.in_design[i] = true;
+        let prior = (st.mean[i], st.sd[i]);
         st.sd[i] = 0.0;
         let due = match self.options().refit {
             Refit::Every => true,
@@ -386,44 +431,15 @@ impl ValidAkMcsOptions {
         if due {
             *model = Gp::fit(&st.x, st.g.len(), ls.dim(), &st.g, self.gp())?;
             st.n_at_fit = st.g.len();
+            st.bound.valid = false;
             Ok(true)
         } else {
-            model.add_point(&xi, gi)?;
+            self.record_update(model, st, prior, gi);
+            if model.add_point(&xi, gi)? != AddOutcome::Incremental {
+                st.bound.valid = false;
+            }
             Ok(false)
         }
-    }
-
-    /// Predicts every population row; rebuilds the active set.
-    fn full_pass(&self, model: &Gp, pop: &Population, st: &mut State) -> Result<usize> {
-        let mut var = vec![0.0; pop.len()];
-        model.predict_into(pop.as_slice(), &mut st.mean, &mut var)?;
-        for (s, v) in st.sd.iter_mut().zip(&var) {
-            *s = v.max(0.0).sqrt();
-        }
-        st.active = (0..pop.len())
-            .filter(|&i| {
-                !st.in_design[i] && u_value(st.mean[i], st.sd[i]) < self.options().screen_u
-            })
-            .collect();
-        Ok(pop.len())
-    }
-
-    /// Predicts the active rows only.
-    fn active_pass(&self, model: &Gp, pop: &Population, st: &mut State) -> Result<usize> {
-        st.active.retain(|&i| !st.in_design[i]);
-        let d = pop.dim();
-        let mut xa = Vec::with_capacity(st.active.len() * d);
-        for &i in &st.active {
-            xa.extend_from_slice(pop.row(i));
-        }
-        let mut m = vec![0.0; st.active.len()];
-        let mut v = vec![0.0; st.active.len()];
-        model.predict_into(&xa, &mut m, &mut v)?;
-        for (k, &i) in st.active.iter().enumerate() {
-            st.mean[i] = m[k];
-            st.sd[i] = v[k].max(0.0).sqrt();
-        }
-        Ok(st.active.len())
     }
 
     /// The next point and the criterion value over the candidates (population rows not in

@@ -46,13 +46,17 @@ pub struct AkMcsOptions {
     /// runs to `max_calls`.
     pub variance_stop: Option<f64>,
     /// Also require `COV(Pf) <= cov_target` to stop (default `None`; Echard et al. use
-    /// 0.05).
+    /// 0.05). A drawn population is enlarged while it is missed (Echard et al. 2011, stage
+    /// 8 of AK-MCS): see [`grown_size`](super::grown_size).
     pub cov_target: Option<f64>,
     /// Rows added to a drawn population each time the COV target is missed (default
-    /// `None`: as many as it has).
+    /// `None`: enough rows for `COV(Pf) = cov_target` at the current `Pf` estimate, plus
+    /// 10 %, Eq. (4) of Echard et al. solved for `N`).
     pub growth: Option<usize>,
-    /// Largest population the COV target may grow to (default 10^7 rows); beyond it the
-    /// run stops with [`StopReason::CovTargetUnmet`](super::StopReason::CovTargetUnmet).
+    /// Largest population the COV target may grow to (default 10^7 rows); a population
+    /// this large that still misses the target stops the run with
+    /// [`StopReason::CovTargetUnmet`](super::StopReason::CovTargetUnmet). Set it to the
+    /// population's size for a fixed population.
     pub max_population: usize,
     /// Accept a stop only when the design holds at least one failed and one safe point
     /// (default `true`). With a small initial design that happens to be all safe, the GP
@@ -67,12 +71,20 @@ pub struct AkMcsOptions {
     pub gp: GpParams,
     /// Hyperparameter schedule (default [`Refit::Every`]).
     pub refit: Refit,
-    /// Active-set threshold in units of `U` (default 8: a far point's predicted sign is
-    /// wrong with probability `Phi(-8) = 6e-16` under the model of the last full pass).
-    /// `f64::INFINITY` re-predicts the whole population every iteration.
+    /// Active-set threshold in units of `U` of the heuristic screen (default 8: a far
+    /// point's predicted sign is wrong with probability `Phi(-8) = 6e-16` under the model
+    /// of the last full pass). `f64::INFINITY` re-predicts the whole population every
+    /// iteration. Used where the bounded screen does not apply (see the module docs).
     pub screen_u: f64,
-    /// Full prediction every this many iterations (default 10).
+    /// Full prediction every this many iterations under the heuristic screen (default 10).
     pub full_pass_every: usize,
+    /// Full prediction at least every this many iterations under the bounded screen
+    /// (default 50); it also makes one at every hyperparameter refit and before every
+    /// stop.
+    pub refresh_every: usize,
+    /// Re-predict the whole population at every iteration (default `false`): the
+    /// reference that the screens are tested against.
+    pub full_prediction: bool,
     /// Seed of the initial draw, which uses stream 0 of the seed's `akmcs` domain
     /// (`ormp_core::streams`); the GP's own restarts use `gp.seed`. Default 0.
     pub seed: u64,
@@ -95,6 +107,8 @@ impl Default for AkMcsOptions {
             refit: Refit::Every,
             screen_u: 8.0,
             full_pass_every: 10,
+            refresh_every: 50,
+            full_prediction: false,
             seed: 0,
         }
     }
@@ -189,6 +203,13 @@ impl AkMcsOptions {
                 "must be at least 1",
             ));
         }
+        if self.refresh_every == 0 {
+            return Err(ReliabilityError::invalid(
+                "refresh_every",
+                0,
+                "must be at least 1",
+            ));
+        }
         let gp = self.gp.check()?;
         Ok(ValidAkMcsOptions {
             options: self.clone(),
@@ -216,7 +237,7 @@ mod tests {
     #[test]
     fn akmcs_options_check_rejects_bad_fields_by_name() {
         let ok = AkMcsOptions::default();
-        let cases: [(AkMcsOptions, &str); 8] = [
+        let cases: [(AkMcsOptions, &str); 9] = [
             (
                 AkMcsOptions {
                     u_stop: -1.0,
@@ -272,6 +293,13 @@ mod tests {
                     ..ok.clone()
                 },
                 "full_pass_every",
+            ),
+            (
+                AkMcsOptions {
+                    refresh_every: 0,
+                    ..ok.clone()
+                },
+                "refresh_every",
             ),
         ];
         for (o, field) in &cases {
