@@ -356,6 +356,7 @@ const CASES: &[Case] = &[
     c("reliability --seed -1", "reliability mcs --model four-branch --population 10 --seed -1", &[], 2, &["'--seed <SEED>'", "non-negative integer"]),
     c("a negative COV target", "reliability mcs --model four-branch --population 100 --cov-target -1", &[], 1, &["--cov-target -1", "positive and finite"]),
     c("an initial design of 0", "reliability akmcs --model four-branch --population 100 --initial 0", &[], 1, &["initial = 0", "need 2 <= initial <= population size"]),
+    c("a batch of 0", "reliability akmcs --model four-branch --population 100 --batch 0", &[], 2, &["'0' for '--batch <K>'", "must be at least 1"]),
     // A misbehaving external model: its own words reach the user.
     c("mcs: the model's own error", "reliability mcs --model-cmd '{echo} --mode error --after 3' --dim 7 --population-file {dir}/pop.csv", &[POP7], 1, &["refusing on purpose", "request 3", "input x = [3.0, 1000000.0"]).needs(Need::EchoSim),
     c("akmcs: the model's own error", "reliability akmcs --model-cmd '{echo} --mode error --after 3' --dim 7 --population-file {dir}/pop.csv", &[POP7], 1, &["refusing on purpose", "request 3", "input x = [3.0, 1000000.0"]).needs(Need::EchoSim),

@@ -292,6 +292,59 @@ fn an_external_model_with_more_outputs_than_used_works() {
 }
 
 /// Whether `python3` runs.
+/// `--batch 4` adds four points per iteration (calls go up by 4 between iterations, or not at
+/// all on the refit and full pass before a stop), reaches the published Pf and takes fewer
+/// iterations than `--batch 1` on the same population.
+#[test]
+fn akmcs_batch_adds_k_points_per_iteration() {
+    let go = |k: &str| {
+        json(&ormp(&[
+            "reliability",
+            "akmcs",
+            "--model",
+            "four-branch",
+            "--population",
+            "100000",
+            "--refit-ratio",
+            "1.1",
+            "--seed",
+            "3",
+            "--batch",
+            k,
+        ]))
+    };
+    let (one, four) = (go("1"), go("4"));
+    let iterations = |v: &serde_json::Value| v["history"].as_array().expect("history").len();
+    for (k, v) in [(1, &one), (4, &four)] {
+        println!(
+            "--batch {k}: {} calls, {} iterations, pf {}",
+            v["calls"],
+            iterations(v),
+            v["pf"]
+        );
+        assert_eq!(v["stop"], "Converged");
+        let (pf, cov) = (num(v, "pf"), num(v, "cov"));
+        let z = (pf - 4.416e-3).abs() / (pf * (cov * cov + 0.015 * 0.015).sqrt());
+        assert!(
+            z <= 3.0,
+            "--batch {k}: pf {pf}: {z} COV from the published value"
+        );
+    }
+    let calls: Vec<u64> = four["history"]
+        .as_array()
+        .expect("history")
+        .iter()
+        .map(|h| h["calls"].as_u64().expect("calls"))
+        .collect();
+    assert_eq!(calls[0], 12);
+    assert!(
+        calls.windows(2).all(|w| w[1] == w[0] || w[1] == w[0] + 4),
+        "{calls:?}"
+    );
+    assert!(calls.windows(2).any(|w| w[1] == w[0] + 4));
+    assert!(iterations(&four) < iterations(&one));
+}
+
 fn have_python3() -> bool {
     std::process::Command::new("python3")
         .arg("--version")

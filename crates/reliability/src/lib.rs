@@ -7,7 +7,8 @@
 //!   seeded chunked draws).
 //! - [`akmcs`]: AK-MCS active learning (Eqs. 4.11-4.13) with the U, EFF and variance
 //!   learning functions, a population grown to a COV target and a bounded prediction
-//!   screen ([`akmcs::screen`]), plus the global-surrogate comparator of Fig. 4.16b.
+//!   screen ([`akmcs::screen`]), batches of points per iteration by the kriging believer
+//!   ([`akmcs::batch`]), plus the global-surrogate comparator of Fig. 4.16b.
 //! - [`smr`]: state mobility reliability per slope/soil ID (Eqs. 4.6, 4.8), SMR and
 //!   mean-speed maps (Fig. 4.17), GO/NO-GO maps (Eqs. 4.15-4.16) and the worst-case-slope
 //!   map from a height field (Eqs. 5.33-5.36).

@@ -6,7 +6,8 @@
 //! `mobility_sim::simulator::external`) whose output `--output K` minus `--threshold E` is
 //! `g`. The Monte Carlo population is drawn (`--population N`, `--seed S`) or read from a CSV
 //! file (`--population-file F.csv`); without either, `akmcs` starts from 10^4 drawn points
-//! and enlarges them until COV(Pf) <= --cov-target (default 0.05).
+//! and enlarges them until COV(Pf) <= --cov-target (default 0.05). `akmcs --batch K` adds K
+//! points per iteration, evaluated as one batch (one JSON-lines batch for `--model-cmd`).
 
 use std::path::{Path, PathBuf};
 
@@ -176,6 +177,11 @@ pub struct AkmcsArgs {
     /// iteration (as before).
     #[arg(long, value_name = "R", allow_negative_numbers = true)]
     refit_ratio: Option<f64>,
+    /// Points added per iteration, at least 1: K > 1 picks K points that are both critical
+    /// and spread (kriging believer) and sends them to the model as one batch, for
+    /// simulators that run in parallel; calls count one per point.
+    #[arg(long, value_name = "K", default_value_t = 1, allow_negative_numbers = true, value_parser = super::args::positive_count)]
+    batch: usize,
 }
 
 pub fn run(cmd: ReliabilityCmd) -> anyhow::Result<()> {
@@ -613,6 +619,7 @@ fn akmcs(a: AkmcsArgs) -> anyhow::Result<()> {
         max_population: if growing { a.max_population } else { pop.len() },
         max_calls: a.max_calls,
         refit,
+        batch: a.batch,
         gp: GpParams {
             seed: c.seed,
             ..GpParams::default()

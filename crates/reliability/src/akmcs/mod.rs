@@ -26,6 +26,13 @@
 //! smaller one and the run does not depend on the thread count. A population of
 //! `max_population` rows (or a given one) is fixed.
 //!
+//! *Batches* ([`AkMcsOptions::batch`] `= K > 1`, for limit states that evaluate in
+//! parallel): each iteration takes the single-point pick and `K - 1` more by the kriging
+//! believer (Ginsbourger et al. 2010; see [`batch`]), evaluates the `K` rows as one
+//! [`LimitState::eval_batch`] and adds them in order (a refit if the schedule is due after
+//! the batch, else `K` one-row updates, each recorded in the bounded screen's bound with its
+//! own innovation). `K = 1` is the single-point algorithm.
+//!
 //! *Speed.* Predicting a large population at every iteration is the cost that matters
 //! (`O(N n^2)`). With U learning and one-row updates between refits ([`Refit::Geometric`])
 //! the *bounded screen* of [`screen`] re-predicts after each added point only the rows
@@ -43,6 +50,7 @@
 //! in between by [`Gp::add_point`] at fixed hyperparameters; the model at the stop is
 //! always a fresh fit.
 
+pub mod batch;
 pub mod learning;
 pub mod options;
 pub mod screen;
@@ -325,7 +333,9 @@ impl ValidAkMcsOptions {
                 let stop = StopReason::PopulationExhausted;
                 return Ok(self.finish(est, st, stop, history, model, pop));
             };
-            refit = self.learn_point(ls, pop, i, &mut st, &mut model)?;
+            let k = o.batch.min(o.max_calls - st.g.len());
+            let rows = self.select_batch(&model, pop, &st, i, k)?;
+            refit = self.learn_points(ls, pop, &rows, &mut st, &mut model)?;
         }
     }
 
@@ -406,24 +416,31 @@ impl ValidAkMcsOptions {
         met && evidence
     }
 
-    /// Evaluates population row `i` with the true model, adds it to the design and updates
-    /// `model` (a fresh fit when the refit schedule says so, else a one-row update). Returns
-    /// whether the hyperparameters were re-fitted.
-    fn learn_point<L: LimitState + ?Sized>(
+    /// Evaluates population rows `rows` with the true model as one batch, adds them to the
+    /// design and updates `model` (a fresh fit when the refit schedule says so, else one-row
+    /// updates in order). Returns whether the hyperparameters were re-fitted.
+    fn learn_points<L: LimitState + ?Sized>(
         &self,
         ls: &L,
         pop: &Population,
-        i: usize,
+        rows: &[usize],
         st: &mut State,
         model: &mut Gp,
     ) -> Result<bool> {
-        let xi = pop.row(i).to_vec();
-        let gi = ls.eval_batch(&xi)?[0];
-        st.x.extend_from_slice(&xi);
-        st.g.push(gi);
-        st.in_design[i] = true;
-        let prior = (st.mean[i], st.sd[i]);
-        st.sd[i] = 0.0;
+        let mut xs = Vec::with_capacity(rows.len() * ls.dim());
+        for &i in rows {
+            xs.extend_from_slice(pop.row(i));
+        }
+        let gs = ls.eval_batch(&xs)?;
+        st.x.extend_from_slice(&xs);
+        st.g.extend_from_slice(&gs);
+        // The first point's prediction is the model's own; later ones are predicted by the
+        // model they are added to (it already holds the earlier ones of the batch).
+        let first_prior = (st.mean[rows[0]], st.sd[rows[0]]);
+        for &i in rows {
+            st.in_design[i] = true;
+            st.sd[i] = 0.0;
+        }
         let due = match self.options().refit {
             Refit::Every => true,
             Refit::Geometric { ratio } => st.g.len() as f64 >= ratio * st.n_at_fit as f64,
@@ -432,43 +449,52 @@ impl ValidAkMcsOptions {
             *model = Gp::fit(&st.x, st.g.len(), ls.dim(), &st.g, self.gp())?;
             st.n_at_fit = st.g.len();
             st.bound.valid = false;
-            Ok(true)
-        } else {
+            return Ok(true);
+        }
+        for (k, (xi, &gi)) in xs.chunks(ls.dim().max(1)).zip(&gs).enumerate() {
+            let prior = if k == 0 {
+                first_prior
+            } else {
+                let (m, v) = model.predict_one(xi)?;
+                (m, v.max(0.0).sqrt())
+            };
             self.record_update(model, st, prior, gi);
-            if model.add_point(&xi, gi)? != AddOutcome::Incremental {
+            if model.add_point(xi, gi)? != AddOutcome::Incremental {
                 st.bound.valid = false;
             }
-            Ok(false)
+        }
+        Ok(false)
+    }
+
+    /// The candidates of the next point: for U and EFF the active rows (far rows have `U >=
+    /// screen_u > u_stop`, so they cannot win while any active row is left); with no active
+    /// row, or for variance learning, every population row not in the design.
+    fn candidates<'a>(&self, st: &'a State) -> std::borrow::Cow<'a, [usize]> {
+        if st.active.is_empty() || self.options().learning == Learning::Variance {
+            (0..st.in_design.len())
+                .filter(|&i| !st.in_design[i])
+                .collect::<Vec<_>>()
+                .into()
+        } else {
+            st.active.as_slice().into()
         }
     }
 
-    /// The next point and the criterion value over the candidates (population rows not in
-    /// the design). For U and EFF the active rows are searched (far rows have `U >=
-    /// screen_u > u_stop`, so they cannot win while any active row is left); with no active
-    /// row, every candidate is. Ties go to the first row searched. `None` when every row is
-    /// in the design.
+    /// The learning function as a score to minimise: `U` (Eq. 4.12), `-EFF` or `-sigma`.
+    fn score(&self, mean: f64, sd: f64) -> f64 {
+        match self.options().learning {
+            Learning::U => u_value(mean, sd),
+            Learning::Eff => -eff(mean, sd),
+            Learning::Variance => -sd,
+        }
+    }
+
+    /// The next point and the criterion value over the [`Self::candidates`]. Ties go to the
+    /// first row searched. `None` when every row is in the design.
     fn select(&self, st: &State) -> (Option<usize>, f64) {
-        let all: Vec<usize>;
-        let cand: &[usize] =
-            if st.active.is_empty() || self.options().learning == Learning::Variance {
-                all = (0..st.in_design.len())
-                    .filter(|&i| !st.in_design[i])
-                    .collect();
-                &all
-            } else {
-                &st.active
-            };
-        let score = |i: usize| -> f64 {
-            match self.options().learning {
-                // Smaller is better: negate the quantities that are maximised.
-                Learning::U => u_value(st.mean[i], st.sd[i]),
-                Learning::Eff => -eff(st.mean[i], st.sd[i]),
-                Learning::Variance => -st.sd[i],
-            }
-        };
         let mut best: Option<(usize, f64)> = None;
-        for &i in cand {
-            let v = score(i);
+        for &i in self.candidates(st).iter() {
+            let v = self.score(st.mean[i], st.sd[i]);
             if best.is_none_or(|(_, b)| v < b) {
                 best = Some((i, v));
             }

@@ -85,6 +85,11 @@ pub struct AkMcsOptions {
     /// Re-predict the whole population at every iteration (default `false`): the
     /// reference that the screens are tested against.
     pub full_prediction: bool,
+    /// Points added per iteration (default 1): `K > 1` chooses `K` points by the kriging
+    /// believer (Ginsbourger et al. 2010; see [`batch`](super::batch)) and evaluates them as
+    /// one batch of the limit state, for simulators that can run in parallel.
+    #[serde(default = "one")]
+    pub batch: usize,
     /// Seed of the initial draw, which uses stream 0 of the seed's `akmcs` domain
     /// (`ormp_core::streams`); the GP's own restarts use `gp.seed`. Default 0.
     pub seed: u64,
@@ -109,9 +114,15 @@ impl Default for AkMcsOptions {
             full_pass_every: 10,
             refresh_every: 50,
             full_prediction: false,
+            batch: 1,
             seed: 0,
         }
     }
+}
+
+/// The default batch size of options read from a file written before batches existed.
+fn one() -> usize {
+    1
 }
 
 /// [`AkMcsOptions`] that passed [`AkMcsOptions::check`], with the GP options' own checked
@@ -210,6 +221,9 @@ impl AkMcsOptions {
                 "must be at least 1",
             ));
         }
+        if self.batch == 0 {
+            return Err(ReliabilityError::invalid("batch", 0, "must be at least 1"));
+        }
         let gp = self.gp.check()?;
         Ok(ValidAkMcsOptions {
             options: self.clone(),
@@ -237,7 +251,7 @@ mod tests {
     #[test]
     fn akmcs_options_check_rejects_bad_fields_by_name() {
         let ok = AkMcsOptions::default();
-        let cases: [(AkMcsOptions, &str); 9] = [
+        let cases: [(AkMcsOptions, &str); 10] = [
             (
                 AkMcsOptions {
                     u_stop: -1.0,
@@ -301,6 +315,13 @@ mod tests {
                 },
                 "refresh_every",
             ),
+            (
+                AkMcsOptions {
+                    batch: 0,
+                    ..ok.clone()
+                },
+                "batch",
+            ),
         ];
         for (o, field) in &cases {
             assert_eq!(bad_field(o), *field);
@@ -323,6 +344,7 @@ mod tests {
             initial: 20,
             cov_target: Some(0.05),
             refit: Refit::Geometric { ratio: 1.2 },
+            batch: 4,
             seed: 11,
             ..AkMcsOptions::default()
         };
