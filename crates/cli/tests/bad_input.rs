@@ -260,8 +260,8 @@ const CASES: &[Case] = &[
     c("a grid side of 0", "field kl --lengths 10,10 --grid 0x10", &[], 1, &["--grid `0x10`", "at least 1 cell"]),
     c("a flag without its value", "field kl --lengths 10,10 --grid 10x10 --energy", &[], 2, &["--energy"]),
     // field sample.
-    c("0 realizations", "field sample --spec {dir}/small.ron --out {dir}/out --n 0", &[SPEC_SMALL], 1, &["--n 0", "at least 1"]),
-    c("-3 realizations", "field sample --spec {dir}/small.ron --out {dir}/out --n -3", &[SPEC_SMALL], 1, &["--n -3", "at least 1"]),
+    c("0 realizations", "field sample --spec {dir}/small.ron --out {dir}/out --n 0", &[SPEC_SMALL], 2, &["'0' for '--n <N>'", "at least 1"]),
+    c("-3 realizations", "field sample --spec {dir}/small.ron --out {dir}/out --n -3", &[SPEC_SMALL], 2, &["'-3' for '--n <N>'", "at least 1"]),
     c("2^63 realizations", "field sample --spec {dir}/small.ron --out {dir}/out --n 9223372036854775807", &[SPEC_SMALL], 1, &["9223372036854775807 realizations", "would need"]),
     c("a 100000 x 100000 field", "field sample --spec {dir}/big.ron --out {dir}/out", &[SPEC_BIG], 1, &["100000 x 100000 grid", "would need", "TiB"]),
     c("field sample --seed -1", "field sample --spec {dir}/small.ron --out {dir}/out --seed -1", &[SPEC_SMALL], 2, &["'--seed <SEED>'", "non-negative integer, 0 to 18446744073709551615"]),
@@ -353,6 +353,7 @@ const CASES: &[Case] = &[
     c("a model command without --dim", "reliability mcs --model-cmd true --population 10", &[], 1, &["--dim"]),
     c("a population of -5", "reliability mcs --model four-branch --population -5", &[], 2, &["'-5' for '--population <N>'", "non-negative whole number"]),
     c("a population of 0", "reliability mcs --model four-branch --population 0", &[], 1, &["--population must be at least 1"]),
+    c("a timeout for a built-in model", "reliability mcs --model four-branch --population 10 --timeout -1", &[], 1, &["--timeout are for --model-cmd only"]),
     c("reliability --seed -1", "reliability mcs --model four-branch --population 10 --seed -1", &[], 2, &["'--seed <SEED>'", "non-negative integer"]),
     c("a negative COV target", "reliability mcs --model four-branch --population 100 --cov-target -1", &[], 1, &["--cov-target -1", "positive and finite"]),
     c("an initial design of 0", "reliability akmcs --model four-branch --population 100 --initial 0", &[], 1, &["initial = 0", "need 2 <= initial <= population size"]),

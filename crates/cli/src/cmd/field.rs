@@ -79,9 +79,14 @@ pub struct SampleArgs {
     /// `quantity` and `unit` of the values (the legend of `--png` figures).
     #[arg(long)]
     spec: PathBuf,
-    /// Number of realizations, at least 1.
-    #[arg(long, default_value_t = 1, allow_negative_numbers = true)]
-    n: i64,
+    /// Number of realizations, at least 1 (e.g. 10 or 1e3).
+    #[arg(
+        long,
+        default_value_t = 1,
+        allow_negative_numbers = true,
+        value_parser = super::args::positive_count
+    )]
+    n: usize,
     /// Seed (0 to 2^64 - 1); realization k uses stream k of it.
     #[arg(long, default_value_t = 0, allow_negative_numbers = true, value_parser = super::args::seed)]
     seed: u64,
@@ -198,10 +203,7 @@ fn sample(a: SampleArgs) -> anyhow::Result<()> {
             e.context(format!("field spec {file}"))
         }
     })?;
-    let n = match usize::try_from(a.n) {
-        Ok(n) if n >= 1 => n,
-        _ => bail!("--n {}: the number of realizations must be at least 1", a.n),
-    };
+    let n = a.n;
     // The listing of the files written (one `.asc` and maybe one `.png` per realization).
     let per_file = a.out.as_os_str().len() + 64;
     budget::check(

@@ -115,15 +115,11 @@ struct CommonArgs {
     /// picked by --output (default 0: g = y_K).
     #[arg(long, value_name = "E", allow_negative_numbers = true)]
     threshold: Option<f64>,
-    /// Longest wait for one reply of the external model, in seconds (`inf`: no limit); the
-    /// model is killed and the run stops when it passes. Positive.
-    #[arg(
-        long,
-        value_name = "SECONDS",
-        default_value_t = 60.0,
-        allow_negative_numbers = true
-    )]
-    timeout: f64,
+    /// Longest wait for one reply of the external model, in seconds (`inf`: no limit; 60
+    /// when not given); the model is killed and the run stops when it passes. Positive; for
+    /// --model-cmd only.
+    #[arg(long, value_name = "SECONDS", allow_negative_numbers = true)]
+    timeout: Option<f64>,
     /// Draw a population of N points from --dist (N at least 1, e.g. 100000 or 1e5). For
     /// `akmcs` a fixed population; without it (and without --population-file) `akmcs` starts
     /// from 10^4 points and grows them to --cov-target.
@@ -202,6 +198,9 @@ struct Setup {
     dist: DistArg,
 }
 
+/// The reply timeout of an external model when `--timeout` is not given (s).
+const DEFAULT_TIMEOUT_SECS: f64 = 60.0;
+
 impl Setup {
     fn new(c: &CommonArgs) -> anyhow::Result<Setup> {
         match (&c.model_cmd, c.model) {
@@ -233,14 +232,12 @@ impl Setup {
                         n_outputs - 1
                     );
                 }
-                if !(c.timeout > 0.0) {
-                    bail!(
-                        "--timeout {} is not a positive number of seconds",
-                        c.timeout
-                    );
+                let secs = c.timeout.unwrap_or(DEFAULT_TIMEOUT_SECS);
+                if !(secs > 0.0) {
+                    bail!("--timeout {secs} is not a positive number of seconds");
                 }
                 // Beyond what a Duration holds (`inf` included): no timeout.
-                let timeout = std::time::Duration::try_from_secs_f64(c.timeout)
+                let timeout = std::time::Duration::try_from_secs_f64(secs)
                     .unwrap_or(std::time::Duration::MAX);
                 if let Some(e) = c.threshold.filter(|e| !e.is_finite()) {
                     bail!("--threshold {e} is not a finite number");
@@ -259,8 +256,14 @@ impl Setup {
                 })
             }
             (None, Some(m)) => {
-                if c.threshold.is_some() || c.output != 0 || c.n_outputs.is_some() {
-                    bail!("--threshold, --output and --n-outputs are for --model-cmd only");
+                if c.threshold.is_some()
+                    || c.output != 0
+                    || c.n_outputs.is_some()
+                    || c.timeout.is_some()
+                {
+                    bail!(
+                        "--threshold, --output, --n-outputs and --timeout are for --model-cmd only"
+                    );
                 }
                 let (dim, native) = match m {
                     ModelArg::FourBranch | ModelArg::FourBranchK7 => (2, FourBranch::marginals()),
