@@ -105,20 +105,18 @@ fn time_domain_and_quasi_static_agree_on_every_table_4_3_soil_and_slope() {
     let (qs, td) = simulators();
     let table = terrain_field::tables::builtin::table_4_3();
     let slopes = table.slope.as_ref().expect("Table 4.3 has slope IDs");
-    let names = [
-        "k_phi",
-        "k_c",
-        "n",
-        "cohesion",
-        "friction_angle",
-        "janosi_k",
-    ];
+    // The soil inputs, in the simulator's order.
+    let names = &mobility_sim::inputs::TABLE_4_2_INPUTS[1..];
     let (mut points, mut mobile, mut max_rel) = (0, 0, 0.0f64);
     for slope_id in slopes.id_list() {
         let slope = slopes.stat(slope_id, "slope").expect("slope").mean;
         for soil_id in table.soil.id_list() {
             let mut x = vec![slope];
-            x.extend(names.map(|n| table.soil.stat(soil_id, n).expect("soil stat").mean));
+            x.extend(
+                names
+                    .iter()
+                    .map(|n| table.soil.stat(soil_id, n).expect("soil stat").mean),
+            );
             let vq = qs.eval(&x).expect("quasi-static")[0];
             let vt = td.eval(&x).expect("time domain")[0];
             let rel = rel_diff(vq, vt);

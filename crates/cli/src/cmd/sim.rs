@@ -241,9 +241,7 @@ fn sweep_schema(bounds: Option<&str>) -> anyhow::Result<InputSchema> {
 const SWEEP_CHUNK: usize = 64;
 
 fn sweep(a: SweepArgs) -> anyhow::Result<()> {
-    if a.n == 0 {
-        bail!("--n 0: a sweep needs at least 1 row");
-    }
+    // `--n` is at least 1 (its value parser).
     let schema = sweep_schema(a.bounds.as_deref())?;
     let sim = simulator(&a.vehicle)?;
     // The design is streamed: each chunk of rows is computed on its own, simulated and

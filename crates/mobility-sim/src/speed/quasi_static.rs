@@ -10,8 +10,8 @@
 //!    `dPhi/dT = sum 2 (dDP/di)/(dT/di)`, safeguarded by the bracket `[0, T_start]`
 //!    (`Phi(T_start) > 0`). Each `DP_k(T)` is an exact Wong-Reece (or flexible-tyre) state
 //!    at vertical equilibrium, found by the robust torque inversion of the crate-private
-//!    `speed::traction` module (warm start, cold start, slip bisection). A bracket that closes without a balance is
-//!    an error, not an immobility.
+//!    `speed::traction` module (warm start, cold start, slip bisection). A bracket that
+//!    closes without a balance is an error, not an immobility.
 //! 3. Engine: the gearbox output speed at which the full-throttle envelope (best gear) falls
 //!    to the required output torque; vehicle speed from the wheel slips,
 //!    `V = r omega (1 - i)`.
