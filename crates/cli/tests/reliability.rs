@@ -94,7 +94,8 @@ fn akmcs_four_branch_agrees_with_mcs_on_the_same_population() {
     let history = ak["history"].as_array().expect("history");
     assert!(!history.is_empty());
     let first = &history[0];
-    assert_eq!(first["calls"].as_u64(), Some(12), "default initial design");
+    // 12 random rows and the 4 axial ones (per input its smallest and largest value).
+    assert_eq!(first["calls"].as_u64(), Some(16), "default initial design");
     for key in ["criterion", "pf", "refit", "full_pass", "predicted"] {
         assert!(
             !first[key].is_null(),
@@ -291,7 +292,6 @@ fn an_external_model_with_more_outputs_than_used_works() {
     assert_eq!(v["failures"], run("0", "2")["failures"]);
 }
 
-/// Whether `python3` runs.
 /// `--batch 4` adds four points per iteration (calls go up by 4 between iterations, or not at
 /// all on the refit and full pass before a stop), reaches the published Pf and takes fewer
 /// iterations than `--batch 1` on the same population.
@@ -336,7 +336,10 @@ fn akmcs_batch_adds_k_points_per_iteration() {
         .iter()
         .map(|h| h["calls"].as_u64().expect("calls"))
         .collect();
-    assert_eq!(calls[0], 12);
+    assert_eq!(calls[0], 16);
+    // The report echoes the options the run used.
+    assert_eq!(four["options"]["batch"].as_u64(), Some(4));
+    assert_eq!(four["options"]["axial"].as_bool(), Some(true));
     assert!(
         calls.windows(2).all(|w| w[1] == w[0] || w[1] == w[0] + 4),
         "{calls:?}"

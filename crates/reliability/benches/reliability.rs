@@ -2,15 +2,17 @@
 //! series system with a 10^6 population (<= 30 s); AK-MCS from a 10^4 population grown to
 //! COV 5 % with geometric refits and the bounded screen on the three-branch series system
 //! and the kinked problem (issue 16: <= 10 s each outside the limit-state calls, which are
-//! negligible here); and the SMR map of the 60 x 60 six-ID map of Table 4.3 with 10^4
+//! negligible here) and on the parabolic small-Pf problem (its population grows to about
+//! 4.4 x 10^6 rows); and the SMR map of the 60 x 60 six-ID map of Table 4.3 with 10^4
 //! samples per cell (<= 1 s). The per-iteration time on a 10^6 population is printed by
-//! `examples/akmcs_timing.rs`.
+//! `examples/akmcs_timing.rs`, the whole benchmark set against plain Monte Carlo by
+//! `examples/akmcs_benchmarks.rs`.
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use mobility_sim::{MaxSpeedSimulator, Simulator, SpeedMethod, Vehicle};
 use ormp_core::streams::{Streams, domains};
 use reliability::akmcs::START_POPULATION;
-use reliability::benchmarks::{FourBranch, Kinked, SeriesThree};
+use reliability::benchmarks::{FourBranch, Kinked, Parabolic, Series};
 use reliability::smr::{GpSpeedModel, SmrOptions, smr_map_by_id};
 use reliability::{AkMcs, AkMcsOptions, LimitState, Population, Refit};
 use std::hint::black_box;
@@ -39,13 +41,18 @@ fn bench_akmcs(c: &mut Criterion) {
         max_calls: 500,
         ..AkMcsOptions::default()
     };
-    let problems: [(&str, &dyn LimitState, Vec<surrogate_gp::Marginal>); 2] = [
+    let problems: [(&str, &dyn LimitState, Vec<surrogate_gp::Marginal>); 3] = [
         (
             "series3_growing_U",
-            &SeriesThree::STANDARD,
-            SeriesThree::marginals(),
+            &Series::THREE,
+            Series::THREE.marginals(),
         ),
         ("kinked_growing_U", &Kinked::STANDARD, Kinked::marginals()),
+        (
+            "parabolic_growing_U",
+            &Parabolic::STANDARD,
+            Parabolic::marginals(),
+        ),
     ];
     for (name, ls, m) in problems {
         let start = Population::sample(&m, START_POPULATION, 1).expect("population");

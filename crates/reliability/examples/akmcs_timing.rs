@@ -1,7 +1,7 @@
 //! Time outside the limit-state calls of AK-MCS (issue 16), printed, not asserted:
 //!
-//! - `per-iteration`: the three-branch series system on a fixed population of 10^6 rows
-//!   with geometric refits (ratio 1.1) and the bounded screen, at most 500 calls: median,
+//! - `per-iteration`: the three- and five-branch series systems on a fixed population of 10^6 rows
+//!   with geometric refits (ratio 1.1) and the bounded screen, at most 1000 calls: median,
 //!   mean and largest time per iteration outside the calls (the time between two
 //!   iterations' records, less the time in the limit state);
 //! - `totals`: the three-branch series system (Pf 2.5e-3) and the kinked problem (Pf 0.446)
@@ -15,7 +15,7 @@ use std::sync::atomic::{AtomicU64, Ordering};
 use std::time::Instant;
 
 use reliability::akmcs::START_POPULATION;
-use reliability::benchmarks::{Kinked, SeriesThree};
+use reliability::benchmarks::{Kinked, Series};
 use reliability::{AkMcs, AkMcsOptions, LimitState, Population, Refit};
 use surrogate_gp::Marginal;
 
@@ -73,6 +73,11 @@ fn median(v: &[f64]) -> f64 {
 }
 
 fn report(name: &str, r: &reliability::AkMcsResult, per: &[f64], total: f64, exact: f64) {
+    assert_eq!(
+        per.len(),
+        r.history.len(),
+        "one observer call per iteration"
+    );
     let mean = per.iter().sum::<f64>() / per.len() as f64;
     let max = per.iter().copied().fold(0.0, f64::max);
     let rows: Vec<f64> = r
@@ -82,11 +87,19 @@ fn report(name: &str, r: &reliability::AkMcsResult, per: &[f64], total: f64, exa
         .map(|i| i.predicted as f64)
         .collect();
     let screened = rows.len();
+    // The issue's figure: iterations with at most 500 design points.
+    let upto: Vec<f64> = per
+        .iter()
+        .zip(&r.history)
+        .filter(|(_, it)| it.calls <= 500)
+        .map(|(t, _)| *t)
+        .collect();
     let rows = if rows.is_empty() { 0.0 } else { median(&rows) };
     println!(
         "{name}: {} calls, {} iterations ({screened} screened, median {rows} rows \
          predicted), N {}, Pf {:.4e} (exact {exact:.4e}, COV {:.3}), stop {:?}; outside the \
-         calls: total {total:.2} s, per iteration median {:.1} ms, mean {:.1} ms, max {:.0} ms",
+         calls: total {total:.2} s, per iteration median {:.1} ms ({:.1} ms over the {} with n <= \
+         500), mean {:.1} ms, max {:.0} ms",
         r.calls,
         r.history.len(),
         r.population,
@@ -94,6 +107,8 @@ fn report(name: &str, r: &reliability::AkMcsResult, per: &[f64], total: f64, exa
         r.estimate.cov,
         r.stop,
         median(per) * 1e3,
+        median(&upto) * 1e3,
+        upto.len(),
         mean * 1e3,
         max * 1e3
     );
@@ -103,7 +118,7 @@ fn fast(seed: u64) -> AkMcsOptions {
     AkMcsOptions {
         seed,
         refit: Refit::Geometric { ratio: 1.1 },
-        max_calls: 500,
+        max_calls: 1000,
         ..AkMcsOptions::default()
     }
 }
@@ -112,9 +127,9 @@ fn problems() -> [(&'static str, &'static dyn LimitState, Vec<Marginal>, f64); 2
     [
         (
             "series-3",
-            &SeriesThree::STANDARD,
-            SeriesThree::marginals(),
-            SeriesThree::STANDARD.exact_pf(),
+            &Series::THREE,
+            Series::THREE.marginals(),
+            Series::THREE.exact_pf(),
         ),
         (
             "kinked",
@@ -130,16 +145,18 @@ fn main() {
     if what == "per-iteration" || what == "all" {
         // The kinked problem on 10^6 rows is not here: its band of small U is a large
         // part of the population (it did not finish within 10 minutes).
-        let ls = SeriesThree::STANDARD;
-        let mut pop = Population::sample(&SeriesThree::marginals(), 1_000_000, 1).expect("pop");
-        let (r, per, total) = timed_run(&ls, fast(1), &mut pop);
-        report(
-            "per-iteration, series-3, N = 10^6",
-            &r,
-            &per,
-            total,
-            ls.exact_pf(),
-        );
+        // The 5-branch system is the one of the set that needs about 500 design points.
+        for ls in [Series::THREE, Series::SET[3]] {
+            let mut pop = Population::sample(&ls.marginals(), 1_000_000, 1).expect("pop");
+            let (r, per, total) = timed_run(&ls, fast(1), &mut pop);
+            report(
+                &format!("per-iteration, series-{}, N = 10^6", ls.dim),
+                &r,
+                &per,
+                total,
+                ls.exact_pf(),
+            );
+        }
     }
     if what == "totals" || what == "all" {
         for (name, ls, m, exact) in problems() {

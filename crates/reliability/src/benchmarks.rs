@@ -107,50 +107,126 @@ impl LimitState for Oscillator {
     }
 }
 
-/// A series system of three orthogonal linear branches in standard normal space (a problem
-/// of this crate, for the population-growth and screening tests):
+/// A series system of `dim` orthogonal linear branches in standard normal space (a family
+/// of this crate, for the population-growth and screening tests, `dim` from 2 to 5 in the
+/// benchmark set):
 ///
-/// `g = min{ beta - x1, beta - x2, beta - x3 }`, `Pf = 1 - Phi(beta)^3` exactly.
+/// `g = min_i { beta - x_i }`, `Pf = 1 - Phi(beta)^dim` exactly.
 ///
-/// With `beta = 3.15` (the [`SeriesThree::STANDARD`] problem) `Pf = 2.45e-3`; the failure
-/// domain is the union of three half-spaces, with kinks of the limit state where two
-/// branches meet.
+/// The failure domain is the union of `dim` half-spaces, with kinks of the limit state
+/// where two branches meet. [`Series::THREE`] (`beta = 3.15`) has `Pf = 2.45e-3`.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct SeriesThree {
+pub struct Series {
+    /// Number of inputs and branches (at least 1).
+    pub dim: usize,
     /// Reliability index `beta` of each branch.
     pub beta: f64,
 }
 
-impl SeriesThree {
-    /// `beta = 3.15`, `Pf = 2.45e-3`.
-    pub const STANDARD: SeriesThree = SeriesThree { beta: 3.15 };
+impl Series {
+    /// Three branches, `beta = 3.15`, `Pf = 2.45e-3`.
+    pub const THREE: Series = Series { dim: 3, beta: 3.15 };
 
-    /// The exact `Pf = 1 - Phi(beta)^3`.
+    /// The benchmark set's series systems: 2 to 5 branches with `beta` chosen so that
+    /// `Pf` stays between `1.5e-3` and `3e-3` (`beta = 3.0, 3.15, 3.2, 3.25`).
+    pub const SET: [Series; 4] = [
+        Series { dim: 2, beta: 3.0 },
+        Series::THREE,
+        Series { dim: 4, beta: 3.2 },
+        Series { dim: 5, beta: 3.25 },
+    ];
+
+    /// The exact `Pf = 1 - Phi(beta)^dim`, without the cancellation of the difference:
+    /// `1 - (1 - q)^n = q sum_{k<n} (1 - q)^k` with `q = Phi(-beta)`.
     pub fn exact_pf(&self) -> f64 {
-        // 1 - (1 - q)^3 with q = Phi(-beta), without the cancellation.
         let q = ormp_core::normal::cdf(-self.beta);
-        q * (3.0 - 3.0 * q + q * q)
+        let mut acc = 0.0;
+        let mut pow = 1.0;
+        for _ in 0..self.dim {
+            acc += pow;
+            pow *= 1.0 - q;
+        }
+        q * acc
     }
 
-    /// Three independent standard normals.
-    pub fn marginals() -> Vec<Marginal> {
-        vec![Marginal::STANDARD_NORMAL; 3]
+    /// `dim` independent standard normals.
+    pub fn marginals(&self) -> Vec<Marginal> {
+        vec![Marginal::STANDARD_NORMAL; self.dim]
     }
 }
 
-impl LimitState for SeriesThree {
+impl LimitState for Series {
     fn dim(&self) -> usize {
-        3
+        self.dim
     }
     fn name(&self) -> String {
-        format!("three-branch series system (beta = {})", self.beta)
+        format!("{}-branch series system (beta = {})", self.dim, self.beta)
     }
     fn eval(&self, x: &[f64]) -> Result<f64> {
-        let g = (self.beta - x[0])
-            .min(self.beta - x[1])
-            .min(self.beta - x[2]);
-        checked("three-branch series", g, x)
+        let g = x
+            .iter()
+            .take(self.dim)
+            .fold(f64::INFINITY, |g, &xi| g.min(self.beta - xi));
+        checked("series system", g, x)
     }
+}
+
+/// A smooth two-input problem with a small `Pf` (a problem of this crate): a parabolic
+/// limit state in standard normal space,
+///
+/// `g = beta + k x1^2 - x2`, `Pf = E[Phi(-(beta + k X1^2))]`, a one-dimensional integral
+/// ([`Parabolic::exact_pf`]). With `beta = 3.6`, `k = 0.15` ([`Parabolic::STANDARD`])
+/// `Pf = 1.08e-4`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Parabolic {
+    /// Distance of the vertex from the origin.
+    pub beta: f64,
+    /// Curvature `k` of the parabola (`k >= 0` bends it away from the origin).
+    pub k: f64,
+}
+
+impl Parabolic {
+    /// `beta = 3.6`, `k = 0.15`.
+    pub const STANDARD: Parabolic = Parabolic { beta: 3.6, k: 0.15 };
+
+    /// `Pf` by composite Simpson quadrature of `phi(x) Phi(-(beta + k x^2))` over
+    /// `[-12, 12]` (smooth integrand; error below `1e-14`).
+    pub fn exact_pf(&self) -> f64 {
+        simpson(
+            |x| ormp_core::normal::pdf(x) * ormp_core::normal::cdf(-(self.beta + self.k * x * x)),
+            -12.0,
+            12.0,
+        )
+    }
+
+    /// Two independent standard normals.
+    pub fn marginals() -> Vec<Marginal> {
+        vec![Marginal::STANDARD_NORMAL; 2]
+    }
+}
+
+impl LimitState for Parabolic {
+    fn dim(&self) -> usize {
+        2
+    }
+    fn name(&self) -> String {
+        format!("parabolic problem (beta = {}, k = {})", self.beta, self.k)
+    }
+    fn eval(&self, x: &[f64]) -> Result<f64> {
+        let g = self.beta + self.k * x[0] * x[0] - x[1];
+        checked("parabolic", g, x)
+    }
+}
+
+/// Composite Simpson rule with 20 000 panels on `[a, b]`.
+fn simpson(f: impl Fn(f64) -> f64, a: f64, b: f64) -> f64 {
+    let m = 20_000;
+    let h = (b - a) / m as f64;
+    let mut acc = f(a) + f(b);
+    for k in 1..m {
+        acc += if k % 2 == 1 { 4.0 } else { 2.0 } * f(a + k as f64 * h);
+    }
+    acc * h / 3.0
 }
 
 /// A two-input problem with `Pf` about one half and a long limit state with two kinks (a
@@ -177,16 +253,7 @@ impl Kinked {
             ormp_core::normal::pdf(x)
                 * ormp_core::normal::cdf(self.c - (x - 1.0).abs() - (x + 1.0).abs())
         };
-        let simpson = |a: f64, b: f64| {
-            let m = 20_000;
-            let h = (b - a) / m as f64;
-            let mut acc = f(a) + f(b);
-            for k in 1..m {
-                acc += if k % 2 == 1 { 4.0 } else { 2.0 } * f(a + k as f64 * h);
-            }
-            acc * h / 3.0
-        };
-        simpson(-12.0, -1.0) + simpson(-1.0, 1.0) + simpson(1.0, 12.0)
+        simpson(f, -12.0, -1.0) + simpson(f, -1.0, 1.0) + simpson(f, 1.0, 12.0)
     }
 
     /// Two independent standard normals.
@@ -238,18 +305,36 @@ mod tests {
     #[test]
     fn own_benchmarks_against_plain_monte_carlo() {
         use crate::mc::monte_carlo;
-        let s3 = SeriesThree::STANDARD;
-        let pf = s3.exact_pf();
-        assert!((pf - 2.446e-3).abs() < 1e-5, "{pf}");
-        assert!((pf - (1.0 - ormp_core::normal::cdf(3.15).powi(3))).abs() < 1e-12);
+        let s3 = Series::THREE;
+        assert!((s3.exact_pf() - 2.446e-3).abs() < 1e-5, "{}", s3.exact_pf());
+        for s in Series::SET {
+            let closed = 1.0 - ormp_core::normal::cdf(s.beta).powi(s.dim as i32);
+            assert!((s.exact_pf() - closed).abs() < 1e-12 * closed.max(1e-3));
+            assert!((1.5e-3..3e-3).contains(&s.exact_pf()), "{s:?}");
+        }
         let k = Kinked::STANDARD;
         let pk = k.exact_pf();
         assert!((0.4..0.6).contains(&pk), "{pk}");
-        for (ls, m, exact) in [
-            (&s3 as &dyn LimitState, SeriesThree::marginals(), pf),
-            (&k, Kinked::marginals(), pk),
-        ] {
-            let est = monte_carlo(ls, &m, 2_000_000, 3).expect("mc");
+        let p = Parabolic::STANDARD;
+        let pp = p.exact_pf();
+        assert!((1.07e-4..1.09e-4).contains(&pp), "{pp}");
+        // Without curvature the parabola is the line x2 = beta: Pf = Phi(-beta).
+        let flat = Parabolic { beta: 3.6, k: 0.0 };
+        assert!((flat.exact_pf() / ormp_core::normal::cdf(-3.6) - 1.0).abs() < 1e-10);
+        let mut cases: Vec<(Box<dyn LimitState>, Vec<Marginal>, f64)> = Series::SET
+            .iter()
+            .map(|s| {
+                (
+                    Box::new(*s) as Box<dyn LimitState>,
+                    s.marginals(),
+                    s.exact_pf(),
+                )
+            })
+            .collect();
+        cases.push((Box::new(k), Kinked::marginals(), pk));
+        cases.push((Box::new(p), Parabolic::marginals(), pp));
+        for (ls, m, exact) in cases {
+            let est = monte_carlo(ls.as_ref(), &m, 2_000_000, 3).expect("mc");
             assert!(
                 (est.pf - exact).abs() < 3.0 * est.cov * est.pf,
                 "{}: mc {} vs {exact}",

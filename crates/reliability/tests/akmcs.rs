@@ -5,8 +5,8 @@
 mod common;
 use common::in_pool;
 
-use reliability::akmcs::{global_surrogate, grown_size};
-use reliability::benchmarks::{FourBranch, Oscillator};
+use reliability::akmcs::{START_POPULATION, axial_rows, global_surrogate, grown_size};
+use reliability::benchmarks::{FourBranch, Oscillator, Series};
 use reliability::mc::monte_carlo_population;
 use reliability::{
     AkMcs, AkMcsOptions, FnLimitState, Learning, LimitState, Population, Refit, ReliabilityError,
@@ -51,11 +51,12 @@ fn four_branch_one_million_matches_population_mc() {
     let last = res.history.last().expect("history");
     assert!(last.criterion >= 2.0 && last.full_pass && last.refit);
     assert_eq!(last.calls, res.calls);
-    // Calls grow by one per iteration after the initial 12.
+    // Calls grow by one per iteration after the initial 12 random rows and the 4 axial
+    // ones (the smallest and largest x1 and x2 of the population: four distinct rows).
     for (k, it) in res.history.iter().enumerate().skip(1) {
         assert!(it.calls == res.history[k - 1].calls || it.calls == res.history[k - 1].calls + 1);
     }
-    assert_eq!(res.history[0].calls, 12);
+    assert_eq!(res.history[0].calls, 16);
 }
 
 /// Hyperparameters re-fitted only when the design grew by 10 %: Pf and calls stay as good
@@ -232,6 +233,59 @@ fn same_seed_same_result_whatever_the_thread_count() {
 
 /// The COV target: a drawn population grows until COV <= 5 %; a given one cannot and says
 /// so.
+/// The axial rows of the initial design (`AkMcsOptions::axial`) are what lets AK-MCS find
+/// every branch of the 5-branch series system: without them the ARD length scales of the
+/// inputs whose branch the design never met grow to their bound and `U` stops the run with
+/// the branch missing.
+#[test]
+fn axial_rows_find_every_branch_of_the_five_branch_series_system() {
+    let s = Series::SET[3];
+    assert_eq!(s.dim, 5);
+    let exact = s.exact_pf();
+    let start = Population::sample(&s.marginals(), START_POPULATION, 1).expect("pop");
+    // The axial rows: per column the arg-min and arg-max, in column order.
+    let rows = axial_rows(&start);
+    assert_eq!(rows.len(), 10);
+    for (j, pair) in rows.chunks(2).enumerate() {
+        let col: Vec<f64> = (0..start.len()).map(|i| start.row(i)[j]).collect();
+        let lo = col.iter().copied().fold(f64::INFINITY, f64::min);
+        let hi = col.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        assert_eq!((col[pair[0]], col[pair[1]]), (lo, hi));
+        // The largest value of every input lies in its branch's failure region.
+        assert!(hi > s.beta, "column {j}: max {hi}");
+    }
+    let opts = |axial| AkMcsOptions {
+        seed: 1,
+        axial,
+        refit: Refit::Geometric { ratio: 1.1 },
+        cov_target: Some(0.05),
+        ..Default::default()
+    };
+    let mut pop = start.clone();
+    let with = run(opts(true), &s, &mut pop);
+    let mc = monte_carlo_population(&s, &pop).expect("mc");
+    let z = (with.estimate.pf - exact) / (with.estimate.cov * with.estimate.pf);
+    println!(
+        "series-5 axial: Pf {:.4e} (population MC {:.4e}, exact {exact:.4e}, z {z:.2}), {} calls",
+        with.estimate.pf, mc.pf, with.calls
+    );
+    assert_eq!(with.stop, StopReason::Converged);
+    assert!(z.abs() < 3.0);
+    // Against the population's own Monte Carlo: few misclassified rows.
+    assert!((with.estimate.pf - mc.pf).abs() / mc.pf <= 0.03);
+    let mut pop = start.clone();
+    let without = run(opts(false), &s, &mut pop);
+    let z = (without.estimate.pf - exact) / (without.estimate.cov * without.estimate.pf);
+    println!(
+        "series-5 random only: Pf {:.4e}, z {z:.2}, {} calls",
+        without.estimate.pf, without.calls
+    );
+    assert!(
+        z < -5.0,
+        "the random design found every branch: the test lost its point"
+    );
+}
+
 #[test]
 fn cov_target_grows_a_drawn_population() {
     let ls = FourBranch::K6;

@@ -10,7 +10,7 @@ use common::in_pool;
 use std::sync::Mutex;
 
 use reliability::akmcs::START_POPULATION;
-use reliability::benchmarks::{FourBranch, Kinked, SeriesThree};
+use reliability::benchmarks::{FourBranch, Kinked, Series};
 use reliability::{AkMcs, AkMcsOptions, AkMcsResult, LimitState, Population, Refit, StopReason};
 
 fn run(opts: AkMcsOptions, ls: &dyn LimitState, pop: &mut Population) -> AkMcsResult {
@@ -70,8 +70,8 @@ fn batches_of_four_keep_the_pf_in_fewer_iterations() {
         |m: &[surrogate_gp::Marginal], n, seed| Population::sample(m, n, seed).expect("pop");
     let four_branch = sample(&FourBranch::marginals(), 100_000, 3);
     one_and_four(&FourBranch::K6, &four_branch, 3, None, FourBranch::K6_PF);
-    let ls = SeriesThree::STANDARD;
-    let series = sample(&SeriesThree::marginals(), START_POPULATION, 13);
+    let ls = Series::THREE;
+    let series = sample(&Series::THREE.marginals(), START_POPULATION, 13);
     one_and_four(&ls, &series, 13, Some(0.05), ls.exact_pf());
     let ls = Kinked::STANDARD;
     let kinked = sample(&Kinked::marginals(), START_POPULATION, 17);
@@ -109,18 +109,19 @@ fn a_batch_is_one_evaluation_of_k_points() {
         batches: Mutex::new(Vec::new()),
     };
     let mut pop = Population::sample(&FourBranch::marginals(), 20_000, 29).expect("pop");
+    // The initial design: 12 random rows and the 4 axial ones (smallest and largest x1, x2).
     let opts = AkMcsOptions {
-        max_calls: 12 + 3 * 5 + 2,
+        max_calls: 16 + 3 * 5 + 2,
         ..fast(29, 5, None)
     };
     let r = run(opts, &ls, &mut pop);
     assert_eq!(r.stop, StopReason::MaxCalls);
     let batches = ls.batches.into_inner().expect("lock");
-    assert_eq!(batches, vec![12, 5, 5, 5, 2]);
-    assert_eq!(r.calls, 29);
-    assert_eq!(r.model.n_train(), 29);
+    assert_eq!(batches, vec![16, 5, 5, 5, 2]);
+    assert_eq!(r.calls, 33);
+    assert_eq!(r.model.n_train(), 33);
     let calls: Vec<usize> = r.history.iter().map(|i| i.calls).collect();
-    assert_eq!(calls, vec![12, 17, 22, 27, 29]);
+    assert_eq!(calls, vec![16, 21, 26, 31, 33]);
     let x = r.model.train_x();
     let rows: Vec<&[f64]> = x.chunks(2).collect();
     for (a, ra) in rows.iter().enumerate() {

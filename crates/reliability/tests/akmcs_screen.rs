@@ -7,7 +7,7 @@ mod common;
 use common::in_pool;
 
 use reliability::akmcs::{START_POPULATION, grown_size};
-use reliability::benchmarks::{FourBranch, Kinked, SeriesThree};
+use reliability::benchmarks::{FourBranch, Kinked, Series};
 use reliability::{AkMcs, AkMcsOptions, AkMcsResult, LimitState, Population, Refit, StopReason};
 use surrogate_gp::Marginal;
 
@@ -89,7 +89,7 @@ fn predicted(r: &AkMcsResult) -> usize {
 fn bounded_screen_gives_the_course_of_full_prediction() {
     let cases: [(&dyn LimitState, Vec<Marginal>, usize, u64); 3] = [
         (&FourBranch::K6, FourBranch::marginals(), 100_000, 3),
-        (&SeriesThree::STANDARD, SeriesThree::marginals(), 60_000, 5),
+        (&Series::THREE, Series::THREE.marginals(), 60_000, 5),
         (&Kinked::STANDARD, Kinked::marginals(), 5_000, 7),
     ];
     for (ls, m, n, seed) in cases {
@@ -120,11 +120,11 @@ fn bounded_screen_gives_the_course_of_full_prediction() {
 /// (the enlargement invalidates the bound, and the new rows are predicted at once).
 #[test]
 fn bounded_screen_follows_full_prediction_through_growth() {
-    let ls = SeriesThree::STANDARD;
+    let ls = Series::THREE;
     let (s, _) = screened_and_full(
         fast(11),
         &ls,
-        &SeriesThree::marginals(),
+        &Series::THREE.marginals(),
         START_POPULATION,
         11,
     );
@@ -143,8 +143,8 @@ fn within_three_cov(name: &str, r: &AkMcsResult, exact: f64) {
 
 #[test]
 fn series_three_grows_to_the_target_and_matches_the_exact_pf() {
-    let ls = SeriesThree::STANDARD;
-    let mut pop = Population::sample(&SeriesThree::marginals(), START_POPULATION, 13).expect("p");
+    let ls = Series::THREE;
+    let mut pop = Population::sample(&Series::THREE.marginals(), START_POPULATION, 13).expect("p");
     let r = run(fast(13), &ls, &mut pop);
     assert_eq!(r.stop, StopReason::Converged);
     assert!(r.estimate.cov <= 0.05, "{}", r.estimate.cov);
@@ -182,8 +182,8 @@ fn kinked_large_pf_matches_the_exact_pf_without_growing() {
 
 #[test]
 fn a_fixed_population_does_not_grow() {
-    let ls = SeriesThree::STANDARD;
-    let mut pop = Population::sample(&SeriesThree::marginals(), START_POPULATION, 19).expect("p");
+    let ls = Series::THREE;
+    let mut pop = Population::sample(&Series::THREE.marginals(), START_POPULATION, 19).expect("p");
     let r = run(
         AkMcsOptions {
             max_population: START_POPULATION,
@@ -225,11 +225,11 @@ fn grown_size_solves_the_cov_for_n() {
 
 #[test]
 fn screened_growing_run_is_the_same_whatever_the_thread_count() {
-    let ls = SeriesThree::STANDARD;
+    let ls = Series::THREE;
     let go = |threads: usize| {
         in_pool(threads, || {
             let mut pop =
-                Population::sample(&SeriesThree::marginals(), START_POPULATION, 23).expect("pop");
+                Population::sample(&Series::THREE.marginals(), START_POPULATION, 23).expect("pop");
             let r = run(fast(23), &ls, &mut pop);
             (r.estimate, r.calls, r.history, pop)
         })

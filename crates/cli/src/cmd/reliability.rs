@@ -151,12 +151,19 @@ pub struct AkmcsArgs {
     #[command(flatten)]
     common: CommonArgs,
     /// Size of the initial design (random population points), from 2 to the population size.
+    /// The design also gets, per input, the population rows with its smallest and largest
+    /// value (up to 2 x dim more calls) unless --no-axial is given.
     #[arg(long, value_name = "N0", default_value_t = 12, allow_negative_numbers = true, value_parser = super::args::count)]
     initial: usize,
+    /// Leave the axial rows (per input the population's smallest and largest value) out of
+    /// the initial design. Without them a series system with many branches can lose a
+    /// branch the random rows never came near.
+    #[arg(long)]
+    no_axial: bool,
     /// Learning function.
     #[arg(long, value_enum, default_value = "u")]
     learning: LearningArg,
-    /// Most calls of the true model, initial design included (at least --initial).
+    /// Most calls of the true model, initial design included (at least its size).
     #[arg(long, default_value_t = 1000, allow_negative_numbers = true, value_parser = super::args::count)]
     max_calls: usize,
     /// Also require COV(Pf) <= this to stop, positive and finite. Default 0.05 with the
@@ -617,6 +624,7 @@ fn akmcs(a: AkmcsArgs) -> anyhow::Result<()> {
             LearningArg::Variance => Learning::Variance,
         },
         initial: a.initial,
+        axial: !a.no_axial,
         cov_target: a.cov_target.or(growing.then_some(0.05)),
         // A given population is fixed.
         max_population: if growing { a.max_population } else { pop.len() },
@@ -657,5 +665,8 @@ fn akmcs(a: AkmcsArgs) -> anyhow::Result<()> {
         stop: stop_name(r.stop),
         history: &r.history,
     };
-    emit_json(&report(&setup, c, &outcome), c.out.as_deref())
+    let mut v = report(&setup, c, &outcome);
+    // The options the run used (batch, axial rows, refit schedule, COV target, ...).
+    v["options"] = serde_json::to_value(&options).context("AK-MCS options as JSON")?;
+    emit_json(&v, c.out.as_deref())
 }

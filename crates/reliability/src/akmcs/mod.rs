@@ -1,7 +1,9 @@
 //! AK-MCS: active-learning Kriging over a Monte Carlo population (Echard et al. 2011; the
 //! adaptive surrogate of Sec. 4.2.1, Eqs. 4.11-4.13).
 //!
-//! A Gaussian process of the limit state `g` is fitted to a small design, then the
+//! A Gaussian process of the limit state `g` is fitted to a small design (random population
+//! rows and, by default, per input the rows with its smallest and largest value: see
+//! [`AkMcsOptions::axial`]), then the
 //! population point that the learning function ranks first is evaluated with the true
 //! model and added, until the stopping rule holds. `Pf` is the fraction of the population
 //! whose predicted mean is negative.
@@ -340,7 +342,8 @@ impl ValidAkMcsOptions {
     }
 
     /// The working state after the initial design (`initial_x`, or `options.initial`
-    /// population rows drawn at random) has been evaluated.
+    /// population rows drawn at random and, with `options.axial`, the [`axial_rows`]) has
+    /// been evaluated.
     fn initial_design<L: LimitState + ?Sized>(
         &self,
         ls: &L,
@@ -384,7 +387,11 @@ impl ValidAkMcsOptions {
                     .domain(domains::AKMCS)
                     .stream(INITIAL_DRAW_STREAM);
                 let mut idx = sample_indices(&mut rng, n_pop, o.initial).into_vec();
+                if o.axial {
+                    idx.extend(axial_rows(pop));
+                }
                 idx.sort_unstable();
+                idx.dedup();
                 for &i in &idx {
                     st.x.extend_from_slice(pop.row(i));
                     st.in_design[i] = true;
@@ -569,4 +576,24 @@ pub fn global_surrogate<L: LimitState + ?Sized>(
         calls: g.len(),
         model,
     })
+}
+
+/// For every column of `pop`, the first row holding its smallest and the first row holding
+/// its largest value (the axial extremes of [`AkMcsOptions::axial`]), in column order;
+/// rows may repeat.
+pub fn axial_rows(pop: &Population) -> Vec<usize> {
+    let d = pop.dim();
+    let mut lo = vec![(f64::INFINITY, 0usize); d];
+    let mut hi = vec![(f64::NEG_INFINITY, 0usize); d];
+    for i in 0..pop.len() {
+        for (j, &v) in pop.row(i).iter().enumerate() {
+            if v < lo[j].0 {
+                lo[j] = (v, i);
+            }
+            if v > hi[j].0 {
+                hi[j] = (v, i);
+            }
+        }
+    }
+    lo.iter().zip(&hi).flat_map(|(l, h)| [l.1, h.1]).collect()
 }

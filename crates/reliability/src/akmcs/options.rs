@@ -38,6 +38,18 @@ pub struct AkMcsOptions {
     /// Size of the initial design drawn at random from the population when no design is
     /// given (default 12, as in Echard et al.).
     pub initial: usize,
+    /// Also put in the initial design, for every input, the population rows holding its
+    /// smallest and its largest value (up to `2 dim` more rows; default `true`; ignored
+    /// when a design is given). Failure domains lie in the tails, and a design that never
+    /// left the bulk of the population gives the GP no sign that `g` varies along an
+    /// input whose failure branch it has not met: the likelihood then pushes that input's
+    /// length scale to its upper bound, the variance along it collapses, and `U` stops
+    /// the run with the branch missing. On the 5-branch series system
+    /// ([`Series`](crate::benchmarks::Series)) random initial designs of 12 rows missed one
+    /// or two of the five branches for three seeds out of three (`Pf` 1.6e-3 to 2.1e-3 for
+    /// 2.88e-3); with the axial rows all five were found.
+    #[serde(default = "yes")]
+    pub axial: bool,
     /// Stop when `min U >= u_stop` (default 2).
     pub u_stop: f64,
     /// Stop when `max EFF <= eff_stop` (default 0.001).
@@ -100,6 +112,7 @@ impl Default for AkMcsOptions {
         AkMcsOptions {
             learning: Learning::U,
             initial: 12,
+            axial: true,
             u_stop: 2.0,
             eff_stop: 1e-3,
             variance_stop: None,
@@ -123,6 +136,11 @@ impl Default for AkMcsOptions {
 /// The default batch size of options read from a file written before batches existed.
 fn one() -> usize {
     1
+}
+
+/// The default `axial` of options read from a file written before it existed.
+fn yes() -> bool {
+    true
 }
 
 /// [`AkMcsOptions`] that passed [`AkMcsOptions::check`], with the GP options' own checked
