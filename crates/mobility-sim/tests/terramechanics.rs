@@ -10,35 +10,25 @@
 //!   form;
 //! * qualitative checks: drawbar pull rises with slip and falls with slope, no thrust without
 //!   cohesion and friction, near-zero sinkage on a very stiff soil.
+//!
+//! Wheels here use the Wong-Reece rigid part ([`Terramechanics::WongReece`]) except the
+//! vehicle-level pull-against-slope check, which runs the default SCM wheel; the SCM wheel's
+//! own checks are in `scm_wheel.rs`.
+
+mod common;
+use common::{fixture_soil, soil};
 
 use mobility_sim::numeric::roots::{Bracket, RootOptions, brent};
 use mobility_sim::terramechanics::bekker;
+use mobility_sim::terramechanics::rigid::Terramechanics;
 use mobility_sim::terramechanics::wheel::{ContactMode, WheelSoil, WheelSolve};
 use mobility_sim::terramechanics::wong_reece::{Sinkage, WongReece, WongReeceOptions};
 use mobility_sim::vehicle::ContactModel;
-use mobility_sim::{Soil, Vehicle};
+use mobility_sim::Vehicle;
 
 /// HMMWV rigid tyre (PHYSICS-NOTES §4): r 0.467 m, b 0.254 m.
 const R: f64 = 0.467;
 const B: f64 = 0.254;
-
-fn soil(k_phi: f64, k_c: f64, n: f64, c: f64, phi: f64, k: f64) -> Soil {
-    Soil {
-        name: "test".into(),
-        k_phi,
-        k_c,
-        n,
-        cohesion: c,
-        friction_angle: phi,
-        janosi_k: k,
-    }
-}
-
-fn fixture_soil(name: &str) -> Soil {
-    let p = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join(format!("../../fixtures/soils/{name}.ron"));
-    Soil::from_ron_file(p).expect("soil fixture")
-}
 
 /// Sinkage at which the front-arc, no-shear Wong-Reece load equals `w` (`None` when even a
 /// sinkage of one radius cannot carry it).
@@ -193,10 +183,21 @@ fn vertical_equilibrium_returns_the_load() {
     }
 }
 
+/// The HMMWV tyre with the Wong-Reece rigid part (the model this file checks; the SCM
+/// wheel has its own checks in `scm_wheel.rs`).
 fn tyre(contact: ContactModel) -> mobility_sim::vehicle::Tyre {
     let mut t = Vehicle::hmmwv().expect("fixture").front.tyre;
     t.contact = contact;
+    t.terramechanics = Terramechanics::WongReece;
     t
+}
+
+/// The HMMWV with Wong-Reece tyres.
+fn wong_reece_hmmwv() -> Vehicle {
+    let mut v = Vehicle::hmmwv().expect("fixture");
+    v.front.tyre.terramechanics = Terramechanics::WongReece;
+    v.rear.tyre.terramechanics = Terramechanics::WongReece;
+    v
 }
 
 fn dp_curve(w: &WheelSoil, fz: f64, slips: &[f64]) -> Vec<f64> {
@@ -326,7 +327,7 @@ fn no_cohesion_and_no_friction_gives_no_thrust() {
     }
     // ... so the vehicle cannot move even on the level.
     let sim = mobility_sim::MaxSpeedSimulator::new(
-        Vehicle::hmmwv().expect("fixture"),
+        wong_reece_hmmwv(),
         mobility_sim::SpeedMethod::QuasiStatic,
     )
     .expect("simulator");

@@ -35,6 +35,11 @@ pub struct Soil {
     pub friction_angle: f64,
     /// Janosi-Hanamoto shear deformation modulus `K` in m (SCM `Janosi_shear`).
     pub janosi_k: f64,
+    /// SCM's elastic stiffness `Ke` in Pa/m (`elastic_K`) for unloading and reloading; when
+    /// absent, [`crate::terramechanics::scm::DEFAULT_ELASTIC_K`]. SCM raises it to `k_phi`
+    /// where that is larger, and so does [`Soil::elastic_stiffness`].
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub elastic_k: Option<f64>,
 }
 
 impl Soil {
@@ -57,6 +62,7 @@ impl Soil {
             cohesion: values[3],
             friction_angle: values[4],
             janosi_k: values[5],
+            elastic_k: None,
         };
         if let Some((k, reason)) = soil.first_violation() {
             return Err(SimError::InvalidInput {
@@ -99,14 +105,22 @@ impl Soil {
 
     /// Checks every parameter; the error names the field.
     pub fn validate(&self, path: &Path) -> Result<()> {
-        match self.first_violation() {
-            None => Ok(()),
-            Some((k, reason)) => Err(SimError::field(
+        if let Some((k, reason)) = self.first_violation() {
+            return Err(SimError::field(
                 path,
                 SOIL_INPUT_NAMES[k],
                 self.to_inputs()[k],
                 reason,
+            ));
+        }
+        match self.elastic_k {
+            Some(ke) if !(ke.is_finite() && ke > 0.0) => Err(SimError::field(
+                path,
+                "elastic_k",
+                ke,
+                "must be a positive finite number (Pa/m)",
             )),
+            _ => Ok(()),
         }
     }
 
@@ -135,6 +149,13 @@ impl Soil {
             return Some((5, "must be > 0 (m)"));
         }
         None
+    }
+
+    /// SCM's `Ke` in use: the given or default value, at least `k_phi` (Pa/m).
+    pub fn elastic_stiffness(&self) -> f64 {
+        self.elastic_k
+            .unwrap_or(crate::terramechanics::scm::DEFAULT_ELASTIC_K)
+            .max(self.k_phi)
     }
 
     /// `tan(phi)`.

@@ -155,6 +155,7 @@ mod tests {
             cohesion: 0.0,
             friction_angle: 30.0,
             janosi_k: 0.01,
+            elastic_k: None,
         }
     }
 

@@ -156,6 +156,7 @@ mod tests {
             cohesion: 1000.0,
             friction_angle: 30.0,
             janosi_k: 0.01,
+            elastic_k: None,
         };
         let f = FlexibleContact::new(0.467, 0.254, 1.5e5, &soil);
         // z = p/k for n = 1; Rc = b k z^2 / 2.

@@ -14,8 +14,9 @@
 use crate::soil::Soil;
 use crate::terramechanics::bekker;
 use crate::terramechanics::flexible::FlexibleContact;
+use crate::terramechanics::rigid::RigidContact;
 use crate::terramechanics::wong_reece::{
-    ContactGradient, ContactIntegrals, Sinkage, WongReece, WongReeceOptions,
+    ContactGradient, ContactIntegrals, Sinkage, WongReeceOptions,
 };
 use crate::vehicle::{ContactModel, Tyre};
 
@@ -87,7 +88,7 @@ pub enum WheelSolve {
 /// A tyre on a soil.
 #[derive(Debug, Clone)]
 pub struct WheelSoil {
-    rigid: WongReece,
+    rigid: RigidContact,
     flexible: Option<FlexibleContact>,
     flexible_above: f64,
     pressure_exponent: f64,
@@ -106,7 +107,14 @@ impl WheelSoil {
         nominal_load: f64,
         opt: WongReeceOptions,
     ) -> Self {
-        let rigid = WongReece::new(tyre.radius, tyre.width, soil, max_sinkage, opt);
+        let rigid = RigidContact::new(
+            tyre.terramechanics,
+            tyre.radius,
+            tyre.width,
+            soil,
+            max_sinkage,
+            opt,
+        );
         let flexible = match tyre.contact {
             ContactModel::Rigid => None,
             ContactModel::Auto => {
@@ -144,7 +152,7 @@ impl WheelSoil {
     }
 
     /// The rigid-wheel model.
-    pub fn rigid(&self) -> &WongReece {
+    pub fn rigid(&self) -> &RigidContact {
         &self.rigid
     }
 
@@ -604,8 +612,13 @@ pub fn carcass_pressure(tyre: &Tyre, nominal_load: f64) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::terramechanics::rigid::Terramechanics;
 
     fn tyre(contact: ContactModel) -> Tyre {
+        tyre_on(contact, Terramechanics::WongReece)
+    }
+
+    fn tyre_on(contact: ContactModel, terramechanics: Terramechanics) -> Tyre {
         Tyre {
             radius: 0.467,
             width: 0.254,
@@ -615,11 +628,18 @@ mod tests {
             inflation_pressure: 1.38e5,
             rolling_resistance: 0.015,
             contact,
+            terramechanics,
         }
     }
 
     #[test]
     fn torque_inversion_and_linearisation() {
+        for model in [Terramechanics::WongReece, Terramechanics::Scm] {
+            torque_inversion_and_linearisation_on(model);
+        }
+    }
+
+    fn torque_inversion_and_linearisation_on(model: Terramechanics) {
         let soil = Soil {
             name: "t".into(),
             k_phi: 2e6,
@@ -628,9 +648,10 @@ mod tests {
             cohesion: 200.0,
             friction_angle: 30.0,
             janosi_k: 0.01,
+            elastic_k: None,
         };
         let w = WheelSoil::new(
-            &tyre(ContactModel::Auto),
+            &tyre_on(ContactModel::Auto, model),
             &soil,
             0.4,
             6000.0,
@@ -642,9 +663,15 @@ mod tests {
         };
         let t = w.at_torque(6000.0, s.torque, None).expect("reachable");
         assert!((t.slip - 0.3).abs() < 1e-6, "{}", t.slip);
-        // Zero torque is a slightly braked, towed wheel with negative drawbar pull.
+        // Zero torque is a towed wheel with negative drawbar pull: braked under Wong-Reece,
+        // at a small positive slip under SCM (its shear is horizontal and acts below the
+        // axle at less than r, so the wheel turns slightly faster than V / r).
         let towed = w.at_torque(6000.0, 0.0, None).expect("towed");
-        assert!(towed.slip < 0.0 && towed.drawbar_pull < 0.0, "{towed:?}");
+        let slip_ok = match model {
+            Terramechanics::WongReece => towed.slip < 0.0,
+            Terramechanics::Scm => towed.slip > 0.0 && towed.slip < 0.02,
+        };
+        assert!(slip_ok && towed.drawbar_pull < 0.0, "{model:?}: {towed:?}");
         // Beyond full-slip torque: None.
         let WheelSolve::State(full) = w.at_slip(6000.0, 1.0, None) else {
             panic!()
@@ -673,6 +700,7 @@ mod tests {
             cohesion: 0.0,
             friction_angle: 30.0,
             janosi_k: 0.01,
+            elastic_k: None,
         };
         let w = WheelSoil::new(
             &tyre(ContactModel::Auto),

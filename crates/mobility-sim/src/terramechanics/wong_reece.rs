@@ -441,91 +441,111 @@ impl WongReece {
         slip: f64,
         guess: Option<f64>,
     ) -> (Sinkage, ContactGradient) {
-        if !(fz > 0.0) {
-            let s = Sinkage::Equilibrium {
-                theta1: 0.0,
-                sinkage: 0.0,
-                integrals: ContactIntegrals::default(),
-            };
-            return (s, ContactGradient::default());
-        }
-        let cap = self.theta_cap;
-        let mut x = match guess {
-            Some(g) if g > 0.0 && g.is_finite() => g.min(cap),
+        let start = match guess {
+            Some(g) if g > 0.0 && g.is_finite() => g.min(self.theta_cap),
             _ => self.initial_theta(fz),
         };
-        let tol = 1e-9 * fz;
-        let (mut lo, mut hi) = (0.0, f64::NAN);
-        let mut cap_checked = false;
-        for _ in 0..100 {
-            let (c, g) = self.integrate_with_gradient(x, slip);
-            let f = c.load - fz;
-            let df = g.d_theta1[0];
-            // A Newton step this small leaves a residual of order (step/x)^2 W: take it
-            // to first order instead of evaluating again.
-            if f.abs() > tol && df > 0.0 && (f / df).abs() <= 1e-5 * x && x - f / df <= cap {
-                let dx = -f / df;
-                let th = x + dx;
-                let corrected = ContactIntegrals {
-                    load: fz,
-                    thrust: c.thrust + g.d_theta1[1] * dx,
-                    resistance: c.resistance + g.d_theta1[2] * dx,
-                    drawbar_pull: c.drawbar_pull + (g.d_theta1[1] - g.d_theta1[2]) * dx,
-                    torque: c.torque + g.d_theta1[3] * dx,
-                    peak_pressure: c.peak_pressure,
-                };
-                let s = Sinkage::Equilibrium {
-                    theta1: th,
-                    sinkage: self.sinkage_for_theta(th),
-                    integrals: corrected,
-                };
-                return (s, g);
-            }
-            if f.abs() <= tol || (hi - lo).abs() < 1e-15 {
-                let s = Sinkage::Equilibrium {
-                    theta1: x,
-                    sinkage: self.sinkage_for_theta(x),
-                    integrals: c,
-                };
-                return (s, g);
-            }
-            if f < 0.0 {
-                lo = x;
-                if x >= cap {
-                    return (
-                        Sinkage::Bottomed { max_load: c.load },
-                        ContactGradient::default(),
-                    );
-                }
-            } else {
-                hi = x;
-            }
-            let upper = if hi.is_nan() { cap } else { hi };
-            let newton = x - f / df;
-            x = if df > 0.0 && newton > lo && newton < upper {
-                newton
-            } else if hi.is_nan() {
-                // No upper bound yet: try the cap once, then bisect towards it.
-                if cap_checked {
-                    0.5 * (lo + cap)
-                } else {
-                    cap_checked = true;
-                    cap
-                }
-            } else {
-                0.5 * (lo + hi)
-            };
-        }
-        let c = self.integrate(x, slip);
-        (
-            Sinkage::Equilibrium {
-                theta1: x,
-                sinkage: self.sinkage_for_theta(x),
-                integrals: c,
-            },
-            ContactGradient::default(),
-        )
+        solve_vertical(fz, self.theta_cap, start, self.radius, |th| {
+            self.integrate_with_gradient(th, slip)
+        })
     }
+}
+
+/// Solves `W(theta1) = fz` for a contact whose integrals and gradient at `theta1` are
+/// `eval(theta1)`, with `W` increasing from `W(0) = 0` up to the cap `theta_cap`: Newton
+/// steps on `dW/dtheta1`, safeguarded by a bracket that starts as `(0, theta_cap]` and is
+/// narrowed by every evaluation, with bisection whenever a Newton step leaves it. Starts from
+/// `start`; converges to a load residual of `1e-9 fz`. Shared by the Wong-Reece and the SCM
+/// wheels.
+pub fn solve_vertical(
+    fz: f64,
+    theta_cap: f64,
+    start: f64,
+    radius: f64,
+    eval: impl Fn(f64) -> (ContactIntegrals, ContactGradient),
+) -> (Sinkage, ContactGradient) {
+    let sinkage_for_theta = |th: f64| radius * (1.0 - th.cos());
+    if !(fz > 0.0) {
+        let s = Sinkage::Equilibrium {
+            theta1: 0.0,
+            sinkage: 0.0,
+            integrals: ContactIntegrals::default(),
+        };
+        return (s, ContactGradient::default());
+    }
+    let cap = theta_cap;
+    let mut x = start.clamp(0.0, cap);
+    let tol = 1e-9 * fz;
+    let (mut lo, mut hi) = (0.0, f64::NAN);
+    let mut cap_checked = false;
+    for _ in 0..100 {
+        let (c, g) = eval(x);
+        let f = c.load - fz;
+        let df = g.d_theta1[0];
+        // A Newton step this small leaves a residual of order (step/x)^2 W: take it
+        // to first order instead of evaluating again.
+        if f.abs() > tol && df > 0.0 && (f / df).abs() <= 1e-5 * x && x - f / df <= cap {
+            let dx = -f / df;
+            let th = x + dx;
+            let corrected = ContactIntegrals {
+                load: fz,
+                thrust: c.thrust + g.d_theta1[1] * dx,
+                resistance: c.resistance + g.d_theta1[2] * dx,
+                drawbar_pull: c.drawbar_pull + (g.d_theta1[1] - g.d_theta1[2]) * dx,
+                torque: c.torque + g.d_theta1[3] * dx,
+                peak_pressure: c.peak_pressure,
+            };
+            let s = Sinkage::Equilibrium {
+                theta1: th,
+                sinkage: sinkage_for_theta(th),
+                integrals: corrected,
+            };
+            return (s, g);
+        }
+        if f.abs() <= tol || (hi - lo).abs() < 1e-15 {
+            let s = Sinkage::Equilibrium {
+                theta1: x,
+                sinkage: sinkage_for_theta(x),
+                integrals: c,
+            };
+            return (s, g);
+        }
+        if f < 0.0 {
+            lo = x;
+            if x >= cap {
+                return (
+                    Sinkage::Bottomed { max_load: c.load },
+                    ContactGradient::default(),
+                );
+            }
+        } else {
+            hi = x;
+        }
+        let upper = if hi.is_nan() { cap } else { hi };
+        let newton = x - f / df;
+        x = if df > 0.0 && newton > lo && newton < upper {
+            newton
+        } else if hi.is_nan() {
+            // No upper bound yet: try the cap once, then bisect towards it.
+            if cap_checked {
+                0.5 * (lo + cap)
+            } else {
+                cap_checked = true;
+                cap
+            }
+        } else {
+            0.5 * (lo + hi)
+        };
+    }
+    let c = eval(x).0;
+    (
+        Sinkage::Equilibrium {
+            theta1: x,
+            sinkage: sinkage_for_theta(x),
+            integrals: c,
+        },
+        ContactGradient::default(),
+    )
 }
 
 #[cfg(test)]
@@ -542,6 +562,7 @@ mod tests {
             cohesion: c,
             friction_angle: phi,
             janosi_k: k,
+            elastic_k: None,
         }
     }
 

@@ -117,6 +117,10 @@ pub struct Tyre {
     pub rolling_resistance: f64,
     /// Contact model on deformable soil.
     pub contact: ContactModel,
+    /// Soil model of the rigid part of the contact (`Scm` or `WongReece`, the default; see
+    /// [`crate::terramechanics::rigid`] for when each is right).
+    #[serde(default)]
+    pub terramechanics: crate::terramechanics::rigid::Terramechanics,
 }
 
 /// Suspension of one wheel station, as rates at the wheel centre.

@@ -1,6 +1,29 @@
-//! Helpers shared by the ride integration tests.
+//! Helpers shared by the integration tests (each test binary uses a part of them).
+#![allow(dead_code)]
 
+use mobility_sim::Soil;
 use terrain_field::GeoRef;
+
+/// A soil from its six SCM parameters, `Ke` left to the default.
+pub fn soil(k_phi: f64, k_c: f64, n: f64, c: f64, phi: f64, k: f64) -> Soil {
+    Soil {
+        name: "test".into(),
+        k_phi,
+        k_c,
+        n,
+        cohesion: c,
+        friction_angle: phi,
+        janosi_k: k,
+        elastic_k: None,
+    }
+}
+
+/// The soil `fixtures/soils/{name}.ron`.
+pub fn fixture_soil(name: &str) -> Soil {
+    let p = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join(format!("../../fixtures/soils/{name}.ron"));
+    Soil::from_ron_file(p).expect("soil fixture")
+}
 
 /// A georeference with lower-left corner `(xll, yll)`, square cells of `cellsize` and the
 /// usual NODATA value.

@@ -1,0 +1,529 @@
+//! A rigid cylinder on soil as Chrono's Soil Contact Model (SCM) treats it, in the steady
+//! rolling limit (PHYSICS-NOTES §1-§2; CH `SCMTerrain.cpp`): the wheel's contact is cut into
+//! soil columns along the travel direction and each column goes through SCM's history as the
+//! wheel passes over it.
+//!
+//! Angles `theta` are measured from the downward vertical through the axle, positive
+//! forward; the wheel point at `theta` is `d(theta) = r (cos theta - cos theta1)` below the
+//! original soil surface (`theta1` is where the wheel circle crosses that surface, the
+//! sinkage of the lowest point is `z0 = r (1 - cos theta1)`). A column meets the wheel at
+//! its front and leaves it at its rear, so it is loaded while `theta` goes from the entry
+//! down to 0 and unloaded behind.
+//!
+//! *Pressure.* A column starts at its rut floor `z_p0` with yield stress `sigma_y0` (0 and
+//! 0 on fresh soil). SCM's elastic trial `Ke (d - z_p)` holds while it stays below the yield
+//! stress; beyond, the pressure is Bekker's `sigma = (k_c / b_eff + k_phi) d^n` on the
+//! column's total sinkage `d`, the yield stress follows it and the plastic sinkage becomes
+//! `z_p = d - sigma / Ke`. Behind the lowest point the column unloads elastically,
+//! `sigma = Ke (d - z_pf)`, until it leaves the wheel at `d = z_pf`, the rut left behind.
+//! The pressure acts along the terrain's reference normal (vertical on level ground), not
+//! along the wheel's radius: it carries load and, through its moment about the axle, costs
+//! torque, but it has no horizontal component.
+//!
+//! *Shear.* The wheel surface slides over the soil at `v_x = r omega (q - cos theta)` with
+//! `q = V / (r omega)` ([`WongReece::velocity_ratio`]). SCM accumulates the sliding distance
+//! of each column, `j += |v_x| dt`, for the column's life, so in steady rolling
+//! `j(theta) = j0 + (r / q) int_theta^theta_e |cos t - q| cos t dt` (closed form here) and
+//! the Mohr-Coulomb-Janosi shear `tau = (c + sigma tan phi)(1 - exp(-j / K))` acts in the
+//! ground plane against the sliding, forward where `cos theta > q`.
+//!
+//! *Forces* on a strip of width `b_s`, with `dA = b_s r cos theta d theta`:
+//! `Fz = int sigma dA`, `DP = int tau dA` (horizontal), and the soil torque against the
+//! wheel's rotation `T = int (tau r cos theta + sigma r sin theta) dA`. Power balance:
+//! `T omega - DP V = int (|tau| |v_x| + sigma (-v_z)) dA >= 0` with `-v_z = omega r sin
+//! theta`: shear always dissipates and the pressure's work on a column is compaction in
+//! front, partly returned by the elastic rebound behind. In the terms of
+//! [`ContactIntegrals`] the thrust is the shear force, `H = DP`, and there is no horizontal
+//! resistance, `R = 0`: compaction shows in the torque, and a towed wheel (`T = 0`) gets its
+//! negative drawbar pull from the backward shear that balances the pressure moment. On a
+//! soil with neither cohesion nor friction the wheel thus has `DP = 0` and needs torque to
+//! turn (a limit of SCM's force model, unlike Wong-Reece's `DP = -Rc`).
+//!
+//! *1/b.* SCM replaces `1/b` by `perimeter / (2 area)` of each contact patch, the convex hull
+//! of the grid nodes whose upward ray meets the body within the test height `h` above the
+//! node (0.1 m by default). For a cylinder that is a `b x L` rectangle, `1/b + 1/L`, with `L`
+//! the chord over which the wheel is less than `h` above the soil in front of it and behind
+//! it (the rut level behind is taken at `z0`; the elastic rebound is well below a
+//! millimetre beside `h`). The node grid itself (SCM's `delta`) is taken in its fine limit.
+//!
+//! Not modelled: SCM's speed-proportional damping `-R v_n` (0 by default in SCM; the
+//! PyChrono HMMWV demo sets 3e4 Pa s/m) and bulldozing (off by default in SCM).
+
+use crate::numeric::GaussLegendre;
+use crate::soil::Soil;
+use crate::terramechanics::wong_reece::{ContactGradient, ContactIntegrals, WongReece};
+
+/// SCM's default ray-test height above a node (m).
+pub const TEST_HEIGHT: f64 = 0.1;
+
+/// Default elastic stiffness `Ke` (Pa/m) when the soil gives none: that of the PyChrono HMMWV
+/// demo (PHYSICS-NOTES §8), raised to `k_phi` where that is larger (as SCM does).
+pub const DEFAULT_ELASTIC_K: f64 = 2e8;
+
+/// Tuning of the SCM wheel.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ScmOptions {
+    /// Gauss-Legendre points per contact segment (up to five segments).
+    pub nodes: usize,
+    /// Ray-test height `h` of the contact patch (m).
+    pub test_height: f64,
+}
+
+impl Default for ScmOptions {
+    /// 8 points per segment, SCM's 0.1 m test height.
+    fn default() -> Self {
+        ScmOptions {
+            nodes: 8,
+            test_height: TEST_HEIGHT,
+        }
+    }
+}
+
+/// The state of the soil columns a strip of the wheel runs over, left by earlier passes.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Rut {
+    /// Plastic sinkage of the rut floor below the original surface, `z_p0` (m).
+    pub depth: f64,
+    /// Yield stress the columns reached, `sigma_y0` (Pa).
+    pub yield_stress: f64,
+    /// Accumulated shear displacement `j0` (m).
+    pub shear: f64,
+}
+
+/// A strip of the wheel's width running over one soil state.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Strip {
+    /// Width of the strip (m).
+    pub width: f64,
+    /// The soil state under it.
+    pub rut: Rut,
+}
+
+/// What the pass leaves in one strip's columns (the input of the wheel behind).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct PassOutcome {
+    /// The rut left: plastic sinkage, yield stress and accumulated shear after the pass.
+    pub rut: Rut,
+    /// Largest pressure in the strip (Pa).
+    pub peak_pressure: f64,
+}
+
+/// A rigid cylinder of radius `r` and width `b` on one soil, SCM style.
+#[derive(Debug, Clone)]
+pub struct ScmWheel {
+    radius: f64,
+    width: f64,
+    k_phi: f64,
+    k_c: f64,
+    n: f64,
+    cohesion: f64,
+    tan_phi: f64,
+    inv_k: f64,
+    ke: f64,
+    test_height: f64,
+    theta_cap: f64,
+    strips: Vec<Strip>,
+    s: &'static [f64],
+    w: &'static [f64],
+    soil: Soil,
+}
+
+/// One contact segment `[a, b]` of `theta` and its pressure law.
+#[derive(Debug, Clone, Copy)]
+struct Segment {
+    a: f64,
+    b: f64,
+    law: Law,
+    /// Cluster the nodes at `b` (`theta = b - (b - a) s^2`) where the pressure starts like
+    /// `(b - theta)^n`.
+    cluster_top: bool,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Law {
+    /// Behind the lowest point: `Ke (d - z_pf)`.
+    Unload { zpf: f64 },
+    /// Bekker on the total sinkage.
+    Plastic,
+    /// Elastic reload of a rut: `Ke (d - z_p0)`.
+    Reload { zp0: f64 },
+}
+
+/// `int_a^b |cos t - q| cos t dt` for `a <= b` in `[-pi/2, pi/2]`.
+fn abs_slide(a: f64, b: f64, q: f64) -> f64 {
+    // Antiderivative of (cos t - q) cos t.
+    let f = |t: f64| 0.5 * t + 0.25 * (2.0 * t).sin() - q * t.sin();
+    if q >= 1.0 {
+        // cos t - q <= 0 everywhere.
+        return f(a) - f(b);
+    }
+    let tq = q.max(-1.0).acos();
+    // cos t > q on (-tq, tq).
+    let mut acc = 0.0;
+    let cuts = [a, (-tq).clamp(a, b), tq.clamp(a, b), b];
+    for (k, w) in cuts.windows(2).enumerate() {
+        let part = f(w[1]) - f(w[0]);
+        acc += if k == 1 { part } else { -part };
+    }
+    acc
+}
+
+impl ScmWheel {
+    /// A wheel of `radius` and `width` (m) on fresh `soil`, sinkage capped at `max_sinkage`
+    /// (m, clamped to `(0, radius]`).
+    pub fn new(radius: f64, width: f64, soil: &Soil, max_sinkage: f64, opt: ScmOptions) -> Self {
+        let zcap = max_sinkage.clamp(1e-9 * radius, radius);
+        let gl = GaussLegendre::cached(opt.nodes.max(2));
+        ScmWheel {
+            radius,
+            width,
+            k_phi: soil.k_phi,
+            k_c: soil.k_c,
+            n: soil.n,
+            cohesion: soil.cohesion,
+            tan_phi: soil.tan_phi(),
+            inv_k: 1.0 / soil.janosi_k,
+            ke: soil.elastic_stiffness(),
+            test_height: opt.test_height.max(0.0),
+            theta_cap: (1.0 - zcap / radius).clamp(-1.0, 1.0).acos(),
+            strips: vec![Strip {
+                width,
+                rut: Rut::default(),
+            }],
+            s: gl.nodes(),
+            w: gl.weights(),
+            soil: soil.clone(),
+        }
+    }
+
+    /// The same wheel running over `strips` (widths summing to at most the wheel's width;
+    /// the rest of the width runs on fresh soil).
+    pub fn with_strips(&self, strips: &[Strip]) -> Self {
+        let used: f64 = strips.iter().map(|s| s.width.max(0.0)).sum();
+        let mut all: Vec<Strip> = strips.iter().filter(|s| s.width > 0.0).copied().collect();
+        if used < self.width {
+            all.push(Strip {
+                width: self.width - used,
+                rut: Rut::default(),
+            });
+        }
+        ScmWheel {
+            strips: all,
+            ..self.clone()
+        }
+    }
+
+    /// Wheel radius (m).
+    pub fn radius(&self) -> f64 {
+        self.radius
+    }
+
+    /// Wheel width (m).
+    pub fn width(&self) -> f64 {
+        self.width
+    }
+
+    /// The soil.
+    pub fn soil(&self) -> &Soil {
+        &self.soil
+    }
+
+    /// The elastic stiffness `Ke` in use (Pa/m).
+    pub fn elastic_stiffness(&self) -> f64 {
+        self.ke
+    }
+
+    /// Largest admissible `theta1` (rad), set by the sinkage cap.
+    pub fn theta_cap(&self) -> f64 {
+        self.theta_cap
+    }
+
+    /// Entry angle for sinkage `z` (m).
+    pub fn theta_for_sinkage(&self, z: f64) -> f64 {
+        (1.0 - (z / self.radius).clamp(0.0, 1.0)).acos()
+    }
+
+    /// Sinkage (m) for `theta1`.
+    pub fn sinkage_for_theta(&self, theta1: f64) -> f64 {
+        self.radius * (1.0 - theta1.cos())
+    }
+
+    /// Bekker's effective `1/b` of the patch at `theta1`: `1/b + 1/L` (module docs).
+    pub fn inverse_width(&self, theta1: f64) -> f64 {
+        let (r, h) = (self.radius, self.test_height);
+        let c1 = theta1.cos();
+        // Front: the wheel is within h above the highest strip surface.
+        let level = self
+            .strips
+            .iter()
+            .map(|s| s.rut.depth)
+            .fold(f64::INFINITY, f64::min)
+            .max(0.0);
+        let chord = |cos_lim: f64| {
+            if cos_lim >= 1.0 {
+                0.0
+            } else {
+                r * cos_lim.max(0.0).acos().sin()
+            }
+        };
+        let front = chord(c1 + (level - h) / r);
+        let rear = chord(1.0 - h / r);
+        let len = front + rear;
+        1.0 / self.width + if len > 0.0 { 1.0 / len } else { 0.0 }
+    }
+
+    /// Bekker's modulus `k = k_c / b_eff + k_phi` at `theta1`.
+    pub fn modulus(&self, theta1: f64) -> f64 {
+        self.k_c * self.inverse_width(theta1) + self.k_phi
+    }
+
+    /// A starting `theta1` for load `fz`: Bekker's parabolic sinkage.
+    pub fn initial_theta(&self, fz: f64) -> f64 {
+        let z = crate::terramechanics::bekker::parabolic_sinkage(
+            &self.soil,
+            self.width,
+            2.0 * self.radius,
+            fz,
+        );
+        if z.is_finite() {
+            self.theta_for_sinkage(z).clamp(1e-6, self.theta_cap)
+        } else {
+            self.theta_cap
+        }
+    }
+
+    /// The contact segments of a strip at `theta1` with pressure modulus `k`, and what the
+    /// pass leaves behind; `None` when the wheel does not reach the strip's floor.
+    fn segments(
+        &self,
+        theta1: f64,
+        k: f64,
+        rut: &Rut,
+    ) -> Option<([Segment; 3], usize, PassOutcome)> {
+        let r = self.radius;
+        let c1 = theta1.cos();
+        let z0 = r * (1.0 - c1);
+        let zp0 = rut.depth.max(0.0);
+        if !(z0 > zp0) {
+            return None;
+        }
+        let te = (c1 + zp0 / r).min(1.0).acos();
+        let dy = zp0 + rut.yield_stress.max(0.0) / self.ke;
+        let (ty, sigma_max) = if dy < z0 {
+            ((c1 + dy / r).min(1.0).acos(), k * z0.powf(self.n))
+        } else {
+            (0.0, self.ke * (z0 - zp0))
+        };
+        let zpf = if dy < z0 {
+            (z0 - sigma_max / self.ke).clamp(zp0, z0)
+        } else {
+            zp0
+        };
+        let tr = -(c1 + zpf / r).min(1.0).acos();
+        let mut seg = [Segment {
+            a: 0.0,
+            b: 0.0,
+            law: Law::Plastic,
+            cluster_top: false,
+        }; 3];
+        let mut m = 0;
+        if tr < 0.0 {
+            seg[m] = Segment {
+                a: tr,
+                b: 0.0,
+                law: Law::Unload { zpf },
+                cluster_top: false,
+            };
+            m += 1;
+        }
+        if ty > 0.0 {
+            seg[m] = Segment {
+                a: 0.0,
+                b: ty,
+                law: Law::Plastic,
+                // Fresh soil: the pressure starts like (theta_e - theta)^n.
+                cluster_top: ty >= te,
+            };
+            m += 1;
+        }
+        if te > ty {
+            seg[m] = Segment {
+                a: ty,
+                b: te,
+                law: Law::Reload { zp0 },
+                cluster_top: false,
+            };
+            m += 1;
+        }
+        let out = PassOutcome {
+            rut: Rut {
+                depth: zpf,
+                yield_stress: sigma_max.max(rut.yield_stress),
+                shear: 0.0,
+            },
+            peak_pressure: sigma_max,
+        };
+        Some((seg, m, out))
+    }
+
+    /// Integrals of one strip at `theta1`, velocity ratio `q`, modulus `k`; adds to `acc`
+    /// the per-`(b r)` sums `[W, DP, pressure moment / r, T / r]` and returns the pass
+    /// outcome.
+    fn strip(&self, theta1: f64, q: f64, k: f64, strip: &Strip, acc: &mut [f64; 4]) -> PassOutcome {
+        let Some((seg, m, mut out)) = self.segments(theta1, k, &strip.rut) else {
+            return PassOutcome {
+                rut: strip.rut,
+                peak_pressure: 0.0,
+            };
+        };
+        let r = self.radius;
+        let c1 = theta1.cos();
+        let te = seg[m - 1].b;
+        let j0 = strip.rut.shear.max(0.0);
+        let full_slip = !(q > 1e-12);
+        let scale = strip.width / self.width;
+        let mut sums = [0.0; 4];
+        for sg in &seg[..m] {
+            // Split at the sliding-direction change cos t = q, where tau flips sign.
+            let tq = if q < 1.0 {
+                q.max(-1.0).acos()
+            } else {
+                f64::INFINITY
+            };
+            let mut cuts = [sg.a, sg.b, sg.b, sg.b];
+            let mut nc = 1;
+            for t in [-tq, tq] {
+                if t > sg.a && t < sg.b {
+                    cuts[nc] = t;
+                    nc += 1;
+                }
+            }
+            cuts[nc] = sg.b;
+            for w in cuts[..=nc].windows(2) {
+                let (a, b) = (w[0], w[1]);
+                if !(b > a) {
+                    continue;
+                }
+                let top = sg.cluster_top && b >= sg.b;
+                for (&s, &wq) in self.s.iter().zip(self.w) {
+                    let (t, jac) = if top {
+                        (b - (b - a) * s * s, 2.0 * (b - a) * s)
+                    } else {
+                        (a + (b - a) * s, b - a)
+                    };
+                    let d = r * (t.cos() - c1);
+                    let sigma = match sg.law {
+                        Law::Unload { zpf } => self.ke * (d - zpf),
+                        Law::Plastic => k * d.max(0.0).powf(self.n),
+                        Law::Reload { zp0 } => self.ke * (d - zp0),
+                    }
+                    .max(0.0);
+                    let j = if full_slip {
+                        f64::INFINITY
+                    } else {
+                        j0 + r / q * abs_slide(t, te, q)
+                    };
+                    let strength = self.cohesion + sigma * self.tan_phi;
+                    let mob = -(-j * self.inv_k).exp_m1();
+                    let tau = (strength * mob).copysign(t.cos() - q);
+                    let (st, ct) = t.sin_cos();
+                    let wt = wq * jac * ct;
+                    sums[0] += wt * sigma;
+                    sums[1] += wt * tau;
+                    sums[2] += wt * sigma * st;
+                    sums[3] += wt * (tau * ct + sigma * st);
+                }
+            }
+        }
+        for (a, s) in acc.iter_mut().zip(sums) {
+            *a += scale * s;
+        }
+        let rear = seg[0].a.min(0.0);
+        out.rut.shear = if full_slip {
+            f64::INFINITY
+        } else {
+            j0 + r / q * abs_slide(rear, te, q)
+        };
+        out
+    }
+
+    /// Contact integrals at `theta1` and slip `i` over every strip.
+    pub fn integrate(&self, theta1: f64, slip: f64) -> ContactIntegrals {
+        self.integrate_with_outcome(theta1, slip).0
+    }
+
+    /// As [`ScmWheel::integrate`], also returning what the pass leaves in each strip (in
+    /// the order of the strips, the fresh remainder last).
+    pub fn integrate_with_outcome(
+        &self,
+        theta1: f64,
+        slip: f64,
+    ) -> (ContactIntegrals, Vec<PassOutcome>) {
+        if !(theta1 > 0.0) {
+            return (
+                ContactIntegrals::default(),
+                vec![PassOutcome::default(); self.strips.len()],
+            );
+        }
+        let q = WongReece::velocity_ratio(slip);
+        let k = self.modulus(theta1);
+        let mut acc = [0.0; 4];
+        let mut outs = Vec::with_capacity(self.strips.len());
+        let mut peak: f64 = 0.0;
+        for st in &self.strips {
+            let o = self.strip(theta1, q, k, st, &mut acc);
+            peak = peak.max(o.peak_pressure);
+            outs.push(o);
+        }
+        let rb = self.radius * self.width;
+        let c = ContactIntegrals {
+            load: rb * acc[0],
+            thrust: rb * acc[1],
+            resistance: 0.0,
+            drawbar_pull: rb * acc[1],
+            torque: rb * self.radius * acc[3],
+            peak_pressure: peak,
+        };
+        (c, outs)
+    }
+
+    /// Integrals and their derivatives with respect to `theta1` and slip (central
+    /// differences of step `1e-6`, one-sided at the ends of the slip range `[-0.999, 1]`
+    /// and at `theta1 = 0`).
+    pub fn integrate_with_gradient(
+        &self,
+        theta1: f64,
+        slip: f64,
+    ) -> (ContactIntegrals, ContactGradient) {
+        let c = self.integrate(theta1, slip);
+        let pick = |c: &ContactIntegrals| [c.load, c.thrust, c.resistance, c.torque];
+        let diff = |lo: ContactIntegrals, hi: ContactIntegrals, h: f64| {
+            let (a, b) = (pick(&lo), pick(&hi));
+            [
+                (b[0] - a[0]) / h,
+                (b[1] - a[1]) / h,
+                (b[2] - a[2]) / h,
+                (b[3] - a[3]) / h,
+            ]
+        };
+        let ht = 1e-6 * theta1.max(1e-3);
+        let (tlo, thi) = ((theta1 - ht).max(0.0), theta1 + ht);
+        let d_theta1 = diff(
+            self.integrate(tlo, slip),
+            self.integrate(thi, slip),
+            thi - tlo,
+        );
+        let hs = 1e-6;
+        let (slo, shi) = ((slip - hs).max(-0.999), (slip + hs).min(1.0));
+        let d_slip = if shi > slo {
+            diff(
+                self.integrate(theta1, slo),
+                self.integrate(theta1, shi),
+                shi - slo,
+            )
+        } else {
+            [0.0; 4]
+        };
+        (c, ContactGradient { d_theta1, d_slip })
+    }
+}
