@@ -447,3 +447,29 @@ fn knife_edge_launches_agree_between_the_solvers() {
         )
     );
 }
+
+/// Regression: with the SCM wheel (`fixtures/vehicles/hmmwv_chrono.ron`) the sinkage does
+/// not depend on slip, so a wheel loaded beyond what the soil carries at the ground clearance
+/// bottoms at every slip. At this Table 4.2 point (20.6 deg, a soft `n = 1.9` soil) the rear
+/// wheels do so under the slope's load transfer (6266 N against about 6200 N at the
+/// clearance), and the quasi-static traction balance reported "no reachable driven-wheel
+/// torque in [0, 3e-21]" as a solver failure. It is a verdict: both solvers say bottomed.
+#[test]
+fn a_wheel_bottomed_at_every_slip_is_an_immobility_not_a_solver_failure() {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../../fixtures/vehicles/hmmwv_chrono.ron");
+    let (qs, td) = simulators(Vehicle::from_ron_file(path).expect("chrono-equivalent HMMWV"));
+    let x = [
+        20.64277313419192,
+        42013.41905276108,
+        74746.39678719518,
+        1.895919070670975,
+        307.76905538130933,
+        36.423529073617054,
+        0.02451817210223619,
+    ];
+    let r = qs.run_inputs(&x).expect("a verdict, not an error");
+    let t = td.run_inputs(&x).expect("time domain");
+    assert_eq!(r.immobility(), Some(Immobility::Bottomed));
+    assert_eq!(t.immobility(), Some(Immobility::Bottomed));
+}

@@ -18,13 +18,13 @@
 mod common;
 use common::{fixture_soil, soil};
 
+use mobility_sim::Vehicle;
 use mobility_sim::numeric::roots::{Bracket, RootOptions, brent};
 use mobility_sim::terramechanics::bekker;
 use mobility_sim::terramechanics::rigid::Terramechanics;
 use mobility_sim::terramechanics::wheel::{ContactMode, WheelSoil, WheelSolve};
 use mobility_sim::terramechanics::wong_reece::{Sinkage, WongReece, WongReeceOptions};
 use mobility_sim::vehicle::ContactModel;
-use mobility_sim::Vehicle;
 
 /// HMMWV rigid tyre (PHYSICS-NOTES §4): r 0.467 m, b 0.254 m.
 const R: f64 = 0.467;

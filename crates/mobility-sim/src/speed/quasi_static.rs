@@ -24,8 +24,7 @@
 //!    speed).
 
 use super::traction::{
-    Equilibrium, TowedUnreachable, equilibrium, interior_peak, torque_by_slip_bisection,
-    torque_state,
+    Equilibrium, Unreachable, equilibrium, interior_peak, torque_by_slip_bisection, torque_state,
 };
 use super::{Immobility, SpeedProblem, joint};
 use crate::error::{Result, SimError};
@@ -578,7 +577,8 @@ pub fn solve_with(p: &SpeedProblem, fast: bool) -> Result<QuasiStaticSolution> {
             Ok(eq) => eq,
             // An undriven wheel bottoms out towed (reported as engine-limited, as the other
             // failures of the speed map).
-            Err(TowedUnreachable) => return Ok(Err(Immobility::EngineLimited)),
+            Err(Unreachable::Towed) => return Ok(Err(Immobility::EngineLimited)),
+            Err(Unreachable::Bottomed) => return Ok(Err(Immobility::Bottomed)),
         };
         *warm = eq.states;
         let Some((vel, gear)) = speed_for(p, &eq) else {

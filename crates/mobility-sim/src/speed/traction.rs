@@ -31,8 +31,16 @@ pub(super) struct Equilibrium {
     pub capped: bool,
 }
 
-/// An undriven wheel has no state at zero torque at these loads (it bottoms out towed).
-pub(super) struct TowedUnreachable;
+/// Why no traction balance exists at the given loads (a verdict on the vehicle, not a
+/// solver failure).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(super) enum Unreachable {
+    /// An undriven wheel has no state at zero torque (it bottoms out towed).
+    Towed,
+    /// A driven wheel bottoms out at every probed slip (with SCM the sinkage does not
+    /// depend on slip, so a wheel too heavily loaded for the soil bottoms at all of them).
+    Bottomed,
+}
 
 /// Exact state of wheel `w` at load `fz` carrying soil torque `torque`, or `None` when no
 /// slip gives that torque (module docs): [`WheelSoil::at_torque_saturating`] from `warm`,
@@ -176,23 +184,31 @@ const CLOSED: f64 = 1e-13;
 /// Traction equilibrium at fixed `loads` and resistance `f`, with the driven-wheel torque in
 /// `[0, t_hi]`; `warm` holds the previous states (the breakaway states on the first call).
 ///
-/// `Ok(Err(TowedUnreachable))` when an undriven wheel has no towed state; an error when the
-/// bracket closes without a balance (module docs).
+/// `Ok(Err(Unreachable::Towed))` when an undriven wheel has no towed state,
+/// `Ok(Err(Unreachable::Bottomed))` when a driven wheel bottoms out at full slip and at every
+/// slip of [`PROBE_SLIPS`]; an error when the bracket closes without a balance (module docs).
 pub(super) fn equilibrium(
     p: &SpeedProblem,
     loads: [f64; 2],
     f: f64,
     t_hi: f64,
     warm: &[WheelState; 2],
-) -> Result<std::result::Result<Equilibrium, TowedUnreachable>> {
+) -> Result<std::result::Result<Equilibrium, Unreachable>> {
     let driven = p.driven();
+    for k in 0..2 {
+        let bottoms =
+            |i: f64| matches!(p.wheels[k].at_slip(loads[k], i, None), WheelSolve::Bottomed);
+        if driven[k] && bottoms(1.0) && PROBE_SLIPS.iter().all(|&i| bottoms(i)) {
+            return Ok(Err(Unreachable::Bottomed));
+        }
+    }
     // Undriven axles: towed at zero torque.
     let mut states = *warm;
     for k in 0..2 {
         if !driven[k] {
             match torque_state(&p.wheels[k], loads[k], 0.0, Some(&warm[k]), None) {
                 Some(s) => states[k] = s,
-                None => return Ok(Err(TowedUnreachable)),
+                None => return Ok(Err(Unreachable::Towed)),
             }
         }
     }
