@@ -1,7 +1,9 @@
 //! Criterion benchmarks of the maximum-speed simulators: one evaluation of the quasi-static
 //! and of the time-domain model, cycling through Latin-hypercube samples of the Table 4.2
 //! domain (all of it, and its mobile part only). Targets: quasi-static <= 50 us and
-//! time-domain <= 20 ms per evaluation (median).
+//! time-domain <= 20 ms per evaluation (median); the quasi-static solve of the
+//! Chrono-equivalent HMMWV (`fixtures/vehicles/hmmwv_chrono.ron`, SCM wheels) <= 200 us
+//! (issue 10).
 
 use std::hint::black_box;
 use std::time::Duration;
@@ -42,11 +44,27 @@ fn speed(c: &mut Criterion) {
         .cloned()
         .collect();
     eprintln!("{} of {} samples mobile", mobile.len(), all.len());
+    let scm_path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../../fixtures/vehicles/hmmwv_chrono.ron");
+    let Some(scm) = Vehicle::from_ron_file(scm_path)
+        .ok()
+        .and_then(|v| MaxSpeedSimulator::new(v, SpeedMethod::QuasiStatic).ok())
+    else {
+        eprintln!("cannot build the Chrono-equivalent HMMWV");
+        return;
+    };
+    let scm_mobile: Vec<Vec<f64>> = all
+        .iter()
+        .filter(|x| scm.eval(x).is_ok_and(|y| y[0] > 0.0))
+        .cloned()
+        .collect();
     // Per-evaluation medians over the inputs (fastest of a few repeats per input, to keep
     // scheduler noise on a shared machine out), next to Criterion's means over the cycle.
     for (name, sim, xs, reps) in [
         ("quasi_static/table_4_2_lhs", &qs, &all, 9),
         ("quasi_static/mobile_only", &qs, &mobile, 9),
+        ("quasi_static_scm/table_4_2_lhs", &scm, &all, 9),
+        ("quasi_static_scm/mobile_only", &scm, &scm_mobile, 9),
         ("time_domain/table_4_2_lhs", &td, &all, 3),
         ("time_domain/mobile_only", &td, &mobile, 3),
     ] {
@@ -74,6 +92,7 @@ fn speed(c: &mut Criterion) {
     }
     cycle(c, "quasi_static/table_4_2_lhs", &qs, &all);
     cycle(c, "quasi_static/mobile_only", &qs, &mobile);
+    cycle(c, "quasi_static_scm/table_4_2_lhs", &scm, &all);
     cycle(c, "time_domain/table_4_2_lhs", &td, &all);
     cycle(c, "time_domain/mobile_only", &td, &mobile);
 }

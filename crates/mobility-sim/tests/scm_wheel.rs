@@ -203,3 +203,80 @@ fn drawbar_pull_rises_with_slip_to_coulomb_and_no_friction_gives_none() {
         assert_eq!(c.torque, w.integrate(0.5, 0.0).torque);
     }
 }
+
+#[test]
+fn slip_derivatives_match_central_differences() {
+    // The analytic d/di (shear mobilisation and the moving cut where the shear flips sign)
+    // against central differences of the integrals, which place their own cuts.
+    let mut worst: f64 = 0.0;
+    for s in fixture_soils() {
+        let rut = Rut {
+            depth: 0.01,
+            yield_stress: 5e4,
+            shear: 0.004,
+        };
+        for w in [
+            wheel(&s),
+            wheel(&s).with_strips(&[Strip {
+                width: 0.5 * B,
+                rut,
+            }]),
+        ] {
+            for theta1 in [0.1, 0.35, 0.7] {
+                for i in [-0.4, -0.05, 0.003, 0.02, 0.1, 0.3, 0.6, 0.95] {
+                    let (c, g) = w.integrate_with_gradient(theta1, i);
+                    let h = 1e-6;
+                    let (lo, hi) = (w.integrate(theta1, i - h), w.integrate(theta1, i + h));
+                    let fd_dp = (hi.drawbar_pull - lo.drawbar_pull) / (2.0 * h);
+                    let fd_t = (hi.torque - lo.torque) / (2.0 * h);
+                    // Relative to the derivative itself (floor 1e-2 of the load): both sides
+                    // are exact up to the quadrature, whose own error moves with the nodes as
+                    // slip changes, about 1e-6 relative where the shear's sign-flip point
+                    // is inside a short contact near i = 0; a wrong term would be off by
+                    // percents.
+                    let err = |a: f64, b: f64, scale: f64| (a - b).abs() / (b.abs() + 1e-2 * scale);
+                    let e_dp = err(g.d_slip[1], fd_dp, c.load);
+                    let e_t = err(g.d_slip[3], fd_t, c.load * R);
+                    worst = worst.max(e_dp).max(e_t);
+                    assert!(
+                        e_dp < 1e-5 && e_t < 1e-5,
+                        "{} theta1 {theta1} i {i}: dDP/di {} vs {fd_dp}, dT/di {} vs {fd_t}",
+                        s.name,
+                        g.d_slip[1],
+                        g.d_slip[3]
+                    );
+                    assert_eq!(g.d_slip[0], 0.0);
+                }
+            }
+        }
+    }
+    println!("largest relative derivative difference: {worst:e}");
+}
+
+#[test]
+fn the_load_alone_matches_the_full_integrals_and_its_derivative() {
+    // load_only (the vertical solve's function) against integrate's load, which places
+    // extra cuts for the shear, and its Newton derivative against central differences
+    // (fresh soil, Kc = 0 so the patch modulus does not move with theta1: exact there).
+    for s in fixture_soils() {
+        let w = wheel(&s);
+        for theta1 in [0.05, 0.3, 0.6] {
+            let (load, dload) = w.load_only(theta1);
+            let full = w.integrate(theta1, 0.1).load;
+            assert!(
+                (load - full).abs() <= 1e-6 * full,
+                "{}: {load} vs {full}",
+                s.name
+            );
+            if s.k_c == 0.0 {
+                let h = 1e-6 * theta1;
+                let fd = (w.load_only(theta1 + h).0 - w.load_only(theta1 - h).0) / (2.0 * h);
+                assert!(
+                    (dload - fd).abs() <= 1e-5 * fd,
+                    "{}: {dload} vs {fd}",
+                    s.name
+                );
+            }
+        }
+    }
+}

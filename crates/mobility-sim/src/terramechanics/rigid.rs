@@ -153,9 +153,30 @@ impl RigidContact {
                     Some(g) if g > 0.0 && g.is_finite() => g.min(w.theta_cap()),
                     _ => w.initial_theta(fz),
                 };
-                solve_vertical(fz, w.theta_cap(), start, w.radius(), |th| {
-                    w.integrate_with_gradient(th, slip)
-                })
+                // The load does not depend on slip: Newton on the pressure alone, then the
+                // shear integrals once at the solution.
+                let (sol, _) = solve_vertical(fz, w.theta_cap(), start, w.radius(), |th| {
+                    let (load, dload) = w.load_only(th);
+                    let c = ContactIntegrals {
+                        load,
+                        ..ContactIntegrals::default()
+                    };
+                    let mut g = ContactGradient::default();
+                    g.d_theta1[0] = dload;
+                    (c, g)
+                });
+                match sol {
+                    Sinkage::Equilibrium { theta1, .. } => {
+                        let (c, g) = w.integrate_with_gradient(theta1, slip);
+                        let s = Sinkage::Equilibrium {
+                            theta1,
+                            sinkage: w.sinkage_for_theta(theta1),
+                            integrals: c,
+                        };
+                        (s, g)
+                    }
+                    bottomed => (bottomed, ContactGradient::default()),
+                }
             }
         }
     }

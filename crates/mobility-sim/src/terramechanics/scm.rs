@@ -50,6 +50,7 @@
 //! PyChrono HMMWV demo sets 3e4 Pa s/m) and bulldozing (off by default in SCM).
 
 use crate::numeric::GaussLegendre;
+use crate::numeric::fastmath as fm;
 use crate::soil::Soil;
 use crate::terramechanics::wong_reece::{ContactGradient, ContactIntegrals, WongReece};
 
@@ -149,23 +150,66 @@ enum Law {
     Reload { zp0: f64 },
 }
 
-/// `int_a^b |cos t - q| cos t dt` for `a <= b` in `[-pi/2, pi/2]`.
-fn abs_slide(a: f64, b: f64, q: f64) -> f64 {
-    // Antiderivative of (cos t - q) cos t.
-    let f = |t: f64| 0.5 * t + 0.25 * (2.0 * t).sin() - q * t.sin();
-    if q >= 1.0 {
-        // cos t - q <= 0 everywhere.
-        return f(a) - f(b);
+/// The sliding integrals of one velocity ratio `q` from a point `t` up to the entry `te`:
+/// `A(t) = int_t^te |cos u - q| cos u du` (the shear displacement is `j0 + (r/q) A`) and
+/// `dA/dq = -int_t^te sgn(cos u - q) cos u du`, in closed form with the antiderivative
+/// `F(u) = u/2 + sin u cos u / 2 - q sin u` of `(cos u - q) cos u`, split where
+/// `cos u = q` (at `+-tq`).
+#[derive(Debug, Clone, Copy)]
+struct Slide {
+    q: f64,
+    tq: f64,
+    /// `F(tq)` (`F` is odd) and `sin tq`.
+    f_tq: f64,
+    s_tq: f64,
+    te: f64,
+    f_te: f64,
+    s_te: f64,
+}
+
+impl Slide {
+    fn new(q: f64, te: f64) -> Slide {
+        let (tq, s_tq, c_tq) = if q < 1.0 {
+            let c = q.max(-1.0);
+            (c.acos(), (1.0 - c * c).max(0.0).sqrt(), c)
+        } else {
+            (0.0, 0.0, 1.0)
+        };
+        let (s_te, c_te) = te.sin_cos();
+        let f = |u: f64, su: f64, cu: f64| 0.5 * u + 0.5 * su * cu - q * su;
+        Slide {
+            q,
+            tq,
+            f_tq: f(tq, s_tq, c_tq),
+            s_tq,
+            te,
+            f_te: f(te, s_te, c_te),
+            s_te,
+        }
     }
-    let tq = q.max(-1.0).acos();
-    // cos t > q on (-tq, tq).
-    let mut acc = 0.0;
-    let cuts = [a, (-tq).clamp(a, b), tq.clamp(a, b), b];
-    for (k, w) in cuts.windows(2).enumerate() {
-        let part = f(w[1]) - f(w[0]);
-        acc += if k == 1 { part } else { -part };
+
+    /// `(A(t), dA/dq)` at a point `t <= te` with `sin t = st`, `cos t = ct`.
+    fn at(&self, t: f64, st: f64, ct: f64) -> (f64, f64) {
+        let q = self.q;
+        let (mut a, mut da) = (0.0, 0.0);
+        let (mut lo, mut f_lo, mut s_lo) = (t, 0.5 * t + 0.5 * st * ct - q * st, st);
+        let sign = |mid: f64| if mid.abs() < self.tq { 1.0 } else { -1.0 };
+        for (c, f_c, s_c) in [
+            (-self.tq, -self.f_tq, -self.s_tq),
+            (self.tq, self.f_tq, self.s_tq),
+        ] {
+            if c > lo && c < self.te {
+                let sg = sign(0.5 * (lo + c));
+                a += sg * (f_c - f_lo);
+                da -= sg * (s_c - s_lo);
+                (lo, f_lo, s_lo) = (c, f_c, s_c);
+            }
+        }
+        let sg = sign(0.5 * (lo + self.te));
+        a += sg * (self.f_te - f_lo);
+        da -= sg * (self.s_te - s_lo);
+        (a, da)
     }
-    acc
 }
 
 impl ScmWheel {
@@ -259,11 +303,13 @@ impl ScmWheel {
             .map(|s| s.rut.depth)
             .fold(f64::INFINITY, f64::min)
             .max(0.0);
+        // sin(acos c) = sqrt(1 - c^2), the half-chord over r (at most r, above the axle).
         let chord = |cos_lim: f64| {
             if cos_lim >= 1.0 {
                 0.0
             } else {
-                r * cos_lim.max(0.0).acos().sin()
+                let c = cos_lim.max(0.0);
+                r * (1.0 - c * c).sqrt()
             }
         };
         let front = chord(c1 + (level - h) / r);
@@ -274,6 +320,9 @@ impl ScmWheel {
 
     /// Bekker's modulus `k = k_c / b_eff + k_phi` at `theta1`.
     pub fn modulus(&self, theta1: f64) -> f64 {
+        if self.k_c == 0.0 {
+            return self.k_phi;
+        }
         self.k_c * self.inverse_width(theta1) + self.k_phi
     }
 
@@ -367,9 +416,23 @@ impl ScmWheel {
     }
 
     /// Integrals of one strip at `theta1`, velocity ratio `q`, modulus `k`; adds to `acc`
-    /// the per-`(b r)` sums `[W, DP, pressure moment / r, T / r]` and returns the pass
-    /// outcome.
-    fn strip(&self, theta1: f64, q: f64, k: f64, strip: &Strip, acc: &mut [f64; 4]) -> PassOutcome {
+    /// the per-`(b r)` sums `[W, DP, pressure moment / r, T / r]` and to `dq` the
+    /// derivatives of `[DP, T / r]` with respect to `q` (the pressure does not depend on
+    /// it), and returns the pass outcome.
+    ///
+    /// `d/dq` of the shear sums: under the integral `dtau/dj dj/dq` with
+    /// `dj/dq = -(r/q^2) A + (r/q) dA/dq`; and where `tau` changes sign at `cos theta = q`
+    /// (inside the contact at `+-tq`), the moving cut adds `2 |tau| g(tq) dtq/dq` per cut,
+    /// `dtq/dq = -1 / sin tq` (`g` the weight of the sum).
+    fn strip(
+        &self,
+        theta1: f64,
+        q: f64,
+        k: f64,
+        strip: &Strip,
+        acc: &mut [f64; 4],
+        dq: &mut [f64; 2],
+    ) -> PassOutcome {
         let Some((seg, m, mut out)) = self.segments(theta1, k, &strip.rut) else {
             return PassOutcome {
                 rut: strip.rut,
@@ -382,20 +445,38 @@ impl ScmWheel {
         let j0 = strip.rut.shear.max(0.0);
         let full_slip = !(q > 1e-12);
         let scale = strip.width / self.width;
+        let slide = Slide::new(q, te);
+        let sigma_at = |law: Law, d: f64| {
+            match law {
+                Law::Unload { zpf } => self.ke * (d - zpf),
+                Law::Plastic => k * d.max(0.0).powf(self.n),
+                Law::Reload { zp0 } => self.ke * (d - zp0),
+            }
+            .max(0.0)
+        };
         let mut sums = [0.0; 4];
+        let mut dsums = [0.0; 2];
+        let tq = if q < 1.0 { slide.tq } else { f64::INFINITY };
         for sg in &seg[..m] {
             // Split at the sliding-direction change cos t = q, where tau flips sign.
-            let tq = if q < 1.0 {
-                q.max(-1.0).acos()
-            } else {
-                f64::INFINITY
-            };
             let mut cuts = [sg.a, sg.b, sg.b, sg.b];
             let mut nc = 1;
             for t in [-tq, tq] {
                 if t > sg.a && t < sg.b {
                     cuts[nc] = t;
                     nc += 1;
+                    if !full_slip {
+                        // The moving cut: 2 |tau(t)| (cos t, cos^2 t) dtq/dq (doc above).
+                        let (st, ct) = t.sin_cos();
+                        let sigma = sigma_at(sg.law, r * (ct - c1));
+                        let (a, _) = slide.at(t, st, ct);
+                        let j = j0 + r / q * a;
+                        let tau =
+                            (self.cohesion + sigma * self.tan_phi) * -(-j * self.inv_k).exp_m1();
+                        let dtq = -1.0 / slide.s_tq;
+                        dsums[0] += 2.0 * tau * ct * dtq;
+                        dsums[1] += 2.0 * tau * ct * ct * dtq;
+                    }
                 }
             }
             cuts[nc] = sg.b;
@@ -411,23 +492,22 @@ impl ScmWheel {
                     } else {
                         (a + (b - a) * s, b - a)
                     };
-                    let d = r * (t.cos() - c1);
-                    let sigma = match sg.law {
-                        Law::Unload { zpf } => self.ke * (d - zpf),
-                        Law::Plastic => k * d.max(0.0).powf(self.n),
-                        Law::Reload { zp0 } => self.ke * (d - zp0),
-                    }
-                    .max(0.0);
-                    let j = if full_slip {
-                        f64::INFINITY
-                    } else {
-                        j0 + r / q * abs_slide(t, te, q)
-                    };
+                    let (st, ct) = (fm::sin(t), fm::cos(t));
+                    let sigma = sigma_at(sg.law, r * (ct - c1));
                     let strength = self.cohesion + sigma * self.tan_phi;
-                    let mob = -(-j * self.inv_k).exp_m1();
-                    let tau = (strength * mob).copysign(t.cos() - q);
-                    let (st, ct) = t.sin_cos();
+                    let sgn = if ct > q { 1.0 } else { -1.0 };
                     let wt = wq * jac * ct;
+                    let tau = if full_slip {
+                        sgn * strength
+                    } else {
+                        let (a_t, da_t) = slide.at(t, st, ct);
+                        let e = (-(j0 + r / q * a_t) * self.inv_k).exp();
+                        let dj = -r / (q * q) * a_t + r / q * da_t;
+                        let dtau = sgn * strength * e * self.inv_k * dj;
+                        dsums[0] += wt * dtau;
+                        dsums[1] += wt * dtau * ct;
+                        sgn * strength * (1.0 - e)
+                    };
                     sums[0] += wt * sigma;
                     sums[1] += wt * tau;
                     sums[2] += wt * sigma * st;
@@ -438,13 +518,79 @@ impl ScmWheel {
         for (a, s) in acc.iter_mut().zip(sums) {
             *a += scale * s;
         }
+        for (a, s) in dq.iter_mut().zip(dsums) {
+            *a += scale * s;
+        }
         let rear = seg[0].a.min(0.0);
         out.rut.shear = if full_slip {
             f64::INFINITY
         } else {
-            j0 + r / q * abs_slide(rear, te, q)
+            let (sr, cr) = rear.sin_cos();
+            j0 + r / q * slide.at(rear, sr, cr).0
         };
         out
+    }
+
+    /// The vertical load `W(theta1)` alone (no shear: the pressure is vertical and does not
+    /// depend on slip) and `dW/dtheta1` from the pressure's own derivative
+    /// `d sigma / d theta1` (plastic: `k n d^(n-1) r sin theta1`; unloading: that of the
+    /// peak pressure; elastic reload: `Ke r sin theta1`). The derivative leaves out the
+    /// patch modulus' own change with `theta1` (through `1/L`) and the step where a rut's
+    /// reload turns plastic, so it is for Newton steps only; the vertical solve is
+    /// safeguarded by its bracket.
+    pub fn load_only(&self, theta1: f64) -> (f64, f64) {
+        if !(theta1 > 0.0) {
+            return (0.0, 0.0);
+        }
+        let r = self.radius;
+        let (s1, c1) = theta1.sin_cos();
+        let k = self.modulus(theta1);
+        let z0 = r * (1.0 - c1);
+        let (mut w, mut dw) = (0.0, 0.0);
+        for strip in &self.strips {
+            let Some((seg, m, _)) = self.segments(theta1, k, &strip.rut) else {
+                continue;
+            };
+            // The peak is Bekker's when the wheel goes past the rut's elastic range.
+            let rut = &strip.rut;
+            let plastic_peak = rut.depth.max(0.0) + rut.yield_stress.max(0.0) / self.ke < z0;
+            let dpeak = if plastic_peak {
+                k * self.n * z0.powf(self.n - 1.0) * r * s1
+            } else {
+                self.ke * r * s1
+            };
+            let (mut ws, mut dws) = (0.0, 0.0);
+            for sg in &seg[..m] {
+                let (a, b) = (sg.a, sg.b);
+                for (&s, &wq) in self.s.iter().zip(self.w) {
+                    let (t, jac) = if sg.cluster_top {
+                        (b - (b - a) * s * s, 2.0 * (b - a) * s)
+                    } else {
+                        (a + (b - a) * s, b - a)
+                    };
+                    let ct = fm::cos(t);
+                    let d = r * (ct - c1);
+                    let (sigma, dsigma) = match sg.law {
+                        Law::Unload { zpf } => (self.ke * (d - zpf), dpeak),
+                        Law::Plastic => {
+                            let dn1 = d.max(0.0).powf(self.n - 1.0);
+                            (k * dn1 * d.max(0.0), k * self.n * dn1 * r * s1)
+                        }
+                        Law::Reload { zp0 } => (self.ke * (d - zp0), self.ke * r * s1),
+                    };
+                    let wt = wq * jac * ct;
+                    if sigma > 0.0 {
+                        ws += wt * sigma;
+                        dws += wt * dsigma;
+                    }
+                }
+            }
+            let scale = strip.width / self.width;
+            w += scale * ws;
+            dw += scale * dws;
+        }
+        let rb = r * self.width;
+        (rb * w, rb * dw)
     }
 
     /// Contact integrals at `theta1` and slip `i` over every strip.
@@ -459,19 +605,29 @@ impl ScmWheel {
         theta1: f64,
         slip: f64,
     ) -> (ContactIntegrals, Vec<PassOutcome>) {
+        let (c, _, outs) = self.eval(theta1, slip);
+        (c, outs)
+    }
+
+    /// Integrals, their derivatives `[dDP/di, dT/di]` and the pass outcomes.
+    fn eval(&self, theta1: f64, slip: f64) -> (ContactIntegrals, [f64; 2], Vec<PassOutcome>) {
         if !(theta1 > 0.0) {
             return (
                 ContactIntegrals::default(),
+                [0.0; 2],
                 vec![PassOutcome::default(); self.strips.len()],
             );
         }
         let q = WongReece::velocity_ratio(slip);
+        // dq/di: -1 when driving (q = 1 - i), -q^2 when braking (q = 1 / (1 + i)).
+        let dq_di = if slip >= 0.0 { -1.0 } else { -q * q };
         let k = self.modulus(theta1);
         let mut acc = [0.0; 4];
+        let mut dq = [0.0; 2];
         let mut outs = Vec::with_capacity(self.strips.len());
         let mut peak: f64 = 0.0;
         for st in &self.strips {
-            let o = self.strip(theta1, q, k, st, &mut acc);
+            let o = self.strip(theta1, q, k, st, &mut acc, &mut dq);
             peak = peak.max(o.peak_pressure);
             outs.push(o);
         }
@@ -484,46 +640,35 @@ impl ScmWheel {
             torque: rb * self.radius * acc[3],
             peak_pressure: peak,
         };
-        (c, outs)
+        let d = [rb * dq[0] * dq_di, rb * self.radius * dq[1] * dq_di];
+        (c, d, outs)
     }
 
-    /// Integrals and their derivatives with respect to `theta1` and slip (central
-    /// differences of step `1e-6`, one-sided at the ends of the slip range `[-0.999, 1]`
-    /// and at `theta1 = 0`).
+    /// Integrals and their derivatives: with respect to slip analytically (the pressure does
+    /// not depend on it; see `strip`), with respect to `theta1` by central differences of
+    /// step `1e-6 theta1` (one-sided at `theta1 = 0`).
     pub fn integrate_with_gradient(
         &self,
         theta1: f64,
         slip: f64,
     ) -> (ContactIntegrals, ContactGradient) {
-        let c = self.integrate(theta1, slip);
+        let (c, ds, _) = self.eval(theta1, slip);
         let pick = |c: &ContactIntegrals| [c.load, c.thrust, c.resistance, c.torque];
-        let diff = |lo: ContactIntegrals, hi: ContactIntegrals, h: f64| {
-            let (a, b) = (pick(&lo), pick(&hi));
-            [
-                (b[0] - a[0]) / h,
-                (b[1] - a[1]) / h,
-                (b[2] - a[2]) / h,
-                (b[3] - a[3]) / h,
-            ]
-        };
         let ht = 1e-6 * theta1.max(1e-3);
         let (tlo, thi) = ((theta1 - ht).max(0.0), theta1 + ht);
-        let d_theta1 = diff(
-            self.integrate(tlo, slip),
-            self.integrate(thi, slip),
-            thi - tlo,
+        let (a, b) = (
+            pick(&self.integrate(tlo, slip)),
+            pick(&self.integrate(thi, slip)),
         );
-        let hs = 1e-6;
-        let (slo, shi) = ((slip - hs).max(-0.999), (slip + hs).min(1.0));
-        let d_slip = if shi > slo {
-            diff(
-                self.integrate(theta1, slo),
-                self.integrate(theta1, shi),
-                shi - slo,
-            )
-        } else {
-            [0.0; 4]
-        };
+        let h = thi - tlo;
+        let d_theta1 = [
+            (b[0] - a[0]) / h,
+            (b[1] - a[1]) / h,
+            (b[2] - a[2]) / h,
+            (b[3] - a[3]) / h,
+        ];
+        // [W, H, R, T]: H = DP, R = 0, W independent of slip.
+        let d_slip = [0.0, ds[0], 0.0, ds[1]];
         (c, ContactGradient { d_theta1, d_slip })
     }
 }
