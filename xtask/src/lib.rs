@@ -7,6 +7,7 @@ pub mod figures;
 pub mod maps;
 pub mod synth;
 pub mod tidy;
+pub mod validate;
 
 use std::path::{Path, PathBuf};
 

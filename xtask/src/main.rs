@@ -31,6 +31,19 @@ enum Command {
         #[arg(long)]
         out: Option<PathBuf>,
     },
+    /// Validation tables and plots: `mobility` (single-wheel drawbar pull and torque against
+    /// slip, sinkage against load, vehicle level speed and steepest slope on every fixture
+    /// soil, the Table 4.3 speed matrix; SCM and Wong-Reece side by side).
+    Validate {
+        /// What to validate: `mobility`.
+        name: String,
+        /// A small, fast version.
+        #[arg(long)]
+        quick: bool,
+        /// Output directory (default: target/validation/NAME).
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
     /// Regenerates the figures in docs/figures/.
     Figures {
         /// Output directory (default: docs/figures).
@@ -50,6 +63,14 @@ fn main() -> anyhow::Result<()> {
         } => {
             let root = out.unwrap_or_else(xtask::case_studies_root);
             let report = xtask::run_case_study(&name, quick, seed, &root)?;
+            println!("{}", serde_json::to_string_pretty(&report)?);
+        }
+        Command::Validate { name, quick, out } => {
+            if name != "mobility" {
+                anyhow::bail!("unknown validation {name:?}: the one there is is `mobility`");
+            }
+            let dir = out.unwrap_or_else(xtask::validate::default_dir);
+            let report = xtask::validate::run(&dir, quick)?;
             println!("{}", serde_json::to_string_pretty(&report)?);
         }
         Command::Figures { out } => {
