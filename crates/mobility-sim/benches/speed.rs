@@ -1,9 +1,9 @@
 //! Criterion benchmarks of the maximum-speed simulators: one evaluation of the quasi-static
 //! and of the time-domain model, cycling through Latin-hypercube samples of the Table 4.2
-//! domain (all of it, and its mobile part only). Targets: quasi-static <= 50 us and
-//! time-domain <= 20 ms per evaluation (median); the quasi-static solve of the
-//! Chrono-equivalent HMMWV (`fixtures/vehicles/hmmwv_chrono.ron`, SCM wheels) <= 200 us
-//! (issue 10).
+//! domain (all of it, and its mobile part only), with the default HMMWV (SCM wheels since
+//! issue 10; the quasi-static <= 50 us target of the first issues was set on Wong-Reece
+//! wheels) and the Chrono-equivalent HMMWV (`fixtures/vehicles/hmmwv_chrono.ron`, target
+//! <= 200 us per quasi-static solve, issue 10). Time-domain target <= 20 ms (median).
 
 use std::hint::black_box;
 use std::time::Duration;

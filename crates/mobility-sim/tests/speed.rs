@@ -16,6 +16,14 @@ fn fixture_soil(name: &str) -> Soil {
     Soil::from_ron_file(p).expect("soil fixture")
 }
 
+/// The HMMWV with Wong-Reece rigid parts (the regressions found on that model).
+fn wong_reece_hmmwv() -> Vehicle {
+    let mut v = Vehicle::hmmwv().expect("fixture");
+    v.front.tyre.terramechanics = mobility_sim::terramechanics::rigid::Terramechanics::WongReece;
+    v.rear.tyre.terramechanics = mobility_sim::terramechanics::rigid::Terramechanics::WongReece;
+    v
+}
+
 fn simulators(v: Vehicle) -> (MaxSpeedSimulator, MaxSpeedSimulator) {
     let qs = MaxSpeedSimulator::new(v, SpeedMethod::QuasiStatic).expect("simulator");
     let td = qs.with_method(SpeedMethod::TimeDomain(TimeDomainOptions::default()));
@@ -331,7 +339,8 @@ fn gator_rear_drive_direct_coupling_agrees_too() {
 /// domain agree within 2 %, on the joint Newton path, the bracketed path alone and batched.
 #[test]
 fn soft_soil_point_that_failed_the_traction_balance_agrees_with_the_time_domain() {
-    let (qs, td) = simulators(Vehicle::hmmwv().expect("fixture"));
+    // Wong-Reece wheels: the braking-slip bottoming of this regression is its slip-sinkage.
+    let (qs, td) = simulators(wong_reece_hmmwv());
     let x = [
         4.480219588581306,
         32236.479210930018,
@@ -362,7 +371,7 @@ fn soft_soil_point_that_failed_the_traction_balance_agrees_with_the_time_domain(
     let ys = qs.eval_batch(&two).expect("batch");
     assert_eq!(ys[0], vq);
     assert!(ys[1] > 5.0, "LETE sand at 10 deg is drivable: {}", ys[1]);
-    let v = Vehicle::hmmwv().expect("fixture");
+    let v = wong_reece_hmmwv();
     let pt = mobility_sim::powertrain::Powertrain::new(&v).expect("powertrain");
     let soil = Soil::from_inputs(&x[1..], 1).expect("valid");
     let p = SpeedProblem::new(&v, &pt, &soil, x[0], WongReeceOptions::default()).expect("problem");
@@ -384,7 +393,8 @@ fn soft_soil_point_that_failed_the_traction_balance_agrees_with_the_time_domain(
 /// second, whose surplus exists only within 0.03 % of the peak torque, is immobile in both.
 #[test]
 fn knife_edge_launches_agree_between_the_solvers() {
-    let (qs, td) = simulators(Vehicle::hmmwv().expect("fixture"));
+    // Wong-Reece wheels: the interior torque peaks of this regression are its slip-sinkage.
+    let (qs, td) = simulators(wong_reece_hmmwv());
     let mobile = [
         5.787297922528607,
         2047486.4002638075,
@@ -412,7 +422,7 @@ fn knife_edge_launches_agree_between_the_solvers() {
         (vq - vt).abs() <= 1e-3 * vq,
         "quasi-static {vq}, time domain {vt}"
     );
-    let v = Vehicle::hmmwv().expect("fixture");
+    let v = wong_reece_hmmwv();
     let pt = mobility_sim::powertrain::Powertrain::new(&v).expect("powertrain");
     let soil = Soil::from_inputs(&mobile[1..], 1).expect("valid");
     let p =
@@ -472,4 +482,57 @@ fn a_wheel_bottomed_at_every_slip_is_an_immobility_not_a_solver_failure() {
     let t = td.run_inputs(&x).expect("time domain");
     assert_eq!(r.immobility(), Some(Immobility::Bottomed));
     assert_eq!(t.immobility(), Some(Immobility::Bottomed));
+}
+
+/// SCM regression: soils whose static wheel load is just below what they carry at the ground
+/// clearance. Row 1856 of the 10^4-point LHS (seed 9) carries its static loads, but the
+/// launch's load transfer bottoms the rear wheels: the time-domain run digs in, and the
+/// quasi-static launch now finds the same from the fixed point of its acceleration
+/// (`a* = Phi(a*) / m`, the front's full-slip torque falling as it unloads). Row 45 would
+/// bottom at the rest surplus `Phi(0) / m` (4.1 m/s^2) but not at the fixed point (the
+/// time-domain run peaks at 2.7 m/s^2): both solvers drive on at the same speed.
+#[test]
+fn a_launch_that_digs_in_under_its_own_load_transfer_does_so_in_both_solvers() {
+    let v = Vehicle::hmmwv().expect("fixture");
+    let (qs, td) = simulators(v.clone());
+    let digs_in = [
+        13.636992419974527,
+        333.7669800082988,
+        87369.1294254173,
+        1.9591581110017002,
+        548.0777813852851,
+        35.21334397839071,
+        0.00525464163024499,
+    ];
+    let pt = mobility_sim::powertrain::Powertrain::new(&v).expect("powertrain");
+    let soil = Soil::from_inputs(&digs_in[1..], 1).expect("valid");
+    let p = SpeedProblem::new(&v, &pt, &soil, digs_in[0], WongReeceOptions::default())
+        .expect("problem");
+    let loads0 = p.wheel_loads(0.0, 0.0);
+    for (w, load) in p.wheels.iter().zip(loads0) {
+        assert!(matches!(
+            w.at_slip(load, 0.0, None),
+            mobility_sim::terramechanics::wheel::WheelSolve::State(_)
+        ));
+    }
+    let (r, t) = (
+        qs.run_inputs(&digs_in).expect("qs"),
+        td.run_inputs(&digs_in).expect("td"),
+    );
+    assert_eq!(r.immobility(), Some(Immobility::Bottomed));
+    assert_eq!(t.immobility(), Some(Immobility::Bottomed));
+    let drives_on = [
+        8.151420664783446,
+        2.5654535340073275,
+        31440.629171259283,
+        0.8940987893609309,
+        581.5436664932957,
+        32.209216141483346,
+        0.010527410967284555,
+    ];
+    let (vq, vt) = (
+        qs.run_inputs(&drives_on).expect("qs").speed(),
+        td.run_inputs(&drives_on).expect("td").speed(),
+    );
+    assert!(vq > 3.0 && (vq - vt).abs() <= 0.02 * vq, "{vq} vs {vt}");
 }

@@ -371,14 +371,14 @@ fn worst_case_map_of_a_plane() {
 
 /// The check: the SMR of a cell from a surrogate equals the Monte Carlo frequency
 /// computed directly from the simulator on the same samples (within the surrogate's
-/// misclassification, here nil or nearly), for Table 4.3's slope ID 6 on soil 1 (SMR near
-/// 0.8, so both outcomes occur).
+/// misclassification, here nil or nearly), for Table 4.3's slope ID 5 (26.5 deg) on soil 1
+/// (SMR about 0.09 with the SCM wheel: both outcomes occur in 3000 samples).
 #[test]
 fn smr_from_akmcs_surrogate_equals_simulator_frequency() {
     let sim = MaxSpeedSimulator::new(Vehicle::hmmwv().expect("hmmwv"), SpeedMethod::QuasiStatic)
         .expect("sim");
     let table = table_4_3();
-    let marg = reliability::smr::id_marginals(&table, 6, 1).expect("marginals");
+    let marg = reliability::smr::id_marginals(&table, 5, 1).expect("marginals");
     // Direct: the simulator on 3000 samples of the combination.
     let opts = SmrOptions {
         threshold: 2.0,
@@ -389,13 +389,13 @@ fn smr_from_akmcs_surrogate_equals_simulator_frequency() {
     let direct = smr_for_ids(
         &SimSpeedModel::new(&sim, 0).expect("model"),
         &table,
-        6,
+        5,
         1,
         &opts,
     )
     .expect("direct");
-    println!("simulator SMR(6, 1) = {:.4} {:?}", direct.smr, direct.ci95);
-    assert!(direct.smr > 0.3 && direct.smr < 0.99, "{}", direct.smr);
+    println!("simulator SMR(5, 1) = {:.4} {:?}", direct.smr, direct.ci95);
+    assert!(direct.smr > 0.05 && direct.smr < 0.95, "{}", direct.smr);
     // Surrogate: AK-MCS of g = V - 2 over a 3000-row population of the same distribution.
     let ls = SimulatorLimitState::new(&sim, 0, 2.0).expect("ls");
     let mut pop = Population::sample(&marg, 3000, 22).expect("pop");
@@ -436,7 +436,7 @@ fn smr_from_akmcs_surrogate_equals_simulator_frequency() {
     let via_gp = smr_for_ids(
         &gp_model,
         &table,
-        6,
+        5,
         1,
         &SmrOptions {
             threshold: 0.0,
@@ -444,7 +444,7 @@ fn smr_from_akmcs_surrogate_equals_simulator_frequency() {
         },
     )
     .expect("gp");
-    println!("GP SMR(6, 1) = {:.4}", via_gp.smr);
+    println!("GP SMR(5, 1) = {:.4}", via_gp.smr);
     assert!(
         (via_gp.smr - direct.smr).abs() <= 0.01,
         "{} vs {}",

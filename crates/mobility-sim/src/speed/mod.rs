@@ -23,6 +23,7 @@
 //!   less torque) the drawbar pull does not exceed the resistance. A vehicle held at rest
 //!   does not roll back (speed is clamped at 0). The reason is an [`Immobility`].
 
+mod dig_in;
 mod joint;
 pub mod quasi_static;
 pub mod time_domain;

@@ -93,7 +93,19 @@ pub struct Launch {
 /// [`LAUNCH_TORQUE_RESERVE`] below the lowest such peak with those wheels on the rising
 /// branch, lowered further until it keeps that reserve at the loads of the acceleration
 /// its own surplus gives (`hold_under_transfer`).
+///
+/// Last, the launch must not dig a wheel in under its own load transfer
+/// (`speed::dig_in`): [`Immobility::Bottomed`] when it does.
 pub fn launch(p: &SpeedProblem) -> std::result::Result<Launch, Immobility> {
+    let l = launch_at_rest(p)?;
+    if super::dig_in::launch_digs_in(p, &l) {
+        return Err(Immobility::Bottomed);
+    }
+    Ok(l)
+}
+
+/// The launch analysis at the loads at rest (see [`launch`]).
+fn launch_at_rest(p: &SpeedProblem) -> std::result::Result<Launch, Immobility> {
     let driven = p.driven();
     let loads0 = p.wheel_loads(0.0, 0.0);
     if !(loads0[0] > 0.0) {

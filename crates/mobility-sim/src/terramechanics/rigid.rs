@@ -1,4 +1,4 @@
-//! The rigid-cylinder contact of a wheel: SCM's column model ([`ScmWheel`]) or
+//! The rigid-cylinder contact of a wheel: SCM's column model ([`ScmWheel`], the default) or
 //! the Wong-Reece wheel ([`WongReece`]), behind one interface in `theta1` (the angle at which
 //! the wheel circle crosses the original soil surface, sinkage `r (1 - cos theta1)`) and slip.
 //!
@@ -20,13 +20,13 @@ use crate::terramechanics::wong_reece::{
 };
 
 /// Which rigid-wheel soil model a tyre uses (`terramechanics` in the vehicle file; default
-/// Wong-Reece while the vehicle solvers are validated on SCM).
+/// SCM).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 pub enum Terramechanics {
     /// Chrono SCM's column model in steady rolling ([`ScmWheel`]).
+    #[default]
     Scm,
     /// The Wong-Reece rigid wheel ([`WongReece`]).
-    #[default]
     WongReece,
 }
 

@@ -54,6 +54,11 @@ use crate::numeric::fastmath as fm;
 use crate::soil::Soil;
 use crate::terramechanics::wong_reece::{ContactGradient, ContactIntegrals, WongReece};
 
+/// Half-width of the slip band around `i = 0` where [`ScmWheel::integrate_with_gradient`]
+/// returns chord slopes instead of the analytic derivatives (the pull has a square-root
+/// onset at `i = 0+`).
+const KINK_BAND: f64 = 1e-5;
+
 /// SCM's default ray-test height above a node (m).
 pub const TEST_HEIGHT: f64 = 0.1;
 
@@ -645,8 +650,9 @@ impl ScmWheel {
     }
 
     /// Integrals and their derivatives: with respect to slip analytically (the pressure does
-    /// not depend on it; see `strip`), with respect to `theta1` by central differences of
-    /// step `1e-6 theta1` (one-sided at `theta1 = 0`).
+    /// not depend on it; see `strip`) except within `1e-5` of `i = 0`, where the pull has a
+    /// square-root onset and the chord slope over `+-1e-6` is returned; with respect to
+    /// `theta1` by central differences of step `1e-6 theta1` (one-sided at `theta1 = 0`).
     pub fn integrate_with_gradient(
         &self,
         theta1: f64,
@@ -668,7 +674,25 @@ impl ScmWheel {
             (b[3] - a[3]) / h,
         ];
         // [W, H, R, T]: H = DP, R = 0, W independent of slip.
-        let d_slip = [0.0, ds[0], 0.0, ds[1]];
+        let mut d_slip = [0.0, ds[0], 0.0, ds[1]];
+        if slip.abs() < KINK_BAND {
+            // At i = 0 the pull is not differentiable: for i > 0 the point where the shear
+            // turns forward enters the contact at theta_q = acos(1 - i) ~ sqrt(2 i), so
+            // dDP/di grows like 1/sqrt(i) on the driving side and stays finite on the
+            // braking side. Across the kink the solvers get the chord slope over +-1e-6.
+            let h = 1e-6;
+            let (slo, shi) = (slip - h, slip + h);
+            let (a, b) = (
+                pick(&self.integrate(theta1, slo)),
+                pick(&self.integrate(theta1, shi)),
+            );
+            d_slip = [
+                0.0,
+                (b[1] - a[1]) / (shi - slo),
+                0.0,
+                (b[3] - a[3]) / (shi - slo),
+            ];
+        }
         (c, ContactGradient { d_theta1, d_slip })
     }
 }

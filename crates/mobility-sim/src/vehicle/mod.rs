@@ -117,7 +117,7 @@ pub struct Tyre {
     pub rolling_resistance: f64,
     /// Contact model on deformable soil.
     pub contact: ContactModel,
-    /// Soil model of the rigid part of the contact (`Scm` or `WongReece`, the default; see
+    /// Soil model of the rigid part of the contact (`Scm`, the default, or `WongReece`; see
     /// [`crate::terramechanics::rigid`] for when each is right).
     #[serde(default)]
     pub terramechanics: crate::terramechanics::rigid::Terramechanics,
