@@ -67,7 +67,7 @@ fn main() -> anyhow::Result<()> {
         }
         Command::Validate { name, quick, out } => {
             if name != "mobility" {
-                anyhow::bail!("unknown validation {name:?}: the one there is is `mobility`");
+                anyhow::bail!("unknown validation {name:?} (known: mobility)");
             }
             let dir = out.unwrap_or_else(xtask::validate::default_dir);
             let report = xtask::validate::run(&dir, quick)?;
