@@ -280,3 +280,36 @@ fn the_load_alone_matches_the_full_integrals_and_its_derivative() {
         }
     }
 }
+
+#[test]
+fn the_cheap_bottoming_check_agrees_with_the_full_solve() {
+    // WheelSoil::bottoms (vertical solve only) against at_slip's verdict, both rigid-wheel
+    // models, rigid and auto tyres, loads from light to beyond what soft soils carry.
+    use mobility_sim::terramechanics::rigid::Terramechanics;
+    use mobility_sim::terramechanics::wheel::{WheelSoil, WheelSolve};
+    use mobility_sim::terramechanics::wong_reece::WongReeceOptions;
+    use mobility_sim::vehicle::ContactModel;
+    let mut both = [0, 0];
+    for s in fixture_soils() {
+        for model in [Terramechanics::Scm, Terramechanics::WongReece] {
+            for contact in [ContactModel::Rigid, ContactModel::Auto] {
+                let mut t = mobility_sim::Vehicle::hmmwv().expect("hmmwv").front.tyre;
+                (t.terramechanics, t.contact) = (model, contact);
+                let w = WheelSoil::new(&t, &s, 0.406, 6000.0, WongReeceOptions::default());
+                for fz in [500.0, 3000.0, 6000.0, 12000.0, 30000.0, 80000.0] {
+                    for i in [-0.5, 0.0, 0.3, 1.0] {
+                        let full = matches!(w.at_slip(fz, i, None), WheelSolve::Bottomed);
+                        assert_eq!(
+                            w.bottoms(fz, i),
+                            full,
+                            "{} {model:?} {contact:?} {fz} {i}",
+                            s.name
+                        );
+                        both[usize::from(full)] += 1;
+                    }
+                }
+            }
+        }
+    }
+    assert!(both[0] > 0 && both[1] > 0, "{both:?}");
+}

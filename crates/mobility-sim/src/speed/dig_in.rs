@@ -27,12 +27,7 @@ pub(super) fn launch_digs_in(p: &SpeedProblem, l: &Launch) -> bool {
     }
     let bottoms = |a: f64| {
         let loads = p.wheel_loads(a, 0.0);
-        (0..2).any(|k| {
-            matches!(
-                p.wheels[k].at_slip(loads[k], l.states[k].slip, None),
-                WheelSolve::Bottomed
-            )
-        })
+        (0..2).any(|k| p.wheels[k].bottoms(loads[k], l.states[k].slip))
     };
     let a0 = phi0 / m;
     if !bottoms(a0) {

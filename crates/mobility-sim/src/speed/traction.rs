@@ -196,8 +196,7 @@ pub(super) fn equilibrium(
 ) -> Result<std::result::Result<Equilibrium, Unreachable>> {
     let driven = p.driven();
     for k in 0..2 {
-        let bottoms =
-            |i: f64| matches!(p.wheels[k].at_slip(loads[k], i, None), WheelSolve::Bottomed);
+        let bottoms = |i: f64| p.wheels[k].bottoms(loads[k], i);
         if driven[k] && bottoms(1.0) && PROBE_SLIPS.iter().all(|&i| bottoms(i)) {
             return Ok(Err(Unreachable::Bottomed));
         }

@@ -149,22 +149,9 @@ impl RigidContact {
         match self {
             RigidContact::WongReece(w) => w.solve_with_gradient(fz, slip, guess),
             RigidContact::Scm(w) => {
-                let start = match guess {
-                    Some(g) if g > 0.0 && g.is_finite() => g.min(w.theta_cap()),
-                    _ => w.initial_theta(fz),
-                };
                 // The load does not depend on slip: Newton on the pressure alone, then the
                 // shear integrals once at the solution.
-                let (sol, _) = solve_vertical(fz, w.theta_cap(), start, w.radius(), |th| {
-                    let (load, dload) = w.load_only(th);
-                    let c = ContactIntegrals {
-                        load,
-                        ..ContactIntegrals::default()
-                    };
-                    let mut g = ContactGradient::default();
-                    g.d_theta1[0] = dload;
-                    (c, g)
-                });
+                let sol = scm_vertical(w, fz, guess);
                 match sol {
                     Sinkage::Equilibrium { theta1, .. } => {
                         let (c, g) = w.integrate_with_gradient(theta1, slip);
@@ -185,4 +172,35 @@ impl RigidContact {
     pub fn solve(&self, fz: f64, slip: f64, guess: Option<f64>) -> Sinkage {
         self.solve_with_gradient(fz, slip, guess).0
     }
+
+    /// Whether the wheel bottoms out at load `fz` and slip `i`: the verdict of
+    /// [`RigidContact::solve`] without its integrals (for SCM the vertical solve alone, which
+    /// does not depend on slip).
+    pub fn bottoms(&self, fz: f64, slip: f64) -> bool {
+        let sol = match self {
+            RigidContact::WongReece(w) => w.solve(fz, slip, None),
+            RigidContact::Scm(w) => scm_vertical(w, fz, None),
+        };
+        matches!(sol, Sinkage::Bottomed { .. })
+    }
+}
+
+/// SCM's vertical equilibrium on the pressure alone ([`ScmWheel::load_only`]); the
+/// integrals of the returned state hold only the load.
+fn scm_vertical(w: &ScmWheel, fz: f64, guess: Option<f64>) -> Sinkage {
+    let start = match guess {
+        Some(g) if g > 0.0 && g.is_finite() => g.min(w.theta_cap()),
+        _ => w.initial_theta(fz),
+    };
+    solve_vertical(fz, w.theta_cap(), start, w.radius(), |th| {
+        let (load, dload) = w.load_only(th);
+        let c = ContactIntegrals {
+            load,
+            ..ContactIntegrals::default()
+        };
+        let mut g = ContactGradient::default();
+        g.d_theta1[0] = dload;
+        (c, g)
+    })
+    .0
 }

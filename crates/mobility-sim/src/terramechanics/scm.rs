@@ -333,17 +333,13 @@ impl ScmWheel {
 
     /// A starting `theta1` for load `fz`: Bekker's parabolic sinkage.
     pub fn initial_theta(&self, fz: f64) -> f64 {
-        let z = crate::terramechanics::bekker::parabolic_sinkage(
+        crate::terramechanics::wong_reece::parabolic_start(
             &self.soil,
             self.width,
-            2.0 * self.radius,
+            self.radius,
+            self.theta_cap,
             fz,
-        );
-        if z.is_finite() {
-            self.theta_for_sinkage(z).clamp(1e-6, self.theta_cap)
-        } else {
-            self.theta_cap
-        }
+        )
     }
 
     /// The contact segments of a strip at `theta1` with pressure modulus `k`, and what the

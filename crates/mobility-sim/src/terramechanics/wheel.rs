@@ -294,6 +294,20 @@ impl WheelSoil {
         }
     }
 
+    /// Whether [`WheelSoil::at_slip`] would report [`WheelSolve::Bottomed`] at load `fz` and
+    /// slip `i`, without computing the state's integrals and derivatives.
+    pub fn bottoms(&self, fz: f64, slip: f64) -> bool {
+        let flex_bottoms = || {
+            self.flexible
+                .as_ref()
+                .is_none_or(|f| f.sinkage() >= self.max_sinkage)
+        };
+        if self.mode(fz) == ContactMode::Flexible {
+            return flex_bottoms();
+        }
+        self.rigid.bottoms(fz, slip) || (self.flexible_weight(fz).0 > 0.0 && flex_bottoms())
+    }
+
     fn flexible_state(&self, fz: f64, slip: f64) -> WheelSolve {
         let Some(f) = &self.flexible else {
             return WheelSolve::Bottomed;

@@ -416,12 +416,7 @@ impl WongReece {
 
     /// A starting entry angle for load `fz`: Bekker's parabolic sinkage (all `n`).
     pub fn initial_theta(&self, fz: f64) -> f64 {
-        let z = bekker::parabolic_sinkage(&self.soil, self.width, 2.0 * self.radius, fz);
-        if z.is_finite() {
-            self.theta_for_sinkage(z).clamp(1e-6, self.theta_cap)
-        } else {
-            self.theta_cap
-        }
+        parabolic_start(&self.soil, self.width, self.radius, self.theta_cap, fz)
     }
 
     /// Solves `W(theta1) = fz` at slip `i`: Newton steps on the analytic `dW/dtheta1`,
@@ -448,6 +443,20 @@ impl WongReece {
         solve_vertical(fz, self.theta_cap, start, self.radius, |th| {
             self.integrate_with_gradient(th, slip)
         })
+    }
+}
+
+/// A starting `theta1` for load `fz` on a rigid wheel of `width` and `radius`: Bekker's
+/// parabolic sinkage ([`bekker::parabolic_sinkage`], all `n`), clamped to `(0, theta_cap]`.
+/// Shared by the Wong-Reece and the SCM wheels.
+pub fn parabolic_start(soil: &Soil, width: f64, radius: f64, theta_cap: f64, fz: f64) -> f64 {
+    let z = bekker::parabolic_sinkage(soil, width, 2.0 * radius, fz);
+    if z.is_finite() {
+        (1.0 - (z / radius).clamp(0.0, 1.0))
+            .acos()
+            .clamp(1e-6, theta_cap)
+    } else {
+        theta_cap
     }
 }
 
