@@ -66,7 +66,7 @@ pub use doe::{Marginal, lhs, lhs_maximin, min_distance, transform};
 pub use error::{GpError, Result};
 pub use fit::{FitReport, RestartReport};
 pub use kernel::KernelKind;
-pub use model::{AddOutcome, Gp, Hyperparameters, PredictScratch, Prediction};
+pub use model::{AddOutcome, Gp, Hyperparameters, PredictScratch, Prediction, VarianceCache};
 pub use params::{GpParams, Noise, ValidGpParams};
 pub use scaling::{InputScaling, OutputScaler, Scaler};
 pub use surrogate::{SURROGATE_FORMAT, SURROGATE_VERSION, Surrogate, SurrogateInput, Target};

@@ -38,10 +38,12 @@
 //! *Speed.* Predicting a large population at every iteration is the cost that matters
 //! (`O(N n^2)`). With U learning and one-row updates between refits ([`Refit::Geometric`])
 //! the *bounded screen* of [`screen`] re-predicts after each added point only the rows
-//! whose `U` can have fallen below `u_stop + 0.1` (a bound from the Kriging update: `U`
-//! falls by at most the standardised innovation `|y* - mu(x*)| / s*` of the new point),
+//! that may now be the next point or have changed sign (a bound from the Kriging update:
+//! over the points added since a row was predicted, its mean moves by at most the root sum
+//! of squares of their standardised innovations times its last standard deviation, in
+//! units of the process), variances through a [`VarianceCache`] at `O(n)` per added point,
 //! with a full pass at each refit, at least every `refresh_every` iterations and whenever
-//! no re-predicted row is below that level, so the stop is decided on an up-to-date
+//! no re-predicted row is below `u_stop + 0.1`, so the stop is decided on an up-to-date
 //! population; next point, stop, `Pf` and history are those of a full prediction. Otherwise
 //! a heuristic screen is used: points with `U` above `screen_u` at the last full prediction
 //! are far from the limit state and between full predictions (every `full_pass_every`
@@ -63,7 +65,7 @@ pub use options::{AkMcsOptions, Learning, Refit, ValidAkMcsOptions};
 use ormp_core::streams::{Streams, domains};
 use rand::seq::index::sample as sample_indices;
 use serde::{Deserialize, Serialize};
-use surrogate_gp::{AddOutcome, Gp, GpParams};
+use surrogate_gp::{AddOutcome, Gp, GpParams, VarianceCache};
 
 use crate::error::{ReliabilityError, Result};
 use crate::limit_state::LimitState;
@@ -193,6 +195,8 @@ struct State {
     n_at_fit: usize,
     /// The bounded screen's bookkeeping.
     bound: screen::Bound,
+    /// Whitened correlation columns of the rows the bounded screen gives fresh variances.
+    vcache: VarianceCache,
 }
 
 impl AkMcs {
@@ -314,8 +318,7 @@ impl ValidAkMcsOptions {
                         st.in_design.resize(pop.len(), false);
                         st.mean.resize(pop.len(), 0.0);
                         st.sd.resize(pop.len(), 0.0);
-                        st.bound.a.resize(pop.len(), f64::NEG_INFINITY);
-                        st.bound.unit_sd.resize(pop.len(), f64::INFINITY);
+                        st.bound.resize(pop.len());
                         st.bound.valid = false;
                         since_full = usize::MAX;
                         continue;
@@ -362,6 +365,7 @@ impl ValidAkMcsOptions {
             active: Vec::new(),
             n_at_fit: 0,
             bound: screen::Bound::new(n_pop),
+            vcache: VarianceCache::new(),
         };
         match initial_x {
             Some(x0) => {

@@ -1,9 +1,9 @@
 //! Prediction passes of AK-MCS over the population: the full pass, the heuristic active set
 //! and the bounded screen, which re-predicts after each added design point only the rows
-//! whose `U` (Echard et al. 2011, Eq. 12; Eq. 4.12 here) could have fallen to the stopping
-//! level.
+//! whose `U` (Echard et al. 2011, Eq. 12; Eq. 4.12 here) could have fallen far enough to
+//! matter.
 //!
-//! *The bound.* At fixed hyperparameters, adding the observation `y*` at `x*` to a Kriging
+//! *The update.* At fixed hyperparameters, adding the observation `y*` at `x*` to a Kriging
 //! model is a Bayesian update of the Gaussian process (the universal-Kriging mean and
 //! variance are the posterior under a flat prior on the trend coefficients). With `c(x, x*)`
 //! the posterior covariance before the update, `e* = y* - mu(x*)` the innovation and
@@ -12,32 +12,44 @@
 //!
 //! `mu'(x) = mu(x) + c(x, x*) e* / s*^2`, `sigma'^2(x) = sigma^2(x) - c(x, x*)^2 / s*^2`.
 //!
-//! By Cauchy-Schwarz `|c(x, x*)| <= sigma(x) sigma(x*) <= sigma(x) s*`, so
-//! `|mu'(x) - mu(x)| <= sigma(x) t` with `t = |e*| / s*`, the variance never grows, and
-//! `U'(x) >= U(x) - t`. The model also re-profiles `sigma_p^2` when it grows by a row,
-//! which rescales every variance by the same factor and leaves the means alone, so the
-//! bound is kept in units of the unit-variance process: with `V = |mu| / sqrt(sigma^2 /
-//! sigma_p^2) = U sigma_p`, each update lowers `V` by at most `t' = t sigma_p` (the `sigma_p`
-//! before the update), and after any number of updates since row `x` was last predicted
+//! The model also re-profiles `sigma_p^2` when it grows by a row, which rescales every
+//! variance by one factor and leaves the means alone, so everything is kept in units of the
+//! unit-variance process: `w(x) = sigma(x) / sigma_p` (it never grows under updates) and
+//! `V(x) = |mu(x)| / w(x) = U(x) sigma_p`.
 //!
-//! `U_now(x) >= (V_then(x) - sum t') / sigma_p,now`.
+//! *The bound.* Eliminating `c` between the two update formulas gives, exactly,
+//! `|mu'(x) - mu(x)| = t' sqrt(w^2(x) - w'^2(x))` with `t' = |e*| sigma_p / s*` (the
+//! standardised innovation in output units). Over the updates `k` since row `x` was last
+//! predicted, by Cauchy-Schwarz over `k` and since the `w^2` decrements add up to at most
+//! `w_then^2`,
 //!
-//! The screen stores `a(x) = V_then(x) + T_then` per row (`T` the running sum of `t'`) and
-//! re-predicts exactly the rows with `a(x) < T_now + (u_stop + margin) sigma_p,now`. Every
-//! other row keeps `U >= u_stop + margin` (it cannot be the next point while a re-predicted
-//! row is below that, and it cannot block the stop) and keeps the sign of its mean, since
-//! `|mu' - mu| < |mu|` (so `Pf` is exact too).
+//! `|mu_now(x) - mu_then(x)| <= sqrt(sum_k t'_k^2) w_then(x)`, so
+//! `U_now(x) >= (V_then(x) - sqrt(S_now - S_then)) / sigma_p,now`,
+//!
+//! `S` the running sum of `t'^2`. (Summing the per-update bound `t'_k w_then` instead would
+//! give `sum_k t'_k`, which grows like the number of updates where this grows like its
+//! square root.) The screen stores `V_then` and `S_then` per row.
+//!
+//! *The rule.* After each added point the screen re-predicts, in a first round, the rows
+//! whose bound is below `margin` (their sign may have changed), the design's own rows and the
+//! 64 last active rows of smallest `U`; then, in a second round, every other row whose bound is below the best
+//! fresh `U` plus the margin (capped at `u_stop + margin`). Every row left out keeps `U` at
+//! least `margin` above the best fresh `U`, so the next point (the argmin) is among the
+//! re-predicted ones, and keeps the sign of its mean, so `Pf` is exact. With batches
+//! (`K > 1`) the kriging believer looks past the argmin, so the first round takes every row
+//! whose bound is below `u_stop + margin` and every last active row, as does the second round of a single-point
+//! iteration whose best fresh `U` reaches that level.
 //!
 //! Re-prediction is in two stages. The mean alone costs `O(n d)` per row against the
-//! variance's `O(n^2)`, and the unit-variance standard deviation `sigma / sigma_p` never
-//! grows, so with the fresh mean `U_now >= |mu_now| / (sigma_then / sigma_p,then)
-//! / sigma_p,now`: a row whose fresh mean clears the level that way gets its new mean and
-//! the tighter bound `a = |mu_now| sigma_p,then / sigma_then + T_now`, and only the others
-//! get the variance (the means are the same bits either way). When no re-predicted row is below
-//! `u_stop + margin` the whole population is predicted at once, so a stop is only ever
-//! decided on an up-to-date population. A refit changes the hyperparameters and breaks the
-//! bound: the next pass is a full one, as it is after a population growth, at least every
-//! `refresh_every` iterations, and when [`Gp::add_point`] had to refactorise.
+//! variance's `O(n^2)` (`O(n)` per added point through a [`surrogate_gp::VarianceCache`]),
+//! and `w` never grows, so with the fresh mean `U_now >= |mu_now| / w_then / sigma_p,now`:
+//! a row whose fresh mean clears the round's level that way gets its new mean and the bound
+//! `V = |mu_now| / w_then`, `S_then = S_now`, and only the others get the variance (the
+//! means are the same bits either way) and become the active set. When the best fresh `U` is
+//! not below `u_stop + margin` the whole population is predicted at once, so a stop is only
+//! ever decided on an up-to-date population. A refit changes the hyperparameters and breaks
+//! the bound: the next pass is a full one, as it is after a population growth, at least
+//! every `refresh_every` iterations, and when [`Gp::add_point`] had to refactorise.
 //!
 //! The bound holds for [`Learning::U`] with one-row updates between refits
 //! ([`Refit::Geometric`]); with [`Refit::Every`] or [`Learning::Eff`] the heuristic active
@@ -54,28 +66,56 @@ use crate::population::Population;
 /// between predicting a row alone and in a batch.
 pub(super) const SCREEN_MARGIN: f64 = 0.1;
 
+/// Rows of the last active set (those of smallest `U`) that a single-point iteration
+/// re-predicts first, for a good first estimate of the best fresh `U`.
+const SEED_ROWS: usize = 64;
+
 /// The bounded screen's bookkeeping (see the module docs).
 #[derive(Debug, Clone)]
 pub(super) struct Bound {
-    /// Per row, `V = U sigma_p` at its last prediction plus the running sum `T` then.
-    pub(super) a: Vec<f64>,
-    /// Per row, `sigma / sigma_p` at its last variance prediction (infinite before one).
+    /// Per row, `V = |mu| / w` at its last prediction (`-inf` before one).
+    pub(super) v: Vec<f64>,
+    /// Per row, the running sum `S` then.
+    pub(super) s_then: Vec<f64>,
+    /// Per row, `w = sigma / sigma_p` at its last variance prediction (infinite before one).
     pub(super) unit_sd: Vec<f64>,
-    /// Running sum `T` of `t' = |e*| sigma_p / s*` over one-row updates.
-    pub(super) tc: f64,
-    /// Whether every `a` is a valid bound for the current model.
+    /// Running sum `S` of `t'^2 = (|e*| sigma_p / s*)^2` over one-row updates.
+    pub(super) s: f64,
+    /// Whether every row's bound is valid for the current model.
     pub(super) valid: bool,
 }
 
 impl Bound {
     /// No valid bound for `n` rows.
     pub(super) fn new(n: usize) -> Bound {
-        Bound {
-            a: vec![f64::NEG_INFINITY; n],
-            unit_sd: vec![f64::INFINITY; n],
-            tc: 0.0,
+        let mut b = Bound {
+            v: Vec::new(),
+            s_then: Vec::new(),
+            unit_sd: Vec::new(),
+            s: 0.0,
             valid: false,
-        }
+        };
+        b.resize(n);
+        b
+    }
+
+    /// Grows (or shrinks) to `n` rows; new rows have no bound.
+    pub(super) fn resize(&mut self, n: usize) {
+        self.v.resize(n, f64::NEG_INFINITY);
+        self.s_then.resize(n, 0.0);
+        self.unit_sd.resize(n, f64::INFINITY);
+    }
+
+    /// Whether row `i` may now have `V < level` (i.e. `U < level / sigma_p,now`).
+    fn may_be_below(&self, i: usize, level: f64) -> bool {
+        let gap = self.v[i] - level;
+        !(gap > 0.0 && gap * gap >= self.s - self.s_then[i])
+    }
+
+    /// Row `i` was just given `V = v` by the current model.
+    fn set(&mut self, i: usize, v: f64) {
+        self.v[i] = v;
+        self.s_then[i] = self.s;
     }
 }
 
@@ -147,9 +187,8 @@ impl ValidAkMcsOptions {
             .filter(|&i| !st.in_design[i] && u_value(st.mean[i], st.sd[i]) < screen_u)
             .collect();
         let sp = model.process_variance().sqrt();
-        let tc = st.bound.tc;
-        for (i, a) in st.bound.a.iter_mut().enumerate() {
-            *a = bound_of(st.mean[i], st.sd[i], sp, tc);
+        for i in 0..pop.len() {
+            st.bound.set(i, v_of(st.mean[i], st.sd[i], sp));
             st.bound.unit_sd[i] = st.sd[i] / sp;
         }
         st.bound.valid = true;
@@ -165,55 +204,107 @@ impl ValidAkMcsOptions {
         Ok(st.active.len())
     }
 
-    /// The bounded screen: predicts the means of the rows whose bound is below `u_stop +
-    /// margin` (and of the population rows in the design), the variances of those whose
-    /// fresh mean does not clear that level, and makes these the active set. `None`
-    /// (nothing predicted worth keeping) when none of them is below that level, i.e. when a
-    /// full pass is needed to decide on the stop.
+    /// The bounded screen (see the module docs): re-predicts the rows whose bound cannot
+    /// rule them out as the next point (single-point iterations) or as below `u_stop +
+    /// margin` (batches), and makes the rows given a fresh variance the active set. `None`
+    /// (nothing predicted worth keeping) when the best fresh `U` is not below `u_stop +
+    /// margin`, i.e. when a full pass is needed to decide on the stop.
     fn screened_pass(&self, model: &Gp, pop: &Population, st: &mut State) -> Result<Option<usize>> {
         let sp = model.process_variance().sqrt();
-        let tc = st.bound.tc;
         let level = self.options().u_stop + SCREEN_MARGIN;
-        let limit = tc + level * sp;
-        // The design's own rows too: their means count in `Pf` and moved most.
-        let rows: Vec<usize> = (0..pop.len())
-            .filter(|&i| st.in_design[i] || st.bound.a[i] < limit)
-            .collect();
-        let d = pop.dim();
-        let mut xa = Vec::with_capacity(rows.len() * d);
-        for &i in &rows {
-            xa.extend_from_slice(pop.row(i));
+        let first = if self.options().batch == 1 {
+            SCREEN_MARGIN
+        } else {
+            level
+        };
+        // Round one; the scan also keeps every row that may be below the level, for round
+        // two.
+        let mut fresh = vec![false; pop.len()];
+        let mut rows = Vec::new();
+        let mut maybe = Vec::new();
+        for (i, f) in fresh.iter_mut().enumerate() {
+            if st.in_design[i] || st.bound.may_be_below(i, first * sp) {
+                rows.push(i);
+                *f = true;
+            } else if st.bound.may_be_below(i, level * sp) {
+                maybe.push(i);
+            }
         }
+        // Of the last active rows, those of smallest `U` (all of them with batches).
+        let mut seeds = std::mem::take(&mut st.active);
+        if self.options().batch == 1 && seeds.len() > SEED_ROWS {
+            let u = |i: usize| u_value(st.mean[i], st.sd[i]);
+            seeds.select_nth_unstable_by(SEED_ROWS, |&a, &b| u(a).total_cmp(&u(b)));
+            seeds.truncate(SEED_ROWS);
+        }
+        for &i in &seeds {
+            if !fresh[i] {
+                rows.push(i);
+                fresh[i] = true;
+            }
+        }
+        let mut active = Vec::new();
+        let mut best = self.refresh(model, pop, st, &rows, level, &mut active)?;
+        let mut predicted = rows.len();
+        // Round two: the other rows that could still be the argmin.
+        let second = (best + SCREEN_MARGIN).min(level);
+        if second > first {
+            rows.clear();
+            rows.extend(
+                maybe
+                    .iter()
+                    .copied()
+                    .filter(|&i| !fresh[i] && st.bound.may_be_below(i, second * sp)),
+            );
+            best = best.min(self.refresh(model, pop, st, &rows, second, &mut active)?);
+            predicted += rows.len();
+        }
+        st.active = active;
+        Ok((best < level).then_some(predicted))
+    }
+
+    /// Fresh means for `rows`; the rows whose fresh mean clears `clear` (in units of `U`,
+    /// with their last `w`) get the bound of the mean alone, the others a fresh variance and
+    /// are appended to `active`. Returns the smallest fresh `U` (infinite when none).
+    fn refresh(
+        &self,
+        model: &Gp,
+        pop: &Population,
+        st: &mut State,
+        rows: &[usize],
+        clear: f64,
+        active: &mut Vec<usize>,
+    ) -> Result<f64> {
+        let sp = model.process_variance().sqrt();
+        let xa = gather(pop, rows);
         let mut m = vec![0.0; rows.len()];
         model.predict_mean_into(&xa, &mut m)?;
-        // Stage two: the variance where the fresh mean does not clear the level.
-        let mut var_rows = Vec::new();
+        let from = active.len();
         for (k, &i) in rows.iter().enumerate() {
             st.mean[i] = m[k];
             if st.in_design[i] {
                 continue;
             }
             let v = m[k].abs() / st.bound.unit_sd[i];
-            if v >= level * sp {
-                st.bound.a[i] = v + tc;
+            if v >= clear * sp {
+                st.bound.set(i, v);
             } else {
-                var_rows.push(i);
+                active.push(i);
             }
         }
-        predict_rows(model, pop, &var_rows, st)?;
-        let mut below = false;
-        for &i in &var_rows {
-            st.bound.a[i] = bound_of(st.mean[i], st.sd[i], sp, tc);
+        predict_var_cached(model, pop, &active[from..], st)?;
+        let mut best = f64::INFINITY;
+        for &i in &active[from..] {
+            st.bound.set(i, v_of(st.mean[i], st.sd[i], sp));
             st.bound.unit_sd[i] = st.sd[i] / sp;
-            below |= u_value(st.mean[i], st.sd[i]) < level;
+            best = best.min(u_value(st.mean[i], st.sd[i]));
         }
-        st.active = var_rows;
-        Ok(below.then_some(rows.len()))
+        Ok(best)
     }
 
     /// Records that a point predicted `prior = (mu, sigma)` by `model` (the model before the
-    /// update) and observed `gi` is about to be added by a one-row update: adds its `t'` to
-    /// the running sum. Invalidates the bound when the innovation has no positive variance.
+    /// update) and observed `gi` is about to be added by a one-row update: adds its `t'^2`
+    /// to the running sum. Invalidates the bound when the innovation has no positive variance.
     pub(super) fn record_update(&self, model: &Gp, st: &mut State, prior: (f64, f64), gi: f64) {
         let (mu, sd) = prior;
         let sp2 = model.process_variance();
@@ -221,26 +312,45 @@ impl ValidAkMcsOptions {
         let s2 = sd * sd + sp2 * (h.noise + model.jitter());
         let t = (gi - mu).abs() * sp2.sqrt() / s2.sqrt();
         if s2 > 0.0 && t.is_finite() {
-            st.bound.tc += t;
+            st.bound.s += t * t;
         } else {
             st.bound.valid = false;
         }
     }
 }
 
-/// `a = U sigma_p + T` of a row just predicted (infinite for a row with no variance left).
-fn bound_of(mean: f64, sd: f64, sp: f64, tc: f64) -> f64 {
+/// `V = U sigma_p` of a row just predicted (infinite for a row with no variance left).
+fn v_of(mean: f64, sd: f64, sp: f64) -> f64 {
     let u = u_value(mean, sd);
-    if u.is_finite() { u * sp + tc } else { u }
+    if u.is_finite() { u * sp } else { u }
+}
+
+/// The population rows `rows`, row-major.
+fn gather(pop: &Population, rows: &[usize]) -> Vec<f64> {
+    let mut xa = Vec::with_capacity(rows.len() * pop.dim());
+    for &i in rows {
+        xa.extend_from_slice(pop.row(i));
+    }
+    xa
+}
+
+/// Predicts the variances of population rows `rows` into `st.sd` through the run's
+/// [`surrogate_gp::VarianceCache`] (a row re-predicted at consecutive iterations costs
+/// `O(n)` per added design point instead of `O(n^2)`; equal to a full prediction to
+/// rounding).
+fn predict_var_cached(model: &Gp, pop: &Population, rows: &[usize], st: &mut State) -> Result<()> {
+    let xa = gather(pop, rows);
+    let mut v = vec![0.0; rows.len()];
+    model.predict_variance_cached(&xa, rows, &mut st.vcache, &mut v)?;
+    for (k, &i) in rows.iter().enumerate() {
+        st.sd[i] = v[k].max(0.0).sqrt();
+    }
+    Ok(())
 }
 
 /// Predicts the population rows `rows` into `st.mean` and `st.sd`.
 fn predict_rows(model: &Gp, pop: &Population, rows: &[usize], st: &mut State) -> Result<()> {
-    let d = pop.dim();
-    let mut xa = Vec::with_capacity(rows.len() * d);
-    for &i in rows {
-        xa.extend_from_slice(pop.row(i));
-    }
+    let xa = gather(pop, rows);
     let mut m = vec![0.0; rows.len()];
     let mut v = vec![0.0; rows.len()];
     model.predict_into(&xa, &mut m, &mut v)?;

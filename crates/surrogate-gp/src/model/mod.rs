@@ -6,9 +6,11 @@ mod io;
 mod predict;
 mod update;
 pub(crate) mod validate;
+mod whitened;
 
 pub use predict::{PredictScratch, Prediction};
 pub use update::AddOutcome;
+pub use whitened::VarianceCache;
 
 use crate::error::{GpError, Result};
 use crate::fit::likelihood::TrainSet;
@@ -130,6 +132,8 @@ pub struct Gp {
     pub(crate) gls: Gls,
     /// Optimisation report (only for models from [`Gp::fit`]).
     pub(crate) report: Option<FitReport>,
+    /// Identity of the factorisation, for [`VarianceCache`].
+    pub(crate) lineage: whitened::Lineage,
 }
 
 impl Gp {
@@ -229,6 +233,7 @@ impl Gp {
             jitter,
             gls,
             report: None,
+            lineage: whitened::Lineage::fresh(),
         })
     }
 

@@ -13,7 +13,6 @@
 
 use super::Gp;
 use crate::error::{GpError, Result};
-use crate::linalg;
 use crate::simd;
 use faer::linalg::triangular_solve::solve_lower_triangular_in_place;
 use faer::{Mat, Par};
@@ -161,7 +160,7 @@ impl Gp {
     }
 
     /// Sizes and finiteness of a query.
-    fn check_query(&self, x: &[f64], n_mean: usize, n_var: Option<usize>) -> Result<()> {
+    pub(super) fn check_query(&self, x: &[f64], n_mean: usize, n_var: Option<usize>) -> Result<()> {
         let d = self.d;
         if x.len() % d != 0 {
             return Err(GpError::DimensionMismatch {
@@ -207,17 +206,9 @@ impl Gp {
         };
         solve_lower_triangular_in_place(self.l.as_ref(), s.r.as_mut().subcols_mut(0, m), Par::Seq);
         simd::clear_upper_simd_state();
-        let s2 = self.gls.sigma2 * hyp.output_scaler.std * hyp.output_scaler.std;
         for (j, v) in var.iter_mut().enumerate() {
-            let col = s.r.col_as_slice(j);
-            let qn = simd::dot(col, col);
             let f = &s.fstar[j * p..(j + 1) * p];
-            for (a, (w, fa)) in s.w.iter_mut().zip(f).enumerate() {
-                *w = simd::dot(linalg::col(&self.gls.ft, a), col) - fa;
-            }
-            linalg::small_solve_lower(&self.gls.lg, p, &mut s.w);
-            let wn: f64 = s.w.iter().map(|t| t * t).sum();
-            *v = (s2 * (1.0 - qn + wn)).max(0.0);
+            *v = self.whitened_variance(s.r.col_as_slice(j), f, &mut s.w);
         }
     }
 }

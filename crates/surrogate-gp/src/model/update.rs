@@ -124,6 +124,7 @@ impl Gp {
             )?;
             self.gls = Gls::compute(l.as_ref(), f_all.as_ref(), &ys_all)?;
             self.l = l;
+            self.lineage = super::whitened::Lineage::fresh();
             self.jitter = jitter;
             AddOutcome::Refactorised { jitter }
         };
