@@ -2,6 +2,7 @@
 //! to `target/case-studies/<name>/` with a `manifest.json` (config, seed, git revision), so
 //! `cargo test` can run a tiny version of each.
 
+pub mod bench;
 pub mod ch4;
 pub mod figures;
 pub mod maps;

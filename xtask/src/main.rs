@@ -44,6 +44,21 @@ enum Command {
         #[arg(long)]
         out: Option<PathBuf>,
     },
+    /// Benchmarks printed and written to target/bench/NAME.json: `akmcs` (AK-MCS time
+    /// outside the limit-state calls: per iteration on 10^6 rows, totals of growing runs).
+    Bench {
+        /// What to measure: `akmcs`.
+        name: String,
+        /// A small smoke run (not the figures).
+        #[arg(long)]
+        quick: bool,
+        /// Also the former configuration (a refit at every iteration; minutes).
+        #[arg(long)]
+        before: bool,
+        /// Output directory (default: target/bench).
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
     /// Regenerates the figures in docs/figures/.
     Figures {
         /// Output directory (default: docs/figures).
@@ -72,6 +87,19 @@ fn main() -> anyhow::Result<()> {
             let dir = out.unwrap_or_else(xtask::validate::default_dir);
             let report = xtask::validate::run(&dir, quick)?;
             println!("{}", serde_json::to_string_pretty(&report)?);
+        }
+        Command::Bench {
+            name,
+            quick,
+            before,
+            out,
+        } => {
+            if name != "akmcs" {
+                anyhow::bail!("unknown benchmark {name:?} (known: akmcs)");
+            }
+            let dir = out.unwrap_or_else(xtask::bench::default_dir);
+            let report = xtask::bench::run_akmcs(&dir, quick, before)?;
+            println!("written: {}", report.written.display());
         }
         Command::Figures { out } => {
             let dir = out.unwrap_or_else(xtask::figures::docs_figures_dir);

@@ -4,8 +4,8 @@
 //! and the kinked problem (issue 16: <= 10 s each outside the limit-state calls, which are
 //! negligible here) and on the parabolic small-Pf problem (its population grows to about
 //! 4.4 x 10^6 rows); and the SMR map of the 60 x 60 six-ID map of Table 4.3 with 10^4
-//! samples per cell (<= 1 s). The per-iteration time on a 10^6 population is printed by
-//! `examples/akmcs_timing.rs`, the whole benchmark set against plain Monte Carlo by
+//! samples per cell (<= 1 s). The per-iteration time on a 10^6 population is measured by
+//! `cargo xtask bench akmcs`, the whole benchmark set against plain Monte Carlo by
 //! `examples/akmcs_benchmarks.rs`.
 
 use criterion::{Criterion, criterion_group, criterion_main};
