@@ -26,13 +26,15 @@
 mod dig_in;
 mod joint;
 pub mod quasi_static;
+mod ruts;
 pub mod time_domain;
 mod traction;
 
 use crate::error::{Result, SimError};
 use crate::powertrain::Powertrain;
 use crate::soil::Soil;
-use crate::terramechanics::wheel::WheelSoil;
+use crate::terramechanics::scm::Strip;
+use crate::terramechanics::wheel::{WheelSoil, WheelState};
 use crate::terramechanics::wong_reece::WongReeceOptions;
 use crate::vehicle::Vehicle;
 
@@ -136,6 +138,31 @@ impl<'a> SpeedProblem<'a> {
             wheels,
             weight,
         })
+    }
+
+    /// The problem with the rear wheels running in the rut the front wheels leave in state
+    /// `front` (multi-pass: the overlap [`Vehicle::rut_overlap`] of each rear tyre runs on
+    /// the front's plastic sinkage, yield stress and accumulated shear, the rest of its
+    /// width on fresh soil). `None` when the vehicle has `multipass` off, the tyres do not
+    /// overlap, or the front contact keeps no soil state (Wong-Reece, flexible or blended).
+    pub fn with_front_rut(&self, front: &WheelState) -> Option<SpeedProblem<'a>> {
+        if !self.vehicle.multipass {
+            return None;
+        }
+        let overlap = self
+            .vehicle
+            .rut_overlap()
+            .min(self.wheels[1].rigid().width());
+        if !(overlap > 0.0) {
+            return None;
+        }
+        let rut = self.wheels[0].rut_left(front)?;
+        let mut q = self.clone();
+        q.wheels[1] = self.wheels[1].with_strips(&[Strip {
+            width: overlap,
+            rut,
+        }]);
+        Some(q)
     }
 
     /// Per-wheel loads `[front, rear]` (N) at longitudinal acceleration `accel` (m/s^2) and

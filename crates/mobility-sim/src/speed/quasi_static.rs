@@ -22,6 +22,11 @@
 //!    cannot balance the resistance at the engine's speed, the steady state is
 //!    traction-limited, at the speed where `Phi(t_cap; V) = 0` (drag makes `Phi` fall with
 //!    speed).
+//! 6. Multi-pass (vehicle `multipass: true`, SCM rigid contact): in the steady state the rear
+//!    wheels run in the rut the front wheels leave in that same state
+//!    ([`SpeedProblem::with_front_rut`]); steps 2-5 are repeated with that rut until the
+//!    speed is a fixed point (the launch is still judged on fresh soil). The time-domain
+//!    solver records the front rut along the way and meets it a wheelbase later instead.
 
 use super::traction::{
     Equilibrium, Unreachable, equilibrium, interior_peak, torque_by_slip_bisection, torque_state,
@@ -555,6 +560,37 @@ pub fn solve_with(p: &SpeedProblem, fast: bool) -> Result<QuasiStaticSolution> {
         Err(reason) => return Ok(QuasiStaticSolution::immobile(reason)),
         Ok(l) => l,
     };
+    let mut sol = steady(p, &l, fast)?;
+    // 6. Multi-pass: the rear wheels run in the front wheels' rut of the same steady state;
+    // the fixed point is found by substitution (the rut's depth and yield stress depend on
+    // the front load only, its shear on the front slip, which the rear changes little).
+    for _ in 0..MULTIPASS_ITERATIONS {
+        let Some(front) = sol.wheels.map(|w| w[0]) else {
+            break;
+        };
+        let Some(q) = p.with_front_rut(&front) else {
+            break;
+        };
+        let next = steady(&q, &l, fast)?;
+        let done = next.immobility == sol.immobility
+            && (next.speed - sol.speed).abs() <= MULTIPASS_TOL * sol.speed.max(1e-3);
+        sol = next;
+        if done {
+            break;
+        }
+    }
+    Ok(sol)
+}
+
+/// Substitution steps of the multi-pass fixed point at most, and its relative tolerance on
+/// the speed.
+const MULTIPASS_ITERATIONS: usize = 12;
+const MULTIPASS_TOL: f64 = 1e-10;
+
+/// Steps 2-5 of the module docs (and the joint fast path) for the launch `l`: the steady state
+/// of `p`, whose rear wheels may run in a rut ([`SpeedProblem::with_front_rut`]) while the
+/// launch was judged on fresh soil.
+fn steady(p: &SpeedProblem, l: &Launch, fast: bool) -> Result<QuasiStaticSolution> {
     let t_start = l.t_cap;
     let start = l.states;
     // Fast path, accepted only on the rising branch of every driven wheel's torque-slip

@@ -40,10 +40,11 @@
 //! acceleration below `accel_tol`, for `hold_time` seconds. Immobile: the speed stays
 //! clamped at 0 with a steady spin for `hold_time` seconds, or a wheel bottoms out.
 
+use super::ruts::RutTrack;
 use super::{Immobility, SpeedProblem};
 use crate::error::Result;
 use crate::numeric::linalg;
-use crate::terramechanics::wheel::{WheelSolve, WheelState};
+use crate::terramechanics::wheel::{WheelSoil, WheelSolve, WheelState};
 
 /// Settings of the time-domain run.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -259,6 +260,8 @@ struct State {
     stick_cache: [Option<WheelState>; 2],
     /// How long the steady criteria have held (s).
     hold: f64,
+    /// Front ruts on their way to the rear axle (multi-pass).
+    ruts: RutTrack,
 }
 
 /// The powertrain at the current state: torques, partials and the launch-control brake.
@@ -307,6 +310,8 @@ struct Contact {
     dtq: [f64; 2],
     /// Partial of the drawbar pull in the slip.
     ddp: [f64; 2],
+    /// The front wheel state (for the rut it leaves).
+    front: Option<WheelState>,
 }
 
 impl<'p, 'a> Run<'p, 'a> {
@@ -360,6 +365,7 @@ impl<'p, 'a> Run<'p, 'a> {
         let (f, jac) = self.residuals(&d, &ct);
         let (dy, clamped_rest) = self.increment(s.v, &d, &ct, &f, &jac, t)?;
         self.advance(s, &dy);
+        s.ruts.advance(self.p, ct.front.as_ref(), s.v * self.opt.dt);
         let sample = Sample {
             t,
             speed: s.v,
@@ -455,18 +461,24 @@ impl<'p, 'a> Run<'p, 'a> {
         let mut st: [Option<WheelState>; 2] = [None, None];
         let mut sl = [(0.0, 0.0, 0.0); 2];
         let mut stuck = [false; 2];
+        let rear = s.ruts.rear();
         for k in 0..2 {
             sl[k] = slip(v, s.w[k], self.radii[k], self.opt.v_eps);
             if loads[k] <= 0.0 {
                 continue; // wheel lifted: no soil forces
             }
+            // The rear wheels in the front wheels' rut once it has reached them.
+            let wheel = match (k, &rear) {
+                (1, Some(r)) => r.as_ref(),
+                _ => &p.wheels[k],
+            };
             let applied = if self.driven[k] { t_w } else { 0.0 };
-            if let Some(ws) = self.stick(s, k, loads[k], applied) {
+            if let Some(ws) = self.stick(s, k, wheel, loads[k], applied) {
                 stuck[k] = true;
                 st[k] = Some(ws);
                 continue;
             }
-            match p.wheels[k].linearize(loads[k], sl[k].0, s.theta[k]) {
+            match wheel.linearize(loads[k], sl[k].0, s.theta[k]) {
                 WheelSolve::State(ws) => {
                     if ws.theta1 > 0.0 {
                         s.theta[k] = ws.theta1;
@@ -498,6 +510,7 @@ impl<'p, 'a> Run<'p, 'a> {
             dp,
             dtq,
             ddp,
+            front: st[0],
         })
     }
 
@@ -509,11 +522,17 @@ impl<'p, 'a> Run<'p, 'a> {
     /// `V = -i_s v_eps`), where an earlier release would meet a far more negative
     /// regularised slip and throw the wheel into a spin. The stuck state of wheel `k`, if
     /// it sticks.
-    fn stick(&self, s: &mut State, k: usize, load: f64, applied: f64) -> Option<WheelState> {
+    fn stick(
+        &self,
+        s: &mut State,
+        k: usize,
+        w: &WheelSoil,
+        load: f64,
+        applied: f64,
+    ) -> Option<WheelState> {
         if s.w[k] > 0.0 {
             return None;
         }
-        let w = &self.p.wheels[k];
         let ws = super::traction::torque_state(w, load, applied, s.stick_cache[k].as_ref(), None)?;
         let creep = slip(s.v, 0.0, self.radii[k], self.opt.v_eps).0;
         if ws.slip > 0.0 || (s.v > 0.0 && creep < ws.slip) {
@@ -715,6 +734,7 @@ impl State {
             theta,
             stick_cache: [None, None],
             hold: 0.0,
+            ruts: RutTrack::new(run.p),
         }
     }
 }

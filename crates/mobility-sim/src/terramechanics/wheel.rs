@@ -15,6 +15,7 @@ use crate::soil::Soil;
 use crate::terramechanics::bekker;
 use crate::terramechanics::flexible::FlexibleContact;
 use crate::terramechanics::rigid::RigidContact;
+use crate::terramechanics::scm::{Rut, Strip};
 use crate::terramechanics::wong_reece::{
     ContactGradient, ContactIntegrals, Sinkage, WongReeceOptions,
 };
@@ -148,6 +149,29 @@ impl WheelSoil {
             pressure_exponent: soil.n / (soil.n + 0.5),
             radius: tyre.radius,
             max_sinkage: max_sinkage.min(tyre.radius),
+        }
+    }
+
+    /// The same wheel with its rigid contact running over `strips` (soil left by wheels
+    /// ahead, [`crate::terramechanics::scm::Strip`]); the flexible part, if any, still sees
+    /// fresh soil, and Wong-Reece has no soil memory.
+    pub fn with_strips(&self, strips: &[Strip]) -> Self {
+        WheelSoil {
+            rigid: self.rigid.with_strips(strips),
+            ..self.clone()
+        }
+    }
+
+    /// What a pass in `state` leaves in the soil under the wheel's first strip (on fresh
+    /// soil: the whole width): `None` unless the contact is SCM and the state purely rigid.
+    pub fn rut_left(&self, state: &WheelState) -> Option<Rut> {
+        match &self.rigid {
+            RigidContact::Scm(w) if state.flex_weight == 0.0 && state.theta1 > 0.0 => w
+                .integrate_with_outcome(state.theta1, state.slip)
+                .1
+                .first()
+                .map(|o| o.rut),
+            _ => None,
         }
     }
 

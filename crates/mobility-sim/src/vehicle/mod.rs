@@ -30,8 +30,19 @@ pub struct Vehicle {
     pub mass: f64,
     /// Wheelbase `L` (m).
     pub wheelbase: f64,
-    /// Track width (m), equal front and rear.
+    /// Track width (m) of the front axle, and of the rear unless `rear_track` is given.
     pub track: f64,
+    /// Track width (m) of the rear axle when it differs from the front's. With the tyre
+    /// widths it sets how much of each rear tyre runs in the front tyre's rut
+    /// ([`Vehicle::rut_overlap`]).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub rear_track: Option<f64>,
+    /// Whether the rear wheels run in the ruts the front wheels leave on SCM soil
+    /// (multi-pass, [`crate::speed::quasi_static`] step 6); off by default while the two
+    /// speed solvers still disagree on about 1 % of the mobile points of the 10^4-point
+    /// agreement test with it on.
+    #[serde(default)]
+    pub multipass: bool,
     /// Horizontal distance from the front axle back to the centre of gravity (m); the rear
     /// distance is `wheelbase - cog_to_front_axle`.
     pub cog_to_front_axle: f64,
@@ -249,6 +260,21 @@ impl Vehicle {
     /// Number of driven wheels (2 per driven axle).
     pub fn driven_wheels(&self) -> usize {
         2 * self.axles().iter().filter(|a| a.driven).count()
+    }
+
+    /// Rear track width (m): `rear_track`, or the front's `track`.
+    pub fn rear_track_width(&self) -> f64 {
+        self.rear_track.unwrap_or(self.track)
+    }
+
+    /// Width (m) of each rear tyre that runs in the front tyre's path on a straight run: the
+    /// lateral overlap of the two tyres' sections, centred half a track from the centre line
+    /// (0 when they do not overlap).
+    pub fn rut_overlap(&self) -> f64 {
+        let span = |track: f64, width: f64| (0.5 * (track - width), 0.5 * (track + width));
+        let (fa, fb) = span(self.track, self.front.tyre.width);
+        let (ra, rb) = span(self.rear_track_width(), self.rear.tyre.width);
+        (fb.min(rb) - fa.max(ra)).max(0.0)
     }
 
     /// Drag force `0.5 rho Cd A V^2` (N) at speed `v` (m/s).

@@ -84,6 +84,9 @@ impl Vehicle {
         c.positive("mass", self.mass)?;
         c.positive("wheelbase", self.wheelbase)?;
         c.positive("track", self.track)?;
+        if let Some(t) = self.rear_track {
+            c.positive("rear_track", t)?;
+        }
         c.within(
             "cog_to_front_axle",
             self.cog_to_front_axle,
