@@ -180,3 +180,41 @@ fn ruts_lower_the_motion_resistance_and_both_solvers_agree() {
         w1[1].sinkage
     );
 }
+
+/// Regression: where the front tyre's contact is flexible (no rut state) the rear wheels
+/// must run on fresh soil in both solvers; the time domain used to keep a rut recorded while
+/// the front was still rigid (default HMMWV, a Table 4.2 sample at 23.7 deg: 3.48 m/s
+/// against the quasi-static 0.544 m/s).
+#[test]
+fn a_front_tyre_that_leaves_no_rut_leaves_fresh_soil_in_both_solvers() {
+    let soil = Soil {
+        name: "Table 4.2 sample".into(),
+        k_phi: 2460.3503837685766,
+        k_c: 3_370_716.357_153_862,
+        n: 1.5653692337718943,
+        cohesion: 338.1519945594948,
+        friction_angle: 29.240364403496514,
+        janosi_k: 0.025922553291215147,
+        elastic_k: None,
+    };
+    let mut v = Vehicle::hmmwv().expect("vehicle");
+    v.multipass = true;
+    let pt = Powertrain::new(&v).expect("powertrain");
+    let p = SpeedProblem::new(
+        &v,
+        &pt,
+        &soil,
+        23.74196588401621,
+        WongReeceOptions::default(),
+    )
+    .expect("problem");
+    let qs = quasi_static::solve(&p).expect("qs");
+    let td = simulate(&p, &TimeDomainOptions::default()).expect("td");
+    assert!(qs.speed > 0.0, "{}", qs.speed);
+    assert!(
+        (td.speed - qs.speed).abs() <= 0.02 * qs.speed,
+        "time domain {} vs quasi-static {}",
+        td.speed,
+        qs.speed
+    );
+}

@@ -21,8 +21,9 @@ pub(super) struct RutTrack {
     overlap: f64,
     /// Distance travelled by the vehicle (m).
     x: f64,
-    /// Recorded front ruts `(x at the front axle, rut)`, oldest first.
-    ruts: VecDeque<(f64, Rut)>,
+    /// Recorded front ruts `(x at the front axle, rut)`, oldest first; `None` where the
+    /// front left no rut state (lifted, flexible or blended contact): fresh soil for the rear.
+    ruts: VecDeque<(f64, Option<Rut>)>,
     /// Where the next record is due.
     next: f64,
     /// The rear wheel model for the rut under the rear axle (`None`: fresh soil).
@@ -58,9 +59,8 @@ impl RutTrack {
         if !(self.overlap > 0.0) {
             return;
         }
-        if self.x >= self.next
-            && let Some(rut) = front.and_then(|f| p.wheels[0].rut_left(f))
-        {
+        if self.x >= self.next {
+            let rut = front.and_then(|f| p.wheels[0].rut_left(f));
             self.ruts.push_back((self.x, rut));
             self.next = self.x + RECORD_EVERY;
         }
@@ -75,10 +75,12 @@ impl RutTrack {
             self.ruts.pop_front();
         }
         if let Some(rut) = reached {
-            self.rear = Some(Arc::new(p.wheels[1].with_strips(&[Strip {
-                width: self.overlap,
-                rut,
-            }])));
+            self.rear = rut.map(|rut| {
+                Arc::new(p.wheels[1].with_strips(&[Strip {
+                    width: self.overlap,
+                    rut,
+                }]))
+            });
         }
     }
 }

@@ -39,8 +39,8 @@ pub struct Vehicle {
     pub rear_track: Option<f64>,
     /// Whether the rear wheels run in the ruts the front wheels leave on SCM soil
     /// (multi-pass, [`crate::speed::quasi_static`] step 6); off by default while the two
-    /// speed solvers still disagree on about 1 % of the mobile points of the 10^4-point
-    /// agreement test with it on.
+    /// speed solvers still disagree with it on (23 of the 10^4 points of the agreement test,
+    /// 22 of them time-domain runs that never settle).
     #[serde(default)]
     pub multipass: bool,
     /// Horizontal distance from the front axle back to the centre of gravity (m); the rear
