@@ -183,8 +183,9 @@ fn ruts_lower_the_motion_resistance_and_both_solvers_agree() {
 
 /// Regression: where the front tyre's contact is flexible (no rut state) the rear wheels
 /// must run on fresh soil in both solvers; the time domain used to keep a rut recorded while
-/// the front was still rigid (default HMMWV, a Table 4.2 sample at 23.7 deg: 3.48 m/s
-/// against the quasi-static 0.544 m/s).
+/// the front was still rigid (default HMMWV on a Table 4.2 sample: at 23 deg 26 % above
+/// the quasi-static speed; at 23.7 deg, before the flexible tyre's torque arm became its
+/// rolling radius, 3.48 m/s against 0.544 m/s).
 #[test]
 fn a_front_tyre_that_leaves_no_rut_leaves_fresh_soil_in_both_solvers() {
     let soil = Soil {
@@ -200,14 +201,7 @@ fn a_front_tyre_that_leaves_no_rut_leaves_fresh_soil_in_both_solvers() {
     let mut v = Vehicle::hmmwv().expect("vehicle");
     v.multipass = true;
     let pt = Powertrain::new(&v).expect("powertrain");
-    let p = SpeedProblem::new(
-        &v,
-        &pt,
-        &soil,
-        23.74196588401621,
-        WongReeceOptions::default(),
-    )
-    .expect("problem");
+    let p = SpeedProblem::new(&v, &pt, &soil, 23.0, WongReeceOptions::default()).expect("problem");
     let qs = quasi_static::solve(&p).expect("qs");
     let td = simulate(&p, &TimeDomainOptions::default()).expect("td");
     assert!(qs.speed > 0.0, "{}", qs.speed);

@@ -10,7 +10,7 @@
 //! * a rut whose yield stress covers the wheel's pressure carries load elastically.
 
 mod common;
-use common::soil;
+use common::{fixture_soils, soil};
 
 use mobility_sim::Soil;
 use mobility_sim::numeric::quadrature::adaptive_simpson;
@@ -18,20 +18,6 @@ use mobility_sim::terramechanics::scm::{Rut, ScmOptions, ScmWheel, Strip};
 
 const R: f64 = 0.467;
 const B: f64 = 0.254;
-
-fn fixture_soils() -> Vec<Soil> {
-    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../fixtures/soils");
-    let mut names: Vec<_> = std::fs::read_dir(&dir)
-        .expect("fixtures/soils")
-        .map(|e| e.expect("entry").path())
-        .filter(|p| p.extension().is_some_and(|x| x == "ron"))
-        .collect();
-    names.sort();
-    names
-        .iter()
-        .map(|p| Soil::from_ron_file(p).expect("soil"))
-        .collect()
-}
 
 fn wheel(s: &Soil) -> ScmWheel {
     ScmWheel::new(R, B, s, R, ScmOptions::default())

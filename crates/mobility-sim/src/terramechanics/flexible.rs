@@ -7,7 +7,15 @@
 //! * compaction resistance `Rc = b k z^(n+1) / (n + 1) = b p_g^((n+1)/n) / ((n+1) k^(1/n))`;
 //! * thrust of a uniform patch with shear displacement `j = i x`:
 //!   `H = (b l c + W tan(phi)) [1 - K/(i l) (1 - exp(-i l / K))]` (Janosi & Hanamoto);
-//! * torque `T = H r_e` with the deflected radius `r_e = sqrt(r^2 - l^2/4)`.
+//! * torque `T = H r`: the thrust acts at the tyre's effective rolling radius, taken as the
+//!   unloaded radius `r`, the radius the slip is referred to (`V = r omega (1 - i)`). One
+//!   radius for thrust and slip keeps the power balance `T omega - DP V = H r omega i +
+//!   Rc V >= 0` at every slip; with the thrust at the deflected radius `r_e = sqrt(r^2 -
+//!   l^2/4)` and the slip at `r` the tyre delivered more power than it received below
+//!   `i = 1 - r_e / r` (1.8 % for the HMMWV at its static load). The unloaded radius is the
+//!   right one of the two for a belted radial tyre, whose belt keeps its length as the
+//!   carcass deflects, so that it rolls nearly as far per turn as it would undeflected;
+//!   `r_e` stays as the patch geometry ([`FlexibleForces::contact_length`]).
 
 use crate::soil::Soil;
 
@@ -29,7 +37,7 @@ pub struct FlexibleContact {
 pub struct FlexibleForces {
     /// Patch length `l` (m).
     pub contact_length: f64,
-    /// Radius from axle to the patch, `r_e` (m): the lever arm of the thrust.
+    /// Lever arm of the thrust (m): the effective rolling radius, the unloaded `r`.
     pub torque_arm: f64,
     /// Gross thrust `H` (N).
     pub thrust: f64,
@@ -115,8 +123,7 @@ impl FlexibleContact {
         } else {
             (l_max, 0.0)
         };
-        let re = (self.radius * self.radius - 0.25 * l * l).max(0.0).sqrt();
-        let dre_dl = if re > 0.0 { -0.25 * l / re } else { 0.0 };
+        let r = self.radius;
         let strength = b * l * self.cohesion + w * self.tan_phi;
         let dstrength_dw = b * dl_dw * self.cohesion + self.tan_phi;
         let x = slip.abs() * l / self.janosi_k;
@@ -129,14 +136,14 @@ impl FlexibleContact {
         let rc = self.compaction;
         FlexibleForces {
             contact_length: l,
-            torque_arm: re,
+            torque_arm: r,
             thrust,
             resistance: rc,
             drawbar_pull: thrust - rc,
-            torque: thrust * re,
-            dtorque_dslip: dh_di * re,
+            torque: thrust * r,
+            dtorque_dslip: dh_di * r,
             ddp_dslip: dh_di,
-            dtorque_dload: dh_dw * re + thrust * dre_dl * dl_dw,
+            dtorque_dload: dh_dw * r,
             ddp_dload: dh_dw,
         }
     }

@@ -60,8 +60,8 @@ pub struct WheelState {
     /// Motion (compaction) resistance `R` (N).
     pub resistance: f64,
     /// Radius for the slip kinematics `V = r omega (1 - i)` (m): the unloaded radius in all
-    /// modes (the flexible tyre's thrust acts at the shorter deflected radius, but slip is
-    /// referred to the unloaded one, as for the rigid wheel).
+    /// modes, which is also the flexible tyre's lever arm of the thrust (one effective
+    /// rolling radius, see [`crate::terramechanics::flexible`]).
     pub rolling_radius: f64,
     /// `dT/di` at constant load (N m).
     pub dtorque_dslip: f64,
@@ -759,6 +759,11 @@ mod tests {
         let WheelSolve::State(s) = w.at_slip(6000.0, 0.1, None) else {
             panic!()
         };
-        assert!(s.sinkage < 1e-3 && s.torque < s.thrust * 0.467, "{s:?}");
+        // The thrust acts at the effective rolling radius, the unloaded 0.467 m (the slip's).
+        assert!(s.sinkage < 1e-3, "{s:?}");
+        assert!(
+            (s.torque - s.thrust * 0.467).abs() <= 1e-9 * s.torque,
+            "{s:?}"
+        );
     }
 }

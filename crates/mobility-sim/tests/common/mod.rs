@@ -18,7 +18,22 @@ pub fn soil(k_phi: f64, k_c: f64, n: f64, c: f64, phi: f64, k: f64) -> Soil {
     }
 }
 
-/// The soil `fixtures/soils/{name}.ron`.
+/// Every soil in `fixtures/soils/`, by file name.
+pub fn fixture_soils() -> Vec<Soil> {
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../fixtures/soils");
+    let mut names: Vec<_> = std::fs::read_dir(&dir)
+        .expect("fixtures/soils")
+        .map(|e| e.expect("entry").path())
+        .filter(|p| p.extension().is_some_and(|x| x == "ron"))
+        .collect();
+    names.sort();
+    names
+        .iter()
+        .map(|p| Soil::from_ron_file(p).expect("soil"))
+        .collect()
+}
+
+/// A soil from `fixtures/soils/NAME.ron`.
 pub fn fixture_soil(name: &str) -> Soil {
     let p = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
         .join(format!("../../fixtures/soils/{name}.ron"));
