@@ -9,7 +9,7 @@
 //!   §4; it holds for `n` near 1 and shallow sinkage);
 //! - `vehicle.csv`: the Chrono-equivalent HMMWV (`fixtures/vehicles/hmmwv_chrono.ron`) on
 //!   every soil of `fixtures/soils/`, level speed and steepest climbable slope (quasi-static,
-//!   bisection to 0.01 deg), with each model;
+//!   bisection to 0.01 deg), with each model and SCM with multi-pass ruts;
 //! - `table_4_3.csv`: the Table 4.3 6 x 6 speed matrix, its slopes read as degrees and as
 //!   percent grade (`atan(p / 100)`), with each model;
 //! - `report.md`: all of it as Markdown tables.
@@ -217,31 +217,37 @@ fn vehicle_table(dir: &Path, quick: bool, md: &mut String) -> anyhow::Result<ser
     if quick {
         names.retain(|n| n == "hmmwv_demo");
     }
-    let sims: Vec<(Terramechanics, MaxSpeedSimulator)> = MODELS
+    // SCM single pass, SCM with the rear wheels in the front wheels' ruts, Wong-Reece.
+    let variants = [
+        ("SCM", Terramechanics::Scm, false),
+        ("SCM multi-pass", Terramechanics::Scm, true),
+        ("Wong-Reece", Terramechanics::WongReece, false),
+    ];
+    let sims: Vec<(&str, MaxSpeedSimulator)> = variants
         .iter()
-        .map(|&m| {
-            Ok((
-                m,
-                MaxSpeedSimulator::new(vehicle(m)?, SpeedMethod::QuasiStatic)?,
-            ))
+        .map(|&(name, m, multipass)| {
+            let mut v = vehicle(m)?;
+            v.multipass = multipass;
+            Ok((name, MaxSpeedSimulator::new(v, SpeedMethod::QuasiStatic)?))
         })
         .collect::<anyhow::Result<_>>()?;
     let mut csv = String::from("soil,model,level_speed_ms,steepest_slope_deg,friction_angle_deg\n");
     let mut json = serde_json::Map::new();
-    md.push_str("\n## Chrono-equivalent HMMWV: level speed (m/s) and steepest slope (deg)\n\n| soil | phi (deg) | SCM level | SCM steepest | Wong-Reece level | Wong-Reece steepest |\n|---|---|---|---|---|---|\n");
+    md.push_str(
+        "\n## Chrono-equivalent HMMWV: level speed (m/s) and steepest slope (deg)\n\n\
+         Multi-pass: the rear wheels in the ruts of the front wheels (vehicle `multipass: true`; \
+         the launch is still judged on fresh soil).\n\n\
+         | soil | phi (deg) | SCM level | SCM steepest | SCM multi-pass level | SCM multi-pass \
+         steepest | Wong-Reece level | Wong-Reece steepest |\n|---|---|---|---|---|---|---|---|\n",
+    );
     for name in &names {
         let s = soil(name)?;
         let mut cells = Vec::new();
         for (m, sim) in &sims {
             let (v, deg) = level_and_steepest(sim, &s)?;
-            writeln!(
-                csv,
-                "{name},{},{v:.4},{deg:.2},{}",
-                model_name(*m),
-                s.friction_angle
-            )?;
+            writeln!(csv, "{name},{m},{v:.4},{deg:.2},{}", s.friction_angle)?;
             json.insert(
-                format!("{name}/{}", model_name(*m)),
+                format!("{name}/{m}"),
                 serde_json::json!({"level_speed": v, "steepest_slope_deg": deg}),
             );
             cells.push(format!("{v:.2} | {deg:.2}"));
@@ -340,7 +346,11 @@ mod tests {
         let scm = &v["vehicle"]["hmmwv_demo/SCM"];
         let level = scm["level_speed"].as_f64().expect("level");
         assert!((9.5..=15.0).contains(&level), "{level}");
-        for m in ["SCM", "Wong-Reece"] {
+        // Ruts make the steady state easier, never harder.
+        let multi = &v["vehicle"]["hmmwv_demo/SCM multi-pass"];
+        let level_mp = multi["level_speed"].as_f64().expect("level");
+        assert!(level_mp > level, "{level_mp} vs {level}");
+        for m in ["SCM", "SCM multi-pass", "Wong-Reece"] {
             let deg = v["vehicle"][format!("hmmwv_demo/{m}")]["steepest_slope_deg"]
                 .as_f64()
                 .expect("slope");

@@ -14,6 +14,7 @@ mod common;
 
 use mobility_sim::numeric::quadrature::adaptive_simpson;
 use mobility_sim::powertrain::Powertrain;
+use mobility_sim::speed::Immobility;
 use mobility_sim::speed::SpeedProblem;
 use mobility_sim::speed::quasi_static;
 use mobility_sim::speed::time_domain::{TimeDomainOptions, simulate};
@@ -205,6 +206,43 @@ fn a_front_tyre_that_leaves_no_rut_leaves_fresh_soil_in_both_solvers() {
     let qs = quasi_static::solve(&p).expect("qs");
     let td = simulate(&p, &TimeDomainOptions::default()).expect("td");
     assert!(qs.speed > 0.0, "{}", qs.speed);
+    assert!(
+        (td.speed - qs.speed).abs() <= 0.02 * qs.speed,
+        "time domain {} vs quasi-static {}",
+        td.speed,
+        qs.speed
+    );
+}
+
+/// Regression: on firm ground near the steepest slope the vehicle breaks away on fresh soil
+/// but its rear wheels, once in the ruts, no longer carry it: that is an immobility verdict,
+/// not a solver error (the quasi-static solver used to report an inconsistent bracket at 34
+/// deg with multi-pass on).
+#[test]
+fn a_vehicle_that_breaks_away_on_fresh_soil_but_not_in_its_ruts_is_immobile() {
+    let soil = common::fixture_soil("firm_ground");
+    let v = chrono_hmmwv(true);
+    let pt = Powertrain::new(&v).expect("powertrain");
+    let p = SpeedProblem::new(&v, &pt, &soil, 34.0, WongReeceOptions::default()).expect("problem");
+    let qs = quasi_static::solve(&p).expect("a verdict, not an error");
+    assert_eq!(qs.immobility, Some(Immobility::NoBreakaway), "{qs:?}");
+    // A little steeper the time domain agrees (between 33.95 and 34.0 deg it hunts between
+    // first and second gear at about 0.5 m/s and never settles: see `Vehicle::multipass`).
+    let p = SpeedProblem::new(&v, &pt, &soil, 34.1, WongReeceOptions::default()).expect("problem");
+    let qs = quasi_static::solve(&p).expect("a verdict, not an error");
+    assert_eq!(qs.immobility, Some(Immobility::NoBreakaway), "{qs:?}");
+    let td = simulate(&p, &TimeDomainOptions::default()).expect("td");
+    assert_eq!(
+        td.immobility,
+        Some(Immobility::NoBreakaway),
+        "time domain {}",
+        td.speed
+    );
+    // A little less steep it climbs, in both solvers.
+    let p = SpeedProblem::new(&v, &pt, &soil, 33.9, WongReeceOptions::default()).expect("problem");
+    let qs = quasi_static::solve(&p).expect("qs");
+    let td = simulate(&p, &TimeDomainOptions::default()).expect("td");
+    assert!(qs.speed > 0.0);
     assert!(
         (td.speed - qs.speed).abs() <= 0.02 * qs.speed,
         "time domain {} vs quasi-static {}",

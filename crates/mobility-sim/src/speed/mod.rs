@@ -99,6 +99,9 @@ pub struct SpeedProblem<'a> {
     pub wheels: [WheelSoil; 2],
     /// Total weight `m g` (N).
     pub weight: f64,
+    /// Whether the rear wheels run in the front wheels' rut
+    /// ([`SpeedProblem::with_front_rut`]).
+    pub rear_in_rut: bool,
 }
 
 impl<'a> SpeedProblem<'a> {
@@ -137,6 +140,7 @@ impl<'a> SpeedProblem<'a> {
             slope: slope_deg.to_radians(),
             wheels,
             weight,
+            rear_in_rut: false,
         })
     }
 
@@ -162,6 +166,7 @@ impl<'a> SpeedProblem<'a> {
             width: overlap,
             rut,
         }]);
+        q.rear_in_rut = true;
         Some(q)
     }
 

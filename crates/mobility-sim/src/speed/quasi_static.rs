@@ -714,8 +714,12 @@ fn capped_speed(
             "no wheel state at the cap torque {t_cap} N m at rest or at {v_engine} m/s"
         ));
     };
-    // The launch found a surplus at the cap at rest; `capped` means a deficit at the engine's
-    // speed: anything else is a solver inconsistency, not a verdict.
+    // The launch (fresh soil) found a surplus at the cap at rest; with the rear wheels in the
+    // front ruts it can be gone: the vehicle breaks away, then stops in its ruts.
+    if p.rear_in_rut && !(f0 > 0.0) {
+        return Ok(QuasiStaticSolution::immobile(Immobility::NoBreakaway));
+    }
+    // `capped` means a deficit at the engine's speed: else a solver inconsistency.
     let Some(br) = Bracket::new(0.0, f0, v_engine, f1).filter(|_| f0 > 0.0) else {
         return fail(format!(
             "the surplus at the cap torque {t_cap} N m, {f0} N at rest and {f1} N at \

@@ -40,7 +40,9 @@ pub struct Vehicle {
     /// Whether the rear wheels run in the ruts the front wheels leave on SCM soil
     /// (multi-pass, [`crate::speed::quasi_static`] step 6); off by default while the two
     /// speed solvers still disagree with it on (23 of the 10^4 points of the agreement test,
-    /// 22 of them time-domain runs that never settle).
+    /// 22 of them time-domain runs that never settle: they hunt between first and second
+    /// gear, as on firm ground between 33.95 and 34.0 deg with the Chrono HMMWV, where the
+    /// quasi-static verdict is no breakaway).
     #[serde(default)]
     pub multipass: bool,
     /// Horizontal distance from the front axle back to the centre of gravity (m); the rear
