@@ -52,12 +52,20 @@ fn soil(name: &str) -> anyhow::Result<Soil> {
 }
 
 /// The Chrono-equivalent HMMWV with `model` wheels.
+/// The Chrono-equivalent HMMWV with `model` on every tyre, shifting to the gear of largest
+/// tractive effort (the fixture's Chrono shift schedule removed; see [`chrono_shifts`]).
 fn vehicle(model: Terramechanics) -> anyhow::Result<Vehicle> {
-    let p = fixtures().join("vehicles/hmmwv_chrono.ron");
-    let mut v = Vehicle::from_ron_file(&p).with_context(|| format!("{}", p.display()))?;
+    let mut v = chrono_shifts()?;
     v.front.tyre.terramechanics = model;
     v.rear.tyre.terramechanics = model;
+    v.transmission.shift_schedule = None;
     Ok(v)
+}
+
+/// The Chrono-equivalent HMMWV as the fixture has it: SCM, Chrono's 2500 / 1200 rpm shifts.
+fn chrono_shifts() -> anyhow::Result<Vehicle> {
+    let p = fixtures().join("vehicles/hmmwv_chrono.ron");
+    Vehicle::from_ron_file(&p).with_context(|| format!("{}", p.display()))
 }
 
 /// Runs the validation; `quick` uses fewer slips, loads and soils (for the test).
@@ -217,13 +225,14 @@ fn vehicle_table(dir: &Path, quick: bool, md: &mut String) -> anyhow::Result<ser
     if quick {
         names.retain(|n| n == "hmmwv_demo");
     }
-    // SCM single pass, SCM with the rear wheels in the front wheels' ruts, Wong-Reece.
+    // SCM single pass, SCM with the rear wheels in the front wheels' ruts, Wong-Reece (all
+    // shifting by the tractive-effort envelope), and SCM with Chrono's shift schedule.
     let variants = [
         ("SCM", Terramechanics::Scm, false),
         ("SCM multi-pass", Terramechanics::Scm, true),
         ("Wong-Reece", Terramechanics::WongReece, false),
     ];
-    let sims: Vec<(&str, MaxSpeedSimulator)> = variants
+    let mut sims: Vec<(&str, MaxSpeedSimulator)> = variants
         .iter()
         .map(|&(name, m, multipass)| {
             let mut v = vehicle(m)?;
@@ -231,14 +240,22 @@ fn vehicle_table(dir: &Path, quick: bool, md: &mut String) -> anyhow::Result<ser
             Ok((name, MaxSpeedSimulator::new(v, SpeedMethod::QuasiStatic)?))
         })
         .collect::<anyhow::Result<_>>()?;
+    sims.push((
+        "SCM Chrono shifts",
+        MaxSpeedSimulator::new(chrono_shifts()?, SpeedMethod::QuasiStatic)?,
+    ));
     let mut csv = String::from("soil,model,level_speed_ms,steepest_slope_deg,friction_angle_deg\n");
     let mut json = serde_json::Map::new();
     md.push_str(
         "\n## Chrono-equivalent HMMWV: level speed (m/s) and steepest slope (deg)\n\n\
-         Multi-pass: the rear wheels in the ruts of the front wheels (vehicle `multipass: true`; \
-         the launch is still judged on fresh soil).\n\n\
+         The first three pairs shift to the gear of largest tractive effort; multi-pass: the \
+         rear wheels in the ruts of the front wheels (vehicle `multipass: true`; the launch is \
+         still judged on fresh soil). The last pair is the fixture as it stands: SCM with \
+         Chrono's shift schedule (up above 2500 rpm, down below 1200 rpm of the in-gear \
+         shaft).\n\n\
          | soil | phi (deg) | SCM level | SCM steepest | SCM multi-pass level | SCM multi-pass \
-         steepest | Wong-Reece level | Wong-Reece steepest |\n|---|---|---|---|---|---|---|---|\n",
+         steepest | Wong-Reece level | Wong-Reece steepest | Chrono shifts level | Chrono \
+         shifts steepest |\n|---|---|---|---|---|---|---|---|---|---|\n",
     );
     for name in &names {
         let s = soil(name)?;
@@ -341,7 +358,7 @@ mod tests {
             .as_f64()
             .expect("dp");
         assert!((dp - 30f64.to_radians().tan()).abs() < 1e-3, "{dp}");
-        // Issue 10: the demo soil's level speed with SCM within 9.5-15 m/s; no slope
+        // Issue 10: the demo soil's level speed with SCM (best-gear shifts) within 9.5-15 m/s; no slope
         // steeper than phi is climbable with either model.
         let scm = &v["vehicle"]["hmmwv_demo/SCM"];
         let level = scm["level_speed"].as_f64().expect("level");
@@ -350,7 +367,11 @@ mod tests {
         let multi = &v["vehicle"]["hmmwv_demo/SCM multi-pass"];
         let level_mp = multi["level_speed"].as_f64().expect("level");
         assert!(level_mp > level, "{level_mp} vs {level}");
-        for m in ["SCM", "SCM multi-pass", "Wong-Reece"] {
+        // A shift schedule never beats the envelope: every gear's curve lies under it.
+        let chrono = &v["vehicle"]["hmmwv_demo/SCM Chrono shifts"];
+        let level_chrono = chrono["level_speed"].as_f64().expect("level");
+        assert!(level_chrono <= level, "{level_chrono} vs {level}");
+        for m in ["SCM", "SCM multi-pass", "Wong-Reece", "SCM Chrono shifts"] {
             let deg = v["vehicle"][format!("hmmwv_demo/{m}")]["steepest_slope_deg"]
                 .as_f64()
                 .expect("slope");

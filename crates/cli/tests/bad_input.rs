@@ -171,6 +171,13 @@ const SPEC_LX: F = (
     ),
 );
 const VEHICLE_BAD: F = ("v.ron", Text("(name: \"tank\",\n mass: oops)"));
+const VEHICLE_SHIFTS: F = (
+    "v.ron",
+    Gen(|| {
+        read_root("fixtures/vehicles/hmmwv_chrono.ron")
+            .replace("upshift_rpm: 2500.0", "upshift_rpm: 1000.0")
+    }),
+);
 const LETE: F = (
     "lete.ron",
     Gen(|| read_root("fixtures/soils/lete_sand.ron")),
@@ -283,6 +290,7 @@ const CASES: &[Case] = &[
     c("an unknown vehicle (sweep)", "sim sweep --vehicle tank --n 5 --out {dir}/s.csv", &[], 1, &["unknown vehicle `tank`", "hmmwv, gator"]),
     c("an unknown vehicle (ride)", "sim ride --vehicle tank --height {dir}/h.asc --path {dir}/p.csv --out {dir}/r.csv", &[H2X2, PATH], 1, &["unknown vehicle `tank`", "hmmwv, gator"]),
     c("a missing vehicle file", "sim speed --vehicle {dir}/none.ron --slope 3 --soil {dir}/lete.ron", &[LETE], 1, &["unknown vehicle", "none.ron", "no such file"]),
+    c("a shift schedule that shifts up below its downshift", "sim speed --vehicle {dir}/v.ron --slope 3 --soil {dir}/lete.ron", &[VEHICLE_SHIFTS, LETE], 1, &["v.ron", "transmission.shift_schedule.upshift_rpm", "must exceed downshift_rpm"]),
     c("a malformed vehicle file", "sim speed --vehicle {dir}/v.ron --slope 3 --soil {dir}/lete.ron", &[VEHICLE_BAD, LETE], 1, &["v.ron:2:"]),
     c("a downhill slope", "sim speed --slope -3 --soil {dir}/lete.ron", &[LETE], 1, &["slope_deg", "= -3", "must lie in [0, 90) degrees"]),
     c("a vertical slope", "sim speed --slope 90 --soil {dir}/lete.ron", &[LETE], 1, &["slope_deg", "must lie in [0, 90) degrees"]),

@@ -207,6 +207,8 @@ fn speed(a: SpeedArgs) -> anyhow::Result<()> {
         "soil": soil,
         "max_speed": report.speed(),
         "immobility": report.immobility().map(|r| r.name()),
+        "gear": report.gear(),
+        "settled": report.settled(),
     });
     emit_json(&value, a.out.as_deref())
 }

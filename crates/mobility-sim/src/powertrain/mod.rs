@@ -11,11 +11,17 @@
 //! * Gearbox ratios and the final drive are `w_out / w_in` (Chrono's convention); the
 //!   wheel torque of `n` driven wheels behind open differentials is
 //!   `eta T_turbine / (g fd n)` each.
-//! * Shifting: the gear with the largest full-throttle output torque at the current output
-//!   speed (the envelope of the tractive-effort curves, Wong TGV ch. 3), after a latency.
-//!   Chrono's HMMWV instead shifts at fixed in-gear shaft speeds (2500 / 1200 rpm), which can
-//!   hunt between gears on a grade; the envelope has no such limit cycle and defines a
-//!   unique steady state.
+//! * Shifting: by default the gear with the largest full-throttle output torque at the
+//!   current output speed (the envelope of the tractive-effort curves, Wong TGV ch. 3), after
+//!   a latency; it defines a unique steady state. With a
+//!   [`crate::vehicle::ShiftSchedule`] (Chrono's HMMWV: 2500 / 1200 rpm of the in-gear
+//!   shaft) the gear follows the run instead ([`schedule`]): the steady state may sit in a
+//!   lower gear than the envelope's (the in-gear shaft never reaches the upshift speed), and
+//!   on some loads the schedule hunts between two gears.
+
+pub mod schedule;
+
+pub use schedule::ScheduledSpeed;
 
 use crate::error::{Result, SimError};
 use crate::numeric::PiecewiseLinear;
@@ -127,6 +133,9 @@ pub struct Powertrain {
     pub output_inertia: f64,
     /// Minimum time between shifts (s).
     pub shift_latency: f64,
+    /// Shift schedule as in-gear shaft speeds `(upshift, downshift)` (rad/s), if any
+    /// ([`crate::vehicle::ShiftSchedule`]); `None` shifts by the tractive-effort envelope.
+    pub schedule: Option<(f64, f64)>,
     /// Static full-throttle turbine torque on a uniform turbine-speed grid `0..map_max_speed`
     /// (for shift decisions and root bracketing; exact values come from
     /// [`Powertrain::turbine_torque_static`]).
@@ -202,6 +211,10 @@ impl Powertrain {
             efficiency: vehicle.driveline.efficiency,
             output_inertia: vehicle.driveline.output_inertia,
             shift_latency: vehicle.transmission.shift_latency,
+            schedule: vehicle
+                .transmission
+                .shift_schedule
+                .map(|s| (s.upshift_rpm * RPM, s.downshift_rpm * RPM)),
             static_map: Vec::new(),
             engine_map: Vec::new(),
             map_max_speed,

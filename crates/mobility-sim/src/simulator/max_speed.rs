@@ -49,6 +49,26 @@ impl SpeedReport {
             SpeedReport::TimeDomain(s) => s.immobility,
         }
     }
+
+    /// Gear (1 = first) at the end of the run; `None` when immobile.
+    pub fn gear(&self) -> Option<usize> {
+        if self.immobility().is_some() {
+            return None;
+        }
+        Some(match self {
+            SpeedReport::QuasiStatic(s) => s.gear + 1,
+            SpeedReport::TimeDomain(s) => s.gear + 1,
+        })
+    }
+
+    /// Whether the run reached a steady state: false when a shift schedule hunts between
+    /// two gears (quasi-static) or the time-domain run never settled.
+    pub fn settled(&self) -> bool {
+        match self {
+            SpeedReport::QuasiStatic(s) => s.hunting.is_none(),
+            SpeedReport::TimeDomain(s) => s.converged,
+        }
+    }
 }
 
 /// Maximum attainable speed on a constant slope in one soil (Fig. 4.7) as a [`Simulator`].

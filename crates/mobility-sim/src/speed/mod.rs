@@ -24,6 +24,7 @@
 //!   does not roll back (speed is clamped at 0). The reason is an [`Immobility`].
 
 mod dig_in;
+mod engine_speed;
 mod joint;
 pub mod quasi_static;
 mod ruts;

@@ -28,6 +28,7 @@
 //!    speed is a fixed point (the launch is still judged on fresh soil). The time-domain
 //!    solver records the front rut along the way and meets it a wheelbase later instead.
 
+use super::engine_speed::{EngineSpeed, first_crossing, speed_for};
 use super::traction::{
     Equilibrium, Unreachable, equilibrium, interior_peak, torque_by_slip_bisection, torque_state,
 };
@@ -50,6 +51,9 @@ pub struct QuasiStaticSolution {
     pub gear: usize,
     /// Torque per driven wheel (N m).
     pub wheel_torque: f64,
+    /// Under a shift schedule that hunts between two gears (no steady state): the band of
+    /// speeds `(low, high)` (m/s) the run cycles through; `speed` is then its low end.
+    pub hunting: Option<(f64, f64)>,
 }
 
 impl QuasiStaticSolution {
@@ -61,6 +65,7 @@ impl QuasiStaticSolution {
             wheels: None,
             gear: 0,
             wheel_torque: 0.0,
+            hunting: None,
         }
     }
 }
@@ -609,11 +614,12 @@ fn steady(p: &SpeedProblem, l: &Launch, fast: bool) -> Result<QuasiStaticSolutio
             wheels: Some(js.states),
             gear: js.gear,
             wheel_torque: js.torque,
+            hunting: None,
         });
     }
     // 2-4. Equilibrium and speed, iterated on the drag. `Err(reason)`: immobile.
     let mut warm = start;
-    type Step = std::result::Result<(f64, Equilibrium, usize), Immobility>;
+    type Step = std::result::Result<(EngineSpeed, Equilibrium), Immobility>;
     let map = |v: f64, warm: &mut [WheelState; 2]| -> Result<Step> {
         let drag = p.vehicle.aero_drag(v);
         let loads = p.wheel_loads(0.0, drag);
@@ -629,27 +635,29 @@ fn steady(p: &SpeedProblem, l: &Launch, fast: bool) -> Result<QuasiStaticSolutio
             Err(Unreachable::Bottomed) => return Ok(Err(Immobility::Bottomed)),
         };
         *warm = eq.states;
-        let Some((vel, gear)) = speed_for(p, &eq) else {
+        let Some(at) = speed_for(p, &eq) else {
             return Ok(Err(Immobility::EngineLimited));
         };
-        Ok(Ok((vel, eq, gear)))
+        Ok(Ok((at, eq)))
     };
-    let (mut v1, mut eq, mut gear) = match map(0.0, &mut warm)? {
+    let (mut at, mut eq) = match map(0.0, &mut warm)? {
         Ok(step) => step,
         Err(reason) => return Ok(QuasiStaticSolution::immobile(reason)),
     };
+    let mut v1 = at.speed;
     if p.vehicle.aero_drag(1.0) > 0.0 && v1 > 0.0 {
         // Secant on h(V) = S(V) - V, starting from V0 = 0, V1 = S(0).
         let (mut va, mut ha) = (0.0, v1);
         let mut vb = v1;
         for _ in 0..60 {
-            let (s, e, g) = match map(vb, &mut warm)? {
+            let (a, e) = match map(vb, &mut warm)? {
                 Ok(step) => step,
                 Err(reason) => return Ok(QuasiStaticSolution::immobile(reason)),
             };
+            let s = a.speed;
             let hb = s - vb;
             eq = e;
-            gear = g;
+            at = a;
             v1 = s;
             if hb.abs() <= 1e-10 * s.max(1e-3) {
                 break;
@@ -679,8 +687,9 @@ fn steady(p: &SpeedProblem, l: &Launch, fast: bool) -> Result<QuasiStaticSolutio
         speed: v1,
         immobility: None,
         wheels: Some(eq.states),
-        gear,
+        gear: at.gear,
         wheel_torque: eq.torque,
+        hunting: at.hunting,
     })
 }
 
@@ -763,38 +772,8 @@ fn capped_speed(
         speed: v,
         immobility: None,
         wheels: Some(states),
-        gear: p.powertrain.best_gear(w_out).0,
+        gear: p.powertrain.gear_at(w_out),
         wheel_torque: t_cap,
+        hunting: None,
     })
-}
-
-/// Vehicle speed and gear at which the engine delivers the equilibrium torque.
-fn speed_for(p: &SpeedProblem, eq: &Equilibrium) -> Option<(f64, usize)> {
-    let driven = p.driven();
-    let pt = p.powertrain;
-    let n_axles = driven.iter().filter(|d| **d).count() as f64;
-    // Mean driven wheel speed per unit vehicle speed: omega = V / (r q).
-    let mut kappa = 0.0;
-    for (s, _) in eq.states.iter().zip(driven).filter(|(_, d)| *d) {
-        let q = WongReece::velocity_ratio(s.slip);
-        if !(q > 0.0) {
-            return Some((0.0, 0));
-        }
-        kappa += 1.0 / (s.rolling_radius * q);
-    }
-    kappa /= n_axles * pt.final_drive;
-    let t_out = eq.torque * pt.final_drive * p.vehicle.driven_wheels() as f64;
-    let (w_out, gear) = pt.speed_at_output_torque(t_out)?;
-    Some((w_out / kappa, gear))
-}
-
-/// The first speed at which the engine envelope falls to the driven-wheel torque `torque`
-/// with the slips of `states`.
-fn first_crossing(p: &SpeedProblem, states: &[WheelState; 2], torque: f64) -> Option<f64> {
-    let eq = Equilibrium {
-        torque,
-        states: *states,
-        capped: false,
-    };
-    speed_for(p, &eq).map(|(v, _)| v)
 }

@@ -378,10 +378,31 @@ impl<'p, 'a> Run<'p, 'a> {
         Ok(Some((sample, self.steady(s, &f, &jac, &dy, clamped_rest))))
     }
 
-    /// Gear choice from the static full-throttle map at output speed `w_out`: the best gear
-    /// after the shift latency, with the shift hysteresis; a shift restarts the hold time.
+    /// Gear choice at output speed `w_out`, after the shift latency: by the shift schedule
+    /// when the vehicle has one, else the best gear of the static full-throttle map with the
+    /// shift hysteresis; a shift restarts the hold time.
     fn shift(&self, s: &mut State, t: f64, w_out: f64) {
         let pt = self.p.powertrain;
+        if pt.gears.len() > 1
+            && t - s.last_shift >= pt.shift_latency
+            && let Some((up, down)) = pt.schedule
+        {
+            // Chrono's state machine on the in-gear shaft speed `w_out / g`.
+            let w_in = w_out / pt.gears[s.gear];
+            let next = if w_in > up && s.gear + 1 < pt.gears.len() {
+                s.gear + 1
+            } else if w_in < down && s.gear > 0 {
+                s.gear - 1
+            } else {
+                s.gear
+            };
+            if next != s.gear {
+                s.gear = next;
+                s.last_shift = t;
+                s.hold = 0.0;
+            }
+            return;
+        }
         if pt.gears.len() > 1 && t - s.last_shift >= pt.shift_latency {
             let (best, t_best) = pt.best_gear(w_out);
             let g = pt.gears[s.gear];

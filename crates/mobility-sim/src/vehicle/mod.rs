@@ -190,6 +190,22 @@ pub struct Transmission {
     pub gear_ratios: Vec<f64>,
     /// Minimum time between two shifts (s).
     pub shift_latency: f64,
+    /// Fixed shift speeds of the in-gear shaft (the gearbox input, behind the torque
+    /// converter), as Chrono's automatic transmission shifts; `None` (the default) picks the
+    /// gear of largest full-throttle tractive effort instead ([`crate::powertrain`]).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub shift_schedule: Option<ShiftSchedule>,
+}
+
+/// Shift speeds of the in-gear shaft (rpm): one gear up above `upshift_rpm`, one down below
+/// `downshift_rpm`, at most once per shift latency (Chrono `ChAutomaticTransmissionShafts`).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ShiftSchedule {
+    /// In-gear shaft speed above which the gearbox shifts up (rpm).
+    pub upshift_rpm: f64,
+    /// In-gear shaft speed below which the gearbox shifts down (rpm).
+    pub downshift_rpm: f64,
 }
 
 /// Final drive, differentials and losses.

@@ -228,7 +228,19 @@ fn transmission(c: &Checker, t: &Transmission) -> Result<()> {
     for (k, g) in t.gear_ratios.iter().enumerate() {
         c.positive(&format!("transmission.gear_ratios[{k}]"), *g)?;
     }
-    c.non_negative("transmission.shift_latency", t.shift_latency)
+    c.non_negative("transmission.shift_latency", t.shift_latency)?;
+    if let Some(s) = &t.shift_schedule {
+        c.positive("transmission.shift_schedule.downshift_rpm", s.downshift_rpm)?;
+        if !(s.upshift_rpm > s.downshift_rpm) {
+            return Err(SimError::field(
+                c.path,
+                "transmission.shift_schedule.upshift_rpm",
+                s.upshift_rpm,
+                "must exceed downshift_rpm",
+            ));
+        }
+    }
+    Ok(())
 }
 
 fn driveline(c: &Checker, d: &Driveline) -> Result<()> {

@@ -1,0 +1,73 @@
+//! Step 3 of the quasi-static solver: the vehicle speed at which the engine delivers the
+//! equilibrium wheel torque, by the tractive-effort envelope or the shift schedule.
+
+use super::SpeedProblem;
+use super::traction::Equilibrium;
+use crate::powertrain::ScheduledSpeed;
+use crate::terramechanics::wheel::WheelState;
+use crate::terramechanics::wong_reece::WongReece;
+
+/// Vehicle speed, gear and (under a hunting shift schedule) speed band at which the engine
+/// delivers the equilibrium torque.
+pub(super) struct EngineSpeed {
+    pub speed: f64,
+    pub gear: usize,
+    pub hunting: Option<(f64, f64)>,
+}
+
+/// Where the engine delivers the equilibrium torque: the envelope's first crossing, or the
+/// steady state of the shift schedule ([`crate::powertrain::ScheduledSpeed`]).
+pub(super) fn speed_for(p: &SpeedProblem, eq: &Equilibrium) -> Option<EngineSpeed> {
+    let driven = p.driven();
+    let pt = p.powertrain;
+    let n_axles = driven.iter().filter(|d| **d).count() as f64;
+    // Mean driven wheel speed per unit vehicle speed: omega = V / (r q).
+    let mut kappa = 0.0;
+    for (s, _) in eq.states.iter().zip(driven).filter(|(_, d)| *d) {
+        let q = WongReece::velocity_ratio(s.slip);
+        if !(q > 0.0) {
+            let (speed, gear, hunting) = (0.0, 0, None);
+            return Some(EngineSpeed {
+                speed,
+                gear,
+                hunting,
+            });
+        }
+        kappa += 1.0 / (s.rolling_radius * q);
+    }
+    kappa /= n_axles * pt.final_drive;
+    let t_out = eq.torque * pt.final_drive * p.vehicle.driven_wheels() as f64;
+    Some(match pt.scheduled_speed_at_output_torque(t_out)? {
+        ScheduledSpeed::Steady { w_out, gear } => EngineSpeed {
+            speed: w_out / kappa,
+            gear,
+            hunting: None,
+        },
+        ScheduledSpeed::Hunting {
+            gear,
+            w_low,
+            w_high,
+        } => EngineSpeed {
+            speed: w_low / kappa,
+            gear: gear + 1,
+            hunting: Some((w_low / kappa, w_high / kappa)),
+        },
+    })
+}
+
+/// The first speed at which the engine envelope falls to the driven-wheel torque `torque`
+/// with the slips of `states`.
+pub(super) fn first_crossing(
+    p: &SpeedProblem,
+    states: &[WheelState; 2],
+    torque: f64,
+) -> Option<f64> {
+    let eq = Equilibrium {
+        torque,
+        states: *states,
+        capped: false,
+    };
+    speed_for(p, &eq)
+        .filter(|a| a.hunting.is_none())
+        .map(|a| a.speed)
+}
