@@ -106,28 +106,53 @@ impl Powertrain {
         self.map_max_speed * self.gears[k] / (self.static_map.len().max(2) - 1) as f64
     }
 
-    /// Refines a sign change of `T_k(w) - t_req` between `a` and `b` on the exact map.
-    fn refine(&self, k: usize, t_req: f64, a: f64, b: f64) -> Option<f64> {
+    /// Gear `k`'s full-throttle output torque at `w` from the static table (for scans).
+    fn table_torque(&self, k: usize, w: f64) -> f64 {
+        let g = self.gears[k];
+        self.efficiency * self.turbine_torque_table(w / g) / g
+    }
+
+    /// The exact crossing of `T_k(w) = t_req` near the table's crossing between `a` and `b`
+    /// (within a node or two of it: the table interpolates the exact map), clamped to
+    /// `[lo, hi]`; the table's own crossing when no exact bracket is found.
+    fn refine(&self, k: usize, t_req: f64, a: f64, b: f64, lo: f64, hi: f64) -> f64 {
         let f = |x: f64| self.output_torque(k, x) - t_req;
-        let br = Bracket::new(a, f(a), b, f(b))?;
         let opts = RootOptions {
             x_tol: 1e-10,
             f_tol: 1e-10 * t_req.abs().max(1e-6),
             max_iter: 100,
         };
-        Some(brent(f, br, opts).x)
+        let h = self.node_step(k);
+        for widen in [0.0, 1.0, 3.0] {
+            let (x0, x1) = ((a - widen * h).max(lo), (b + widen * h).min(hi));
+            if let Some(br) = Bracket::new(x0, f(x0), x1, f(x1)) {
+                return brent(f, br, opts).x;
+            }
+        }
+        let (fa, fb) = (
+            self.table_torque(k, a) - t_req,
+            self.table_torque(k, b) - t_req,
+        );
+        if fa != fb {
+            (a + (b - a) * fa / (fa - fb)).clamp(a.min(b), a.max(b))
+        } else {
+            b
+        }
     }
 
     /// The first output speed in `[w_from, w_to]` where gear `k`'s full-throttle torque
-    /// falls to `t_req` (it is above `t_req` at `w_from`), if any.
+    /// falls to `t_req` (it is above `t_req` at `w_from`), if any: a scan of the table node
+    /// by node, refined on the exact map.
     fn first_fall(&self, k: usize, t_req: f64, w_from: f64, w_to: f64) -> Option<f64> {
         let h = self.node_step(k);
         let w_end = w_to.min(self.map_max_speed * self.gears[k] * 4.0);
         let mut a = w_from;
         while a < w_end {
             let b = (a + h).min(w_end);
-            if self.output_torque(k, b) <= t_req {
-                return self.refine(k, t_req, a, b).or(Some(b));
+            if self.table_torque(k, b) <= t_req {
+                let c = self.refine(k, t_req, a, b, w_from, w_end);
+                // The exact map may cross just past `w_to` where the table crossed before it.
+                return (c <= w_to).then_some(c);
             }
             a = b;
         }
@@ -141,8 +166,9 @@ impl Powertrain {
         let mut b = w_hi;
         while b > w_min {
             let a = (b - h).max(w_min);
-            if self.output_torque(k, a) >= t_req {
-                return self.refine(k, t_req, a, b).or(Some(a));
+            if self.table_torque(k, a) >= t_req {
+                let c = self.refine(k, t_req, a, b, w_min, w_hi);
+                return (c >= w_min).then_some(c);
             }
             b = a;
         }
