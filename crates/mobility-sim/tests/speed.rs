@@ -286,27 +286,37 @@ fn batch_evaluation_is_deterministic() {
     assert_eq!(qs.input_names()[5], "friction_angle");
 }
 
+/// The default HMMWV (envelope shifts) and the Chrono-equivalent one (Chrono's shift
+/// schedule: the fast path may be solved in the schedule's gear).
 #[test]
 fn joint_newton_fast_path_matches_the_bracketed_solver() {
-    let v = Vehicle::hmmwv().expect("fixture");
-    let pt = mobility_sim::powertrain::Powertrain::new(&v).expect("powertrain");
-    let mut compared = 0;
-    for x in sweep_rows(120, 11) {
-        let soil = Soil::from_inputs(&x[1..], 1).expect("valid");
-        let p =
-            SpeedProblem::new(&v, &pt, &soil, x[0], WongReeceOptions::default()).expect("problem");
-        let fast = quasi_static::solve_with(&p, true).expect("fast");
-        let slow = quasi_static::solve_with(&p, false).expect("slow");
-        assert_eq!(fast.immobility, slow.immobility, "{x:?}");
-        assert!(
-            (fast.speed - slow.speed).abs() <= 1e-6 * fast.speed.max(1e-3),
-            "{x:?}: {} vs {}",
-            fast.speed,
-            slow.speed
-        );
-        compared += usize::from(fast.speed > 0.0);
+    let chrono = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../../fixtures/vehicles/hmmwv_chrono.ron");
+    for v in [
+        Vehicle::hmmwv().expect("fixture"),
+        Vehicle::from_ron_file(chrono).expect("fixture"),
+    ] {
+        let pt = mobility_sim::powertrain::Powertrain::new(&v).expect("powertrain");
+        let mut compared = 0;
+        for x in sweep_rows(120, 11) {
+            let soil = Soil::from_inputs(&x[1..], 1).expect("valid");
+            let p = SpeedProblem::new(&v, &pt, &soil, x[0], WongReeceOptions::default())
+                .expect("problem");
+            let fast = quasi_static::solve_with(&p, true).expect("fast");
+            let slow = quasi_static::solve_with(&p, false).expect("slow");
+            assert_eq!(fast.immobility, slow.immobility, "{x:?}");
+            assert_eq!(fast.gear, slow.gear, "{}: {x:?}", v.name);
+            assert!(
+                (fast.speed - slow.speed).abs() <= 1e-6 * fast.speed.max(1e-3),
+                "{}: {x:?}: {} vs {}",
+                v.name,
+                fast.speed,
+                slow.speed
+            );
+            compared += usize::from(fast.speed > 0.0);
+        }
+        assert!(compared >= 10, "{compared}");
     }
-    assert!(compared >= 10, "{compared}");
 }
 
 #[test]

@@ -55,13 +55,14 @@ pub(super) fn speed_for(p: &SpeedProblem, eq: &Equilibrium) -> Option<EngineSpee
     })
 }
 
-/// The first speed at which the engine envelope falls to the driven-wheel torque `torque`
-/// with the slips of `states`.
+/// The first speed at which the engine (envelope or shift schedule) falls to the
+/// driven-wheel torque `torque` with the slips of `states`, with its gear; `None` when the
+/// schedule hunts.
 pub(super) fn first_crossing(
     p: &SpeedProblem,
     states: &[WheelState; 2],
     torque: f64,
-) -> Option<f64> {
+) -> Option<(f64, usize)> {
     let eq = Equilibrium {
         torque,
         states: *states,
@@ -69,5 +70,5 @@ pub(super) fn first_crossing(
     };
     speed_for(p, &eq)
         .filter(|a| a.hunting.is_none())
-        .map(|a| a.speed)
+        .map(|a| (a.speed, a.gear))
 }
