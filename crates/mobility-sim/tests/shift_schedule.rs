@@ -73,3 +73,41 @@ fn both_solvers_follow_the_schedule_to_the_same_steady_state() {
     }
     assert!(compared >= 40, "{compared}");
 }
+
+/// Where the schedule hunts: the Chrono-equivalent HMMWV without its torque converter (the
+/// engine coupled to the gearbox) on firm ground at 21 deg shifts up from second gear at
+/// 2500 rpm into a top gear that cannot hold the grade at the 1250 rpm it lands on. The
+/// quasi-static solver reports the band between the downshift and the upshift; the time
+/// domain never settles and cycles through the same band, shifting again and again.
+#[test]
+fn a_hunting_schedule_cycles_through_the_band_the_quasi_static_solver_reports() {
+    let mut v = chrono_hmmwv();
+    v.torque_converter = None;
+    let pt = Powertrain::new(&v).expect("powertrain");
+    let soil = common::fixture_soil("firm_ground");
+    let p = SpeedProblem::new(&v, &pt, &soil, 21.0, WongReeceOptions::default()).expect("problem");
+    let qs = quasi_static::solve(&p).expect("qs");
+    let (lo, hi) = qs.hunting.expect("the schedule hunts");
+    assert_eq!(qs.speed, lo);
+    assert_eq!(
+        qs.gear, 2,
+        "reported in the upper gear at the band's low end"
+    );
+    let opt = TimeDomainOptions {
+        t_max: 120.0,
+        record_every: 100,
+        ..TimeDomainOptions::default()
+    };
+    let td = simulate(&p, &opt).expect("td");
+    assert!(!td.converged);
+    let tail: Vec<_> = td.trajectory.iter().filter(|s| s.t > 40.0).collect();
+    let v_min = tail.iter().map(|s| s.speed).fold(f64::INFINITY, f64::min);
+    let v_max = tail.iter().map(|s| s.speed).fold(0.0, f64::max);
+    let shifts = tail.windows(2).filter(|w| w[0].gear != w[1].gear).count();
+    assert!(shifts >= 4, "{shifts} shifts");
+    // The latency (1 s) lets the run overshoot the band's ends a little.
+    assert!(
+        v_min >= 0.99 * lo && v_max <= 1.01 * hi,
+        "time domain [{v_min}, {v_max}] vs band [{lo}, {hi}]"
+    );
+}

@@ -16,6 +16,11 @@
 //!    `downshift g_{k+1}`;
 //! 3. below the downshift speed the gearbox returns to gear `k`, which accelerates again to
 //!    `w_up`: the schedule hunts between the two gears and there is no steady state.
+//!
+//! The shift latency is left out: a run held in the lower gear for the latency overshoots the
+//! upshift speed, and at the edge of a hunting window that can carry it to where the upper
+//! gear pulls (the Chrono-equivalent HMMWV without its converter on LETE sand at 16.5 deg:
+//! hunting here, steady at 13.6 m/s in top gear in the time domain; at 16.6 deg both hunt).
 
 use super::Powertrain;
 use crate::numeric::roots::{Bracket, RootOptions, brent};
