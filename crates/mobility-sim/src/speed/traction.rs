@@ -131,8 +131,14 @@ pub(super) fn torque_by_slip_bisection(
 /// drops (the curve dips below the torque), so the launch holds the torque below the peak
 /// ([`super::quasi_static::LAUNCH_TORQUE_RESERVE`]).
 pub(super) fn interior_peak(w: &WheelSoil, fz: f64) -> Option<(f64, f64)> {
-    let torque = |i: f64| match w.at_slip(fz, i, None) {
-        WheelSolve::State(s) => Some(s.torque),
+    // Each vertical solve starts from the last entry angle found (the same load: on SCM
+    // the sinkage does not depend on slip, so it converges at once).
+    let guess = std::cell::Cell::new(None);
+    let torque = |i: f64| match w.at_slip(fz, i, guess.get()) {
+        WheelSolve::State(s) => {
+            guess.set(Some(s.theta1).filter(|t| *t > 0.0));
+            Some(s.torque)
+        }
         WheelSolve::Bottomed => None,
     };
     const STEP: f64 = 0.05;
