@@ -404,3 +404,45 @@ fn rigid_and_flexible_blend_continuously() {
         last = Some(dp);
     }
 }
+
+/// `WheelSoil::torque_at` (the scans' torque without derivatives) is `at_slip`'s torque and
+/// entry angle, bit for bit, for every fixture soil, both soil models, rigid and automatic
+/// contact, 2-10 kN and slips from -0.3 to 1, cold and warm-started; and both bottom out
+/// together.
+#[test]
+fn torque_at_is_the_torque_of_at_slip() {
+    use mobility_sim::Vehicle;
+    use mobility_sim::terramechanics::rigid::Terramechanics;
+    use mobility_sim::terramechanics::wheel::{WheelSoil, WheelSolve};
+    use mobility_sim::vehicle::ContactModel;
+    let base = Vehicle::hmmwv().expect("fixture").front.tyre;
+    let mut checked = 0;
+    for soil in common::fixture_soils() {
+        for model in [Terramechanics::Scm, Terramechanics::WongReece] {
+            for contact in [ContactModel::Rigid, ContactModel::Auto] {
+                let mut tyre = base.clone();
+                tyre.terramechanics = model;
+                tyre.contact = contact;
+                let w = WheelSoil::new(&tyre, &soil, 0.406, 6e3, WongReeceOptions::default());
+                for load in [2e3, 6e3, 10e3] {
+                    let mut guess = None;
+                    for k in -6..=20 {
+                        let i = f64::from(k) * 0.05;
+                        for g in [None, guess] {
+                            let fast = w.torque_at(load, i, g);
+                            match w.at_slip(load, i, g) {
+                                WheelSolve::State(s) => {
+                                    assert_eq!(fast, Some((s.torque, s.theta1)), "{}", soil.name);
+                                    guess = Some(s.theta1).filter(|t| *t > 0.0);
+                                }
+                                WheelSolve::Bottomed => assert_eq!(fast, None),
+                            }
+                            checked += 1;
+                        }
+                    }
+                }
+            }
+        }
+    }
+    assert!(checked > 3000, "{checked}");
+}

@@ -134,12 +134,10 @@ pub(super) fn interior_peak(w: &WheelSoil, fz: f64) -> Option<(f64, f64)> {
     // Each vertical solve starts from the last entry angle found (the same load: on SCM
     // the sinkage does not depend on slip, so it converges at once).
     let guess = std::cell::Cell::new(None);
-    let torque = |i: f64| match w.at_slip(fz, i, guess.get()) {
-        WheelSolve::State(s) => {
-            guess.set(Some(s.theta1).filter(|t| *t > 0.0));
-            Some(s.torque)
-        }
-        WheelSolve::Bottomed => None,
+    let torque = |i: f64| {
+        let (t, theta1) = w.torque_at(fz, i, guess.get())?;
+        guess.set(Some(theta1).filter(|t| *t > 0.0));
+        Some(t)
     };
     const STEP: f64 = 0.05;
     let mut prev: Option<(f64, f64)> = None;

@@ -168,9 +168,20 @@ impl RigidContact {
         }
     }
 
-    /// As [`RigidContact::solve_with_gradient`] without the gradient.
+    /// As [`RigidContact::solve_with_gradient`] without the gradient (for SCM one pass of the
+    /// integrals where the gradient takes three).
     pub fn solve(&self, fz: f64, slip: f64, guess: Option<f64>) -> Sinkage {
-        self.solve_with_gradient(fz, slip, guess).0
+        match self {
+            RigidContact::WongReece(w) => w.solve(fz, slip, guess),
+            RigidContact::Scm(w) => match scm_vertical(w, fz, guess) {
+                Sinkage::Equilibrium { theta1, .. } => Sinkage::Equilibrium {
+                    theta1,
+                    sinkage: w.sinkage_for_theta(theta1),
+                    integrals: w.integrate(theta1, slip),
+                },
+                bottomed => bottomed,
+            },
+        }
     }
 
     /// Whether the wheel bottoms out at load `fz` and slip `i`: the verdict of

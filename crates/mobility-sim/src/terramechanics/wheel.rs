@@ -318,6 +318,33 @@ impl WheelSoil {
         }
     }
 
+    /// The torque of [`WheelSoil::at_slip`] and its entry angle, without the state's
+    /// derivatives (for scans of the torque-slip curve); `None` where it bottoms out.
+    pub fn torque_at(&self, fz: f64, slip: f64, guess: Option<f64>) -> Option<(f64, f64)> {
+        let flexible = || match self.flexible_state(fz, slip) {
+            WheelSolve::State(f) => Some(f),
+            WheelSolve::Bottomed => None,
+        };
+        if self.mode(fz) == ContactMode::Flexible {
+            return flexible().map(|f| (f.torque, f.theta1));
+        }
+        let Sinkage::Equilibrium {
+            theta1, integrals, ..
+        } = self.rigid.solve(fz, slip, guess)
+        else {
+            return None;
+        };
+        let (w, _) = self.flexible_weight(fz);
+        if w <= 0.0 {
+            return Some((integrals.torque, theta1));
+        }
+        let f = flexible()?;
+        if w >= 1.0 {
+            return Some((f.torque, f.theta1));
+        }
+        Some(((1.0 - w) * integrals.torque + w * f.torque, theta1))
+    }
+
     /// Whether [`WheelSoil::at_slip`] would report [`WheelSolve::Bottomed`] at load `fz` and
     /// slip `i`, without computing the state's integrals and derivatives.
     pub fn bottoms(&self, fz: f64, slip: f64) -> bool {
