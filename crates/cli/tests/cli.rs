@@ -197,6 +197,30 @@ fn sim_speed_static_and_time_domain_agree_and_flag_immobility() {
     let reason = steep["immobility"].as_str().expect("reason");
     assert!(IMMOBILITY.contains(&reason), "{reason}");
     assert!(s["immobility"].is_null(), "mobile: {}", s["immobility"]);
+    // Both solvers name the same gear and settle; an immobile run has no gear.
+    assert_eq!(s["gear"], t["gear"]);
+    assert!((1..=3).contains(&s["gear"].as_u64().expect("gear")));
+    assert_eq!(
+        (s["settled"].as_bool(), t["settled"].as_bool()),
+        (Some(true), Some(true))
+    );
+    assert!(steep["gear"].is_null());
+    // The Chrono-equivalent HMMWV with Chrono's shift schedule stays in first gear on the
+    // level demo soil (its in-gear shaft settles just below the 2500 rpm upshift).
+    let vehicle = workspace().join("fixtures/vehicles/hmmwv_chrono.ron");
+    let demo = workspace().join("fixtures/soils/hmmwv_demo.ron");
+    let c = json(&ormp(&[
+        "sim",
+        "speed",
+        "--vehicle",
+        vehicle.to_str().expect("utf8"),
+        "--slope",
+        "0",
+        "--soil",
+        demo.to_str().expect("utf8"),
+    ]));
+    assert_eq!(c["gear"].as_u64(), Some(1), "{c}");
+    assert!(c["max_speed"].as_f64().expect("v") > 4.0);
 }
 
 #[test]

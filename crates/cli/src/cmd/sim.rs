@@ -19,6 +19,11 @@ use crate::output::emit_json;
 #[derive(Debug, Subcommand)]
 pub enum SimCmd {
     /// Maximum attainable speed (m/s) on a constant slope in one soil (Fig. 4.7).
+    ///
+    /// Prints JSON: `max_speed`, `immobility` (why it is 0, or null), `gear` (1 = first, at
+    /// the end of the run) and `settled` (false when a shift schedule hunts between two gears
+    /// or the time-domain run never settled; `max_speed` is then the low end of the cycle or
+    /// the last speed).
     Speed(SpeedArgs),
     /// Latin-hypercube sweep of the Table 4.2 inputs (log-uniform k_phi, k_c) with speeds, as CSV.
     Sweep(SweepArgs),
