@@ -6,48 +6,34 @@
 
 mod common;
 
-use mobility_sim::Vehicle;
-use mobility_sim::terramechanics::rigid::Terramechanics;
-use mobility_sim::terramechanics::wheel::{ContactMode, WheelSoil, WheelSolve};
-use mobility_sim::terramechanics::wong_reece::WongReeceOptions;
-use mobility_sim::vehicle::ContactModel;
+use mobility_sim::terramechanics::wheel::{ContactMode, WheelSolve};
 
 #[test]
 fn wheel_power_out_never_exceeds_power_in() {
-    let base = Vehicle::hmmwv().expect("fixture").front.tyre;
     let mut checked = 0;
     let mut modes = [0usize; 3];
-    for soil in common::fixture_soils() {
-        for model in [Terramechanics::Scm, Terramechanics::WongReece] {
-            for contact in [ContactModel::Rigid, ContactModel::Auto] {
-                let mut tyre = base.clone();
-                tyre.terramechanics = model;
-                tyre.contact = contact;
-                let w = WheelSoil::new(&tyre, &soil, 0.406, 6e3, WongReeceOptions::default());
-                for load in [2e3, 4e3, 6e3, 8e3, 10e3] {
-                    for k in 0..=50 {
-                        let i = f64::from(k) / 50.0;
-                        let WheelSolve::State(s) = w.at_slip(load, i, None) else {
-                            continue;
-                        };
-                        let power_in = s.torque;
-                        let power_out = s.drawbar_pull * s.rolling_radius * (1.0 - i);
-                        let scale = s.torque.abs() + s.drawbar_pull.abs() * s.rolling_radius;
-                        assert!(
-                            power_out <= power_in + 1e-9 * scale,
-                            "{} {model:?} {contact:?} load {load} slip {i}: DP r (1 - i) = \
-                             {power_out} above T = {power_in} ({:?})",
-                            soil.name,
-                            s.mode
-                        );
-                        checked += 1;
-                        modes[match s.mode {
-                            ContactMode::Rigid => 0,
-                            ContactMode::Blended => 1,
-                            ContactMode::Flexible => 2,
-                        }] += 1;
-                    }
-                }
+    for (name, model, contact, w) in common::fixture_wheels() {
+        for load in [2e3, 4e3, 6e3, 8e3, 10e3] {
+            for k in 0..=50 {
+                let i = f64::from(k) / 50.0;
+                let WheelSolve::State(s) = w.at_slip(load, i, None) else {
+                    continue;
+                };
+                let power_in = s.torque;
+                let power_out = s.drawbar_pull * s.rolling_radius * (1.0 - i);
+                let scale = s.torque.abs() + s.drawbar_pull.abs() * s.rolling_radius;
+                assert!(
+                    power_out <= power_in + 1e-9 * scale,
+                    "{name} {model:?} {contact:?} load {load} slip {i}: DP r (1 - i) = \
+                     {power_out} above T = {power_in} ({:?})",
+                    s.mode
+                );
+                checked += 1;
+                modes[match s.mode {
+                    ContactMode::Rigid => 0,
+                    ContactMode::Blended => 1,
+                    ContactMode::Flexible => 2,
+                }] += 1;
             }
         }
     }

@@ -411,35 +411,23 @@ fn rigid_and_flexible_blend_continuously() {
 /// together.
 #[test]
 fn torque_at_is_the_torque_of_at_slip() {
-    use mobility_sim::Vehicle;
-    use mobility_sim::terramechanics::rigid::Terramechanics;
-    use mobility_sim::terramechanics::wheel::{WheelSoil, WheelSolve};
-    use mobility_sim::vehicle::ContactModel;
-    let base = Vehicle::hmmwv().expect("fixture").front.tyre;
+    use mobility_sim::terramechanics::wheel::WheelSolve;
     let mut checked = 0;
-    for soil in common::fixture_soils() {
-        for model in [Terramechanics::Scm, Terramechanics::WongReece] {
-            for contact in [ContactModel::Rigid, ContactModel::Auto] {
-                let mut tyre = base.clone();
-                tyre.terramechanics = model;
-                tyre.contact = contact;
-                let w = WheelSoil::new(&tyre, &soil, 0.406, 6e3, WongReeceOptions::default());
-                for load in [2e3, 6e3, 10e3] {
-                    let mut guess = None;
-                    for k in -6..=20 {
-                        let i = f64::from(k) * 0.05;
-                        for g in [None, guess] {
-                            let fast = w.torque_at(load, i, g);
-                            match w.at_slip(load, i, g) {
-                                WheelSolve::State(s) => {
-                                    assert_eq!(fast, Some((s.torque, s.theta1)), "{}", soil.name);
-                                    guess = Some(s.theta1).filter(|t| *t > 0.0);
-                                }
-                                WheelSolve::Bottomed => assert_eq!(fast, None),
-                            }
-                            checked += 1;
+    for (name, _, _, w) in common::fixture_wheels() {
+        for load in [2e3, 6e3, 10e3] {
+            let mut guess = None;
+            for k in -6..=20 {
+                let i = f64::from(k) * 0.05;
+                for g in [None, guess] {
+                    let fast = w.torque_at(load, i, g);
+                    match w.at_slip(load, i, g) {
+                        WheelSolve::State(s) => {
+                            assert_eq!(fast, Some((s.torque, s.theta1)), "{name}");
+                            guess = Some(s.theta1).filter(|t| *t > 0.0);
                         }
+                        WheelSolve::Bottomed => assert_eq!(fast, None),
                     }
+                    checked += 1;
                 }
             }
         }

@@ -365,12 +365,19 @@ impl Powertrain {
         self.efficiency * self.turbine_torque_static(w_out / g) / g
     }
 
+    /// Gear index `k`'s full-throttle output torque at output speed `w_out` from the static
+    /// table (fast, for shift decisions and scans; [`Powertrain::output_torque`] is exact).
+    pub fn table_torque(&self, k: usize, w_out: f64) -> f64 {
+        let g = self.gears[k.min(self.gears.len() - 1)];
+        self.efficiency * self.turbine_torque_table(w_out / g) / g
+    }
+
     /// The gear (index) of largest full-throttle output torque at output speed `w_out`, by
     /// the table, and that torque.
     pub fn best_gear(&self, w_out: f64) -> (usize, f64) {
         let mut best = (0, f64::NEG_INFINITY);
-        for (k, g) in self.gears.iter().enumerate() {
-            let t = self.efficiency * self.turbine_torque_table(w_out / g) / g;
+        for k in 0..self.gears.len() {
+            let t = self.table_torque(k, w_out);
             if t > best.1 {
                 best = (k, t);
             }

@@ -111,12 +111,6 @@ impl Powertrain {
         self.map_max_speed * self.gears[k] / (self.static_map.len().max(2) - 1) as f64
     }
 
-    /// Gear `k`'s full-throttle output torque at `w` from the static table (for scans).
-    fn table_torque(&self, k: usize, w: f64) -> f64 {
-        let g = self.gears[k];
-        self.efficiency * self.turbine_torque_table(w / g) / g
-    }
-
     /// The exact crossing of `T_k(w) = t_req` near the table's crossing between `a` and `b`
     /// (within a node or two of it: the table interpolates the exact map), clamped to
     /// `[lo, hi]`; the table's own crossing when no exact bracket is found.

@@ -405,8 +405,7 @@ impl<'p, 'a> Run<'p, 'a> {
         }
         if pt.gears.len() > 1 && t - s.last_shift >= pt.shift_latency {
             let (best, t_best) = pt.best_gear(w_out);
-            let g = pt.gears[s.gear];
-            let t_cur = pt.efficiency * pt.turbine_torque_table(w_out / g) / g;
+            let t_cur = pt.table_torque(s.gear, w_out);
             if best != s.gear && t_best > (1.0 + self.opt.shift_hysteresis) * t_cur.max(0.0) {
                 s.gear = best;
                 s.last_shift = t;

@@ -50,3 +50,32 @@ pub fn geo(xll: f64, yll: f64, cellsize: f64) -> GeoRef {
         nodata: -9999.0,
     }
 }
+
+/// The default HMMWV's front tyre on every fixture soil with both rigid-wheel soil models
+/// and the rigid and automatic contact (ground clearance 0.406 m, nominal load 6 kN):
+/// `(soil name, model, contact, wheel)`.
+pub fn fixture_wheels() -> Vec<(
+    String,
+    mobility_sim::terramechanics::rigid::Terramechanics,
+    mobility_sim::vehicle::ContactModel,
+    mobility_sim::terramechanics::wheel::WheelSoil,
+)> {
+    use mobility_sim::terramechanics::rigid::Terramechanics;
+    use mobility_sim::terramechanics::wheel::WheelSoil;
+    use mobility_sim::terramechanics::wong_reece::WongReeceOptions;
+    use mobility_sim::vehicle::ContactModel;
+    let base = mobility_sim::Vehicle::hmmwv().expect("fixture").front.tyre;
+    let mut out = Vec::new();
+    for soil in fixture_soils() {
+        for model in [Terramechanics::Scm, Terramechanics::WongReece] {
+            for contact in [ContactModel::Rigid, ContactModel::Auto] {
+                let mut tyre = base.clone();
+                tyre.terramechanics = model;
+                tyre.contact = contact;
+                let w = WheelSoil::new(&tyre, &soil, 0.406, 6e3, WongReeceOptions::default());
+                out.push((soil.name.clone(), model, contact, w));
+            }
+        }
+    }
+    out
+}
