@@ -19,6 +19,7 @@ use mobility_sim::speed::SpeedProblem;
 use mobility_sim::speed::quasi_static;
 use mobility_sim::speed::time_domain::{TimeDomainOptions, simulate};
 use mobility_sim::terramechanics::scm::{ScmOptions, ScmWheel, Strip};
+use mobility_sim::terramechanics::wheel::WheelSolve;
 use mobility_sim::terramechanics::wong_reece::WongReeceOptions;
 use mobility_sim::{Soil, Vehicle};
 
@@ -167,12 +168,22 @@ fn ruts_lower_the_motion_resistance_and_both_solvers_agree() {
         "multi-pass resistance {r2} not below single-pass {r1}"
     );
     assert!(v2 > v1, "multi-pass speed {v2} not above single-pass {v1}");
-    // The front wheels do not see the rut; the rear ones sink less below its floor than
-    // they sink on fresh soil.
-    assert!((w2[0].sinkage - w1[0].sinkage).abs() < 1e-3 * w1[0].sinkage);
+    // The front wheels do not see the rut: their state is the fresh-soil wheel's at the
+    // multi-pass speed (the demo soil's damping makes the sinkage depend on the speed), load
+    // and slip (up to the vertical solves from different starts). The rear ones sink less
+    // below the rut floor than they sink on fresh soil.
     let v = chrono_hmmwv(true);
     let pt = Powertrain::new(&v).expect("powertrain");
     let p = SpeedProblem::new(&v, &pt, &soil, 0.0, WongReeceOptions::default()).expect("problem");
+    match p.at_speed(*v2).wheels[0].at_slip(w2[0].load, w2[0].slip, None) {
+        WheelSolve::State(fresh) => assert!(
+            (w2[0].sinkage - fresh.sinkage).abs() < 1e-6 * fresh.sinkage,
+            "front {} vs fresh soil {}",
+            w2[0].sinkage,
+            fresh.sinkage
+        ),
+        WheelSolve::Bottomed => panic!("the front wheel bottoms on fresh soil"),
+    }
     let rut = p.wheels[0].rut_left(&w2[0]).expect("SCM rut");
     let incremental = w2[1].sinkage - rut.depth;
     assert!(
@@ -198,6 +209,7 @@ fn a_front_tyre_that_leaves_no_rut_leaves_fresh_soil_in_both_solvers() {
         friction_angle: 29.240364403496514,
         janosi_k: 0.025922553291215147,
         elastic_k: None,
+        damping: None,
     };
     let mut v = Vehicle::hmmwv().expect("vehicle");
     v.multipass = true;

@@ -37,6 +37,7 @@ fn load_matches_the_plate_pressure_integral() {
         for ke in [None, Some(1e7), Some(1e15)] {
             let s = Soil {
                 elastic_k: ke,
+                damping: None,
                 ..base.clone()
             };
             let w = wheel(&s);
@@ -136,6 +137,7 @@ fn a_rut_stronger_than_the_wheel_reloads_elastically() {
     // reload Ke (d - z_p0), so the load is b Ke int (d - z_p0)^+ dx (Simpson in x).
     let s = Soil {
         elastic_k: Some(5e6),
+        damping: None,
         ..soil(2e6, 0.0, 1.1, 0.0, 30.0, 0.01)
     };
     let rut = Rut {
@@ -247,7 +249,7 @@ fn the_load_alone_matches_the_full_integrals_and_its_derivative() {
     for s in fixture_soils() {
         let w = wheel(&s);
         for theta1 in [0.05, 0.3, 0.6] {
-            let (load, dload) = w.load_only(theta1);
+            let (load, dload) = w.load_only(theta1, 0.0);
             let full = w.integrate(theta1, 0.1).load;
             assert!(
                 (load - full).abs() <= 1e-6 * full,
@@ -256,7 +258,8 @@ fn the_load_alone_matches_the_full_integrals_and_its_derivative() {
             );
             if s.k_c == 0.0 {
                 let h = 1e-6 * theta1;
-                let fd = (w.load_only(theta1 + h).0 - w.load_only(theta1 - h).0) / (2.0 * h);
+                let fd =
+                    (w.load_only(theta1 + h, 0.0).0 - w.load_only(theta1 - h, 0.0).0) / (2.0 * h);
                 assert!(
                     (dload - fd).abs() <= 1e-5 * fd,
                     "{}: {dload} vs {fd}",

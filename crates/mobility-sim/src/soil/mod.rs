@@ -40,6 +40,12 @@ pub struct Soil {
     /// where that is larger, and so does [`Soil::elastic_stiffness`].
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub elastic_k: Option<f64>,
+    /// SCM's speed-proportional damping `R` in Pa s/m (`damping_R`): each soil column in
+    /// contact gets `-R v_n` added to its pressure after the plastic correction (`v_n` the
+    /// wheel surface's velocity along the terrain normal; not clamped). Absent means 0, as
+    /// in SCM; the PyChrono HMMWV demo uses 3e4 (PHYSICS-NOTES §8).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub damping: Option<f64>,
 }
 
 impl Soil {
@@ -63,6 +69,7 @@ impl Soil {
             friction_angle: values[4],
             janosi_k: values[5],
             elastic_k: None,
+            damping: None,
         };
         if let Some((k, reason)) = soil.first_violation() {
             return Err(SimError::InvalidInput {
@@ -121,6 +128,15 @@ impl Soil {
                 "must be a positive finite number (Pa/m)",
             )),
             _ => Ok(()),
+        }?;
+        match self.damping {
+            Some(r) if !(r.is_finite() && r >= 0.0) => Err(SimError::field(
+                path,
+                "damping",
+                r,
+                "must be a finite number >= 0 (Pa s/m)",
+            )),
+            _ => Ok(()),
         }
     }
 
@@ -156,6 +172,11 @@ impl Soil {
         self.elastic_k
             .unwrap_or(crate::terramechanics::scm::DEFAULT_ELASTIC_K)
             .max(self.k_phi)
+    }
+
+    /// SCM's damping `R` in use (Pa s/m): the given value or 0.
+    pub fn damping(&self) -> f64 {
+        self.damping.unwrap_or(0.0)
     }
 
     /// `tan(phi)`.

@@ -23,6 +23,7 @@
 //!   less torque) the drawbar pull does not exceed the resistance. A vehicle held at rest
 //!   does not roll back (speed is clamped at 0). The reason is an [`Immobility`].
 
+mod capped;
 mod dig_in;
 mod engine_speed;
 mod joint;
@@ -169,6 +170,25 @@ impl<'a> SpeedProblem<'a> {
         }]);
         q.rear_in_rut = true;
         Some(q)
+    }
+
+    /// Whether the wheel forces depend on the travel speed (SCM damping,
+    /// [`WheelSoil::speed_dependent`]).
+    pub fn speed_dependent(&self) -> bool {
+        self.wheels.iter().any(WheelSoil::speed_dependent)
+    }
+
+    /// The problem with the wheels travelling at `v` (m/s,
+    /// [`WheelSoil::with_travel_speed`]); a clone when nothing depends on the speed.
+    pub fn at_speed(&self, v: f64) -> SpeedProblem<'a> {
+        let mut q = self.clone();
+        if self.speed_dependent() {
+            q.wheels = [
+                self.wheels[0].with_travel_speed(v),
+                self.wheels[1].with_travel_speed(v),
+            ];
+        }
+        q
     }
 
     /// Per-wheel loads `[front, rear]` (N) at longitudinal acceleration `accel` (m/s^2) and

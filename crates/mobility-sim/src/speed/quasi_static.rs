@@ -15,8 +15,12 @@
 //! 3. Engine: the gearbox output speed at which the full-throttle envelope (best gear) falls
 //!    to the required output torque; vehicle speed from the wheel slips,
 //!    `V = r omega (1 - i)`.
-//! 4. Aerodynamic drag and its load transfer depend on `V`: steps 2-3 are repeated as a
-//!    secant iteration on `V = S(V)` until the speed changes by less than `1e-10` relative.
+//! 4. Aerodynamic drag and its load transfer depend on `V`, and so do the wheels on a soil
+//!    with SCM damping (their surface speed, [`SpeedProblem::at_speed`]): steps 2-3 are
+//!    repeated as a secant iteration on `V = S(V)` until the speed changes by less than
+//!    `1e-8` relative (the inner solves leave `S` a few `1e-9` of noise; no convergence in
+//!    60 steps is an error). The joint fast path holds
+//!    the wheels at one speed and is skipped under damping.
 //! 5. Where full throttle would dig in at rest, the launch control of the time-domain model
 //!    holds the wheels at the best-traction torque `t_cap` ([`launch`]); if even `t_cap`
 //!    cannot balance the resistance at the engine's speed, the steady state is
@@ -34,9 +38,7 @@ use super::traction::{
 };
 use super::{Immobility, SpeedProblem, joint};
 use crate::error::{Result, SimError};
-use crate::numeric::roots::{Bracket, RootOptions, brent};
 use crate::terramechanics::wheel::{WheelSolve, WheelState};
-use crate::terramechanics::wong_reece::WongReece;
 
 /// The steady state found by [`solve`].
 #[derive(Debug, Clone, PartialEq)]
@@ -58,7 +60,7 @@ pub struct QuasiStaticSolution {
 
 impl QuasiStaticSolution {
     /// Speed 0, immobile for `reason`.
-    fn immobile(reason: Immobility) -> Self {
+    pub(super) fn immobile(reason: Immobility) -> Self {
         QuasiStaticSolution {
             speed: 0.0,
             immobility: Some(reason),
@@ -587,6 +589,9 @@ pub fn solve_with(p: &SpeedProblem, fast: bool) -> Result<QuasiStaticSolution> {
     Ok(sol)
 }
 
+/// Relative tolerance of the speed fixed point `V = S(V)` (module docs, step 4).
+const SPEED_FIXED_POINT_TOL: f64 = 1e-8;
+
 /// Substitution steps of the multi-pass fixed point at most, and its relative tolerance on
 /// the speed.
 const MULTIPASS_ITERATIONS: usize = 12;
@@ -612,7 +617,8 @@ fn steady(p: &SpeedProblem, l: &Launch, fast: bool) -> Result<QuasiStaticSolutio
     };
     // Under a shift schedule the run mostly settles below the envelope's gear, where the joint
     // solve is rejected: it is skipped (measured: 988 against 904 us mean per mobile call).
-    let joint = (fast && p.powertrain.schedule.is_none())
+    // With SCM damping the wheels depend on the speed, which the joint solve holds fixed.
+    let joint = (fast && p.powertrain.schedule.is_none() && !p.speed_dependent())
         .then(|| joint::solve_joint(p, t_start))
         .flatten()
         .filter(|js| engine_agrees(js));
@@ -636,7 +642,7 @@ fn steady(p: &SpeedProblem, l: &Launch, fast: bool) -> Result<QuasiStaticSolutio
             return Ok(Err(Immobility::EngineLimited));
         }
         let f = p.external_resistance(loads, drag);
-        let eq = match equilibrium(p, loads, f, t_start, warm)? {
+        let eq = match equilibrium(&p.at_speed(v), loads, f, t_start, warm)? {
             Ok(eq) => eq,
             // An undriven wheel bottoms out towed (reported as engine-limited, as the other
             // failures of the speed map).
@@ -654,10 +660,11 @@ fn steady(p: &SpeedProblem, l: &Launch, fast: bool) -> Result<QuasiStaticSolutio
         Err(reason) => return Ok(QuasiStaticSolution::immobile(reason)),
     };
     let mut v1 = at.speed;
-    if p.vehicle.aero_drag(1.0) > 0.0 && v1 > 0.0 {
+    if (p.vehicle.aero_drag(1.0) > 0.0 || p.speed_dependent()) && v1 > 0.0 {
         // Secant on h(V) = S(V) - V, starting from V0 = 0, V1 = S(0).
         let (mut va, mut ha) = (0.0, v1);
         let mut vb = v1;
+        let mut converged = false;
         for _ in 0..60 {
             let (a, e) = match map(vb, &mut warm)? {
                 Ok(step) => step,
@@ -668,7 +675,9 @@ fn steady(p: &SpeedProblem, l: &Launch, fast: bool) -> Result<QuasiStaticSolutio
             eq = e;
             at = a;
             v1 = s;
-            if hb.abs() <= 1e-10 * s.max(1e-3) {
+            // S(V) carries the inner solves' noise, a few 1e-9 relative.
+            if hb.abs() <= SPEED_FIXED_POINT_TOL * s.max(1e-3) {
+                converged = true;
                 break;
             }
             let slope = (hb - ha) / (vb - va);
@@ -685,12 +694,21 @@ fn steady(p: &SpeedProblem, l: &Launch, fast: bool) -> Result<QuasiStaticSolutio
                 s
             };
         }
+        if !converged {
+            return Err(SimError::numerical(
+                "steady speed",
+                format!(
+                    "the speed fixed point V = S(V) (drag, SCM damping) did not converge in 60 \
+                     secant steps (last {vb} m/s, S = {v1} m/s)"
+                ),
+            ));
+        }
     }
     if eq.capped {
         // Traction-limited: with the wheels held at the cap torque (the launch control keeps
         // them at the best-traction torque) the pull balances the resistance at a speed below
         // the engine's; find it by Brent on the surplus Phi(t_cap; V) over [0, V_engine].
-        return capped_speed(p, t_start, v1, &mut warm);
+        return super::capped::capped_speed(p, t_start, v1, &mut warm);
     }
     Ok(QuasiStaticSolution {
         speed: v1,
@@ -699,90 +717,5 @@ fn steady(p: &SpeedProblem, l: &Launch, fast: bool) -> Result<QuasiStaticSolutio
         gear: at.gear,
         wheel_torque: eq.torque,
         hunting: at.hunting,
-    })
-}
-
-/// Steady speed with the driven wheels at torque `t_cap`: the root in `(0, v_engine]` of
-/// `Phi(V) = sum 2 DP_k(t_cap; Fz_k(V)) - F(V)`, which falls with speed through the drag.
-fn capped_speed(
-    p: &SpeedProblem,
-    t_cap: f64,
-    v_engine: f64,
-    warm: &mut [WheelState; 2],
-) -> Result<QuasiStaticSolution> {
-    let driven = p.driven();
-    let surplus = |v: f64, warm: &mut [WheelState; 2]| -> Option<f64> {
-        let drag = p.vehicle.aero_drag(v);
-        let loads = p.wheel_loads(0.0, drag);
-        if !(loads[0] > 0.0) {
-            return None;
-        }
-        for k in 0..2 {
-            let target = if driven[k] { t_cap } else { 0.0 };
-            warm[k] = torque_state(&p.wheels[k], loads[k], target, Some(&warm[k]), None)?;
-        }
-        Some(
-            2.0 * (warm[0].drawbar_pull + warm[1].drawbar_pull)
-                - p.external_resistance(loads, drag),
-        )
-    };
-    let fail = |message: String| Err(SimError::numerical("traction-limited speed", message));
-    let (Some(f0), Some(f1)) = (surplus(0.0, warm), surplus(v_engine, warm)) else {
-        return fail(format!(
-            "no wheel state at the cap torque {t_cap} N m at rest or at {v_engine} m/s"
-        ));
-    };
-    // The launch (fresh soil) found a surplus at the cap at rest; with the rear wheels in the
-    // front ruts it can be gone: the vehicle breaks away, then stops in its ruts.
-    if p.rear_in_rut && !(f0 > 0.0) {
-        return Ok(QuasiStaticSolution::immobile(Immobility::NoBreakaway));
-    }
-    // `capped` means a deficit at the engine's speed: else a solver inconsistency.
-    let Some(br) = Bracket::new(0.0, f0, v_engine, f1).filter(|_| f0 > 0.0) else {
-        return fail(format!(
-            "the surplus at the cap torque {t_cap} N m, {f0} N at rest and {f1} N at \
-             {v_engine} m/s, brackets no speed"
-        ));
-    };
-    let mut states = *warm;
-    let root = brent(
-        |v| surplus(v, &mut states).unwrap_or(f64::NAN),
-        br,
-        RootOptions {
-            x_tol: 1e-10 * v_engine.max(1e-3),
-            f_tol: 1e-10 * p.weight,
-            max_iter: 100,
-        },
-    );
-    if !(root.converged && root.fx.is_finite()) {
-        return fail(format!(
-            "no convergence in [0, {v_engine}] m/s at the cap torque {t_cap} N m (last {} m/s, \
-             surplus {} N)",
-            root.x, root.fx
-        ));
-    }
-    let v = root.x;
-    let mut states = *warm;
-    surplus(v, &mut states);
-    let w_out = {
-        let pt = p.powertrain;
-        let n_axles = driven.iter().filter(|d| **d).count() as f64;
-        let mut kappa = 0.0;
-        for k in 0..2 {
-            if driven[k] {
-                kappa += 1.0
-                    / (states[k].rolling_radius
-                        * WongReece::velocity_ratio(states[k].slip).max(1e-12));
-            }
-        }
-        v * kappa / (n_axles * pt.final_drive)
-    };
-    Ok(QuasiStaticSolution {
-        speed: v,
-        immobility: None,
-        wheels: Some(states),
-        gear: p.powertrain.gear_at(w_out),
-        wheel_torque: t_cap,
-        hunting: None,
     })
 }

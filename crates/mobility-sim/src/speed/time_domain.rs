@@ -45,6 +45,7 @@ use super::{Immobility, SpeedProblem};
 use crate::error::Result;
 use crate::numeric::linalg;
 use crate::terramechanics::wheel::{WheelSoil, WheelSolve, WheelState};
+use crate::terramechanics::wong_reece::WongReece;
 
 /// Settings of the time-domain run.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -491,6 +492,15 @@ impl<'p, 'a> Run<'p, 'a> {
             let wheel = match (k, &rear) {
                 (1, Some(r)) => r.as_ref(),
                 _ => &p.wheels[k],
+            };
+            // SCM damping: the wheel surface moves at r omega = V_eq / q(i).
+            let moving;
+            let wheel = if wheel.speed_dependent() {
+                let q = WongReece::velocity_ratio(sl[k].0);
+                moving = wheel.with_travel_speed(self.radii[k] * s.w[k] * q);
+                &moving
+            } else {
+                wheel
             };
             let applied = if self.driven[k] { t_w } else { 0.0 };
             if let Some(ws) = self.stick(s, k, wheel, loads[k], applied) {

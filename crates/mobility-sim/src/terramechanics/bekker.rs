@@ -156,6 +156,7 @@ mod tests {
             friction_angle: 30.0,
             janosi_k: 0.01,
             elastic_k: None,
+            damping: None,
         }
     }
 

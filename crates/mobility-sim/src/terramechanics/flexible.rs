@@ -164,6 +164,7 @@ mod tests {
             friction_angle: 30.0,
             janosi_k: 0.01,
             elastic_k: None,
+            damping: None,
         };
         let f = FlexibleContact::new(0.467, 0.254, 1.5e5, &soil);
         // z = p/k for n = 1; Rc = b k z^2 / 2.

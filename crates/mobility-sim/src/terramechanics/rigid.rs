@@ -73,6 +73,20 @@ impl RigidContact {
         }
     }
 
+    /// The same contact travelling at `v` (m/s): SCM's damping depends on it
+    /// ([`ScmWheel::with_travel_speed`]); Wong-Reece is returned unchanged.
+    pub fn with_travel_speed(&self, v: f64) -> Self {
+        match self {
+            RigidContact::Scm(w) => RigidContact::Scm(w.with_travel_speed(v)),
+            RigidContact::WongReece(_) => self.clone(),
+        }
+    }
+
+    /// Whether the forces depend on the travel speed (SCM on a soil with damping).
+    pub fn speed_dependent(&self) -> bool {
+        matches!(self, RigidContact::Scm(w) if w.speed_dependent())
+    }
+
     /// Which model this is.
     pub fn model(&self) -> Terramechanics {
         match self {
@@ -149,9 +163,9 @@ impl RigidContact {
         match self {
             RigidContact::WongReece(w) => w.solve_with_gradient(fz, slip, guess),
             RigidContact::Scm(w) => {
-                // The load does not depend on slip: Newton on the pressure alone, then the
-                // shear integrals once at the solution.
-                let sol = scm_vertical(w, fz, guess);
+                // The load does not depend on the shear: Newton on the pressure alone, then
+                // the shear integrals once at the solution.
+                let sol = scm_vertical(w, fz, slip, guess);
                 match sol {
                     Sinkage::Equilibrium { theta1, .. } => {
                         let (c, g) = w.integrate_with_gradient(theta1, slip);
@@ -173,7 +187,7 @@ impl RigidContact {
     pub fn solve(&self, fz: f64, slip: f64, guess: Option<f64>) -> Sinkage {
         match self {
             RigidContact::WongReece(w) => w.solve(fz, slip, guess),
-            RigidContact::Scm(w) => match scm_vertical(w, fz, guess) {
+            RigidContact::Scm(w) => match scm_vertical(w, fz, slip, guess) {
                 Sinkage::Equilibrium { theta1, .. } => Sinkage::Equilibrium {
                     theta1,
                     sinkage: w.sinkage_for_theta(theta1),
@@ -186,11 +200,11 @@ impl RigidContact {
 
     /// Whether the wheel bottoms out at load `fz` and slip `i`: the verdict of
     /// [`RigidContact::solve`] without its integrals (for SCM the vertical solve alone, which
-    /// does not depend on slip).
+    /// depends on slip only through the damping).
     pub fn bottoms(&self, fz: f64, slip: f64) -> bool {
         let sol = match self {
             RigidContact::WongReece(w) => w.solve(fz, slip, None),
-            RigidContact::Scm(w) => scm_vertical(w, fz, None),
+            RigidContact::Scm(w) => scm_vertical(w, fz, slip, None),
         };
         matches!(sol, Sinkage::Bottomed { .. })
     }
@@ -198,13 +212,13 @@ impl RigidContact {
 
 /// SCM's vertical equilibrium on the pressure alone ([`ScmWheel::load_only`]); the
 /// integrals of the returned state hold only the load.
-fn scm_vertical(w: &ScmWheel, fz: f64, guess: Option<f64>) -> Sinkage {
+fn scm_vertical(w: &ScmWheel, fz: f64, slip: f64, guess: Option<f64>) -> Sinkage {
     let start = match guess {
         Some(g) if g > 0.0 && g.is_finite() => g.min(w.theta_cap()),
         _ => w.initial_theta(fz),
     };
     solve_vertical(fz, w.theta_cap(), start, w.radius(), |th| {
-        let (load, dload) = w.load_only(th);
+        let (load, dload) = w.load_only(th, slip);
         let c = ContactIntegrals {
             load,
             ..ContactIntegrals::default()

@@ -46,8 +46,19 @@
 //! it (the rut level behind is taken at `z0`; the elastic rebound is well below a
 //! millimetre beside `h`). The node grid itself (SCM's `delta`) is taken in its fine limit.
 //!
-//! Not modelled: SCM's speed-proportional damping `-R v_n` (0 by default in SCM; the
-//! PyChrono HMMWV demo sets 3e4 Pa s/m) and bulldozing (off by default in SCM).
+//! *Damping.* After the plastic correction SCM adds `-R v_n` to each column's pressure,
+//! `v_n` the velocity of the wheel surface along the terrain normal, unclamped (R = 0 by
+//! default in SCM; the PyChrono HMMWV demo sets 3e4 Pa s/m). In steady rolling on level
+//! ground the surface point at `theta` moves down at `r omega sin theta`, so the column
+//! carries `R r omega sin theta` more in front of the lowest point and less behind it. The
+//! extra pressure carries load, adds to the Mohr-Coulomb strength and costs torque like the
+//! rest, but it leaves no trace in the soil (the yield stress and plastic sinkage are set
+//! before it). It makes the wheel depend on its surface speed `r omega = V / q`; the wheel
+//! takes the travel speed `V` ([`ScmWheel::with_travel_speed`], 0 by default: no damping)
+//! and reads `q` from the slip. At full slip with `V > 0` the wheel would spin infinitely
+//! fast: the surface speed is taken at `q = 1e-3` at most ([`MIN_DAMPING_Q`]).
+//!
+//! Not modelled: bulldozing (off by default in SCM).
 
 use crate::numeric::GaussLegendre;
 use crate::numeric::fastmath as fm;
@@ -58,6 +69,11 @@ use crate::terramechanics::wong_reece::{ContactGradient, ContactIntegrals, WongR
 /// returns chord slopes instead of the analytic derivatives (the pull has a square-root
 /// onset at `i = 0+`).
 const KINK_BAND: f64 = 1e-5;
+
+/// Smallest velocity ratio `q = V / (r omega)` at which the damping's surface speed
+/// `V / q` is evaluated (module docs): slips beyond `1 - 1e-3` spin at a thousand times the
+/// travel speed.
+pub const MIN_DAMPING_Q: f64 = 1e-3;
 
 /// SCM's default ray-test height above a node (m).
 pub const TEST_HEIGHT: f64 = 0.1;
@@ -126,6 +142,8 @@ pub struct ScmWheel {
     tan_phi: f64,
     inv_k: f64,
     ke: f64,
+    damping: f64,
+    travel_speed: f64,
     test_height: f64,
     theta_cap: f64,
     strips: Vec<Strip>,
@@ -233,6 +251,8 @@ impl ScmWheel {
             tan_phi: soil.tan_phi(),
             inv_k: 1.0 / soil.janosi_k,
             ke: soil.elastic_stiffness(),
+            damping: soil.damping(),
+            travel_speed: 0.0,
             test_height: opt.test_height.max(0.0),
             theta_cap: (1.0 - zcap / radius).clamp(-1.0, 1.0).acos(),
             strips: vec![Strip {
@@ -259,6 +279,40 @@ impl ScmWheel {
         ScmWheel {
             strips: all,
             ..self.clone()
+        }
+    }
+
+    /// The same wheel travelling at `v` (m/s, clamped at 0), the speed its damping is
+    /// evaluated at (module docs).
+    pub fn with_travel_speed(&self, v: f64) -> Self {
+        ScmWheel {
+            travel_speed: if v.is_finite() { v.max(0.0) } else { 0.0 },
+            ..self.clone()
+        }
+    }
+
+    /// Whether the wheel's forces depend on its travel speed (the soil has damping).
+    pub fn speed_dependent(&self) -> bool {
+        self.damping > 0.0
+    }
+
+    /// The travel speed the damping is evaluated at (m/s).
+    pub fn travel_speed(&self) -> f64 {
+        self.travel_speed
+    }
+
+    /// The damping pressure amplitude `p_d = R r omega = R V / q` (Pa) at velocity ratio
+    /// `q` and its derivative with respect to `q`: the column at `theta` carries
+    /// `p_d sin theta` (module docs).
+    fn damping_pressure(&self, q: f64) -> (f64, f64) {
+        if !(self.damping > 0.0 && self.travel_speed > 0.0) {
+            return (0.0, 0.0);
+        }
+        let rv = self.damping * self.travel_speed;
+        if q >= MIN_DAMPING_Q {
+            (rv / q, -rv / (q * q))
+        } else {
+            (rv / MIN_DAMPING_Q, 0.0)
         }
     }
 
@@ -416,23 +470,25 @@ impl ScmWheel {
         Some((seg, m, out))
     }
 
-    /// Integrals of one strip at `theta1`, velocity ratio `q`, modulus `k`; adds to `acc`
-    /// the per-`(b r)` sums `[W, DP, pressure moment / r, T / r]` and to `dq` the
-    /// derivatives of `[DP, T / r]` with respect to `q` (the pressure does not depend on
-    /// it), and returns the pass outcome.
+    /// Integrals of one strip at `theta1`, velocity ratio `q`, modulus `k` and damping
+    /// pressure `pd = (p_d, dp_d/dq)`; adds to `acc` the per-`(b r)` sums
+    /// `[W, DP, pressure moment / r, T / r]` and to `dq` the derivatives of `[W, DP, T / r]`
+    /// with respect to `q` (the soil's own pressure does not depend on it, the damping's
+    /// does), and returns the pass outcome.
     ///
     /// `d/dq` of the shear sums: under the integral `dtau/dj dj/dq` with
-    /// `dj/dq = -(r/q^2) A + (r/q) dA/dq`; and where `tau` changes sign at `cos theta = q`
-    /// (inside the contact at `+-tq`), the moving cut adds `2 |tau| g(tq) dtq/dq` per cut,
-    /// `dtq/dq = -1 / sin tq` (`g` the weight of the sum).
+    /// `dj/dq = -(r/q^2) A + (r/q) dA/dq`, plus the damping's `tan phi dp_d/dq sin theta`
+    /// in the strength; and where `tau` changes sign at `cos theta = q` (inside the contact
+    /// at `+-tq`), the moving cut adds `2 |tau| g(tq) dtq/dq` per cut, `dtq/dq = -1 / sin tq`
+    /// (`g` the weight of the sum).
     fn strip(
         &self,
         theta1: f64,
         q: f64,
-        k: f64,
+        (k, pd): (f64, (f64, f64)),
         strip: &Strip,
         acc: &mut [f64; 4],
-        dq: &mut [f64; 2],
+        dq: &mut [f64; 3],
     ) -> PassOutcome {
         let Some((seg, m, mut out)) = self.segments(theta1, k, &strip.rut) else {
             return PassOutcome {
@@ -456,7 +512,7 @@ impl ScmWheel {
             .max(0.0)
         };
         let mut sums = [0.0; 4];
-        let mut dsums = [0.0; 2];
+        let mut dsums = [0.0; 3];
         let tq = if q < 1.0 { slide.tq } else { f64::INFINITY };
         for sg in &seg[..m] {
             // Split at the sliding-direction change cos t = q, where tau flips sign.
@@ -469,14 +525,14 @@ impl ScmWheel {
                     if !full_slip {
                         // The moving cut: 2 |tau(t)| (cos t, cos^2 t) dtq/dq (doc above).
                         let (st, ct) = t.sin_cos();
-                        let sigma = sigma_at(sg.law, r * (ct - c1));
+                        let sigma = sigma_at(sg.law, r * (ct - c1)) + pd.0 * st;
                         let (a, _) = slide.at(t, st, ct);
                         let j = j0 + r / q * a;
                         let tau =
                             (self.cohesion + sigma * self.tan_phi) * -(-j * self.inv_k).exp_m1();
                         let dtq = -1.0 / slide.s_tq;
-                        dsums[0] += 2.0 * tau * ct * dtq;
-                        dsums[1] += 2.0 * tau * ct * ct * dtq;
+                        dsums[1] += 2.0 * tau * ct * dtq;
+                        dsums[2] += 2.0 * tau * ct * ct * dtq;
                     }
                 }
             }
@@ -494,7 +550,8 @@ impl ScmWheel {
                         (a + (b - a) * s, b - a)
                     };
                     let (st, ct) = (fm::sin(t), fm::cos(t));
-                    let sigma = sigma_at(sg.law, r * (ct - c1));
+                    let sigma = sigma_at(sg.law, r * (ct - c1)) + pd.0 * st;
+                    let dsigma = pd.1 * st;
                     let strength = self.cohesion + sigma * self.tan_phi;
                     let sgn = if ct > q { 1.0 } else { -1.0 };
                     let wt = wq * jac * ct;
@@ -504,9 +561,11 @@ impl ScmWheel {
                         let (a_t, da_t) = slide.at(t, st, ct);
                         let e = (-(j0 + r / q * a_t) * self.inv_k).exp();
                         let dj = -r / (q * q) * a_t + r / q * da_t;
-                        let dtau = sgn * strength * e * self.inv_k * dj;
-                        dsums[0] += wt * dtau;
-                        dsums[1] += wt * dtau * ct;
+                        let dtau = sgn
+                            * (strength * e * self.inv_k * dj + self.tan_phi * dsigma * (1.0 - e));
+                        dsums[0] += wt * dsigma;
+                        dsums[1] += wt * dtau;
+                        dsums[2] += wt * (dtau * ct + dsigma * st);
                         sgn * strength * (1.0 - e)
                     };
                     sums[0] += wt * sigma;
@@ -532,20 +591,22 @@ impl ScmWheel {
         out
     }
 
-    /// The vertical load `W(theta1)` alone (no shear: the pressure is vertical and does not
-    /// depend on slip) and `dW/dtheta1` from the pressure's own derivative
-    /// `d sigma / d theta1` (plastic: `k n d^(n-1) r sin theta1`; unloading: that of the
-    /// peak pressure; elastic reload: `Ke r sin theta1`). The derivative leaves out the
-    /// patch modulus' own change with `theta1` (through `1/L`) and the step where a rut's
-    /// reload turns plastic, so it is for Newton steps only; the vertical solve is
-    /// safeguarded by its bracket.
-    pub fn load_only(&self, theta1: f64) -> (f64, f64) {
+    /// The vertical load `W(theta1)` at slip `i` alone (no shear: the pressure is vertical;
+    /// it depends on slip only through the damping's surface speed) and `dW/dtheta1` from
+    /// the pressure's own derivative `d sigma / d theta1` (plastic: `k n d^(n-1) r sin
+    /// theta1`; unloading: that of the peak pressure; elastic reload: `Ke r sin theta1`;
+    /// damping: the moves of the contact's ends). The derivative leaves out the patch
+    /// modulus' own change with `theta1` (through `1/L`) and the step where a rut's reload
+    /// turns plastic, so it is for Newton steps only; the vertical solve is safeguarded by
+    /// its bracket.
+    pub fn load_only(&self, theta1: f64, slip: f64) -> (f64, f64) {
         if !(theta1 > 0.0) {
             return (0.0, 0.0);
         }
         let r = self.radius;
         let (s1, c1) = theta1.sin_cos();
         let k = self.modulus(theta1);
+        let pd = self.damping_pressure(WongReece::velocity_ratio(slip)).0;
         let z0 = r * (1.0 - c1);
         let (mut w, mut dw) = (0.0, 0.0);
         for strip in &self.strips {
@@ -569,7 +630,7 @@ impl ScmWheel {
                     } else {
                         (a + (b - a) * s, b - a)
                     };
-                    let ct = fm::cos(t);
+                    let (st, ct) = (fm::sin(t), fm::cos(t));
                     let d = r * (ct - c1);
                     let (sigma, dsigma) = match sg.law {
                         Law::Unload { zpf } => (self.ke * (d - zpf), dpeak),
@@ -584,6 +645,17 @@ impl ScmWheel {
                         ws += wt * sigma;
                         dws += wt * dsigma;
                     }
+                    ws += wt * pd * st;
+                }
+            }
+            if pd != 0.0 {
+                // d/dtheta1 of p_d (sin^2 te - sin^2 tr) / 2: the entry moves with
+                // cos te = cos theta1 + z_p0 / r, the rear end of the rebound with
+                // cos tr = cos theta1 + z_pf / r, z_pf = z0 - sigma_max / Ke.
+                let te = seg[m - 1].b;
+                dws += pd * te.cos() * s1;
+                if let Law::Unload { .. } = seg[0].law {
+                    dws -= pd * seg[0].a.cos() * dpeak / (self.ke * r);
                 }
             }
             let scale = strip.width / self.width;
@@ -610,12 +682,12 @@ impl ScmWheel {
         (c, outs)
     }
 
-    /// Integrals, their derivatives `[dDP/di, dT/di]` and the pass outcomes.
-    fn eval(&self, theta1: f64, slip: f64) -> (ContactIntegrals, [f64; 2], Vec<PassOutcome>) {
+    /// Integrals, their derivatives `[dW/di, dDP/di, dT/di]` and the pass outcomes.
+    fn eval(&self, theta1: f64, slip: f64) -> (ContactIntegrals, [f64; 3], Vec<PassOutcome>) {
         if !(theta1 > 0.0) {
             return (
                 ContactIntegrals::default(),
-                [0.0; 2],
+                [0.0; 3],
                 vec![PassOutcome::default(); self.strips.len()],
             );
         }
@@ -623,12 +695,13 @@ impl ScmWheel {
         // dq/di: -1 when driving (q = 1 - i), -q^2 when braking (q = 1 / (1 + i)).
         let dq_di = if slip >= 0.0 { -1.0 } else { -q * q };
         let k = self.modulus(theta1);
+        let pd = self.damping_pressure(q);
         let mut acc = [0.0; 4];
-        let mut dq = [0.0; 2];
+        let mut dq = [0.0; 3];
         let mut outs = Vec::with_capacity(self.strips.len());
         let mut peak: f64 = 0.0;
         for st in &self.strips {
-            let o = self.strip(theta1, q, k, st, &mut acc, &mut dq);
+            let o = self.strip(theta1, q, (k, pd), st, &mut acc, &mut dq);
             peak = peak.max(o.peak_pressure);
             outs.push(o);
         }
@@ -641,12 +714,15 @@ impl ScmWheel {
             torque: rb * self.radius * acc[3],
             peak_pressure: peak,
         };
-        let d = [rb * dq[0] * dq_di, rb * self.radius * dq[1] * dq_di];
+        let d = [
+            rb * dq[0] * dq_di,
+            rb * dq[1] * dq_di,
+            rb * self.radius * dq[2] * dq_di,
+        ];
         (c, d, outs)
     }
 
-    /// Integrals and their derivatives: with respect to slip analytically (the pressure does
-    /// not depend on it; see `strip`) except within `1e-5` of `i = 0`, where the pull has a
+    /// Integrals and their derivatives: with respect to slip analytically (see `strip`) except within `1e-5` of `i = 0`, where the pull has a
     /// square-root onset and the chord slope over `+-1e-6` is returned; with respect to
     /// `theta1` by central differences of step `1e-6 theta1` (one-sided at `theta1 = 0`).
     pub fn integrate_with_gradient(
@@ -669,8 +745,8 @@ impl ScmWheel {
             (b[2] - a[2]) / h,
             (b[3] - a[3]) / h,
         ];
-        // [W, H, R, T]: H = DP, R = 0, W independent of slip.
-        let mut d_slip = [0.0, ds[0], 0.0, ds[1]];
+        // [W, H, R, T]: H = DP, R = 0; W depends on slip through the damping only.
+        let mut d_slip = [ds[0], ds[1], 0.0, ds[2]];
         if slip.abs() < KINK_BAND {
             // At i = 0 the pull is not differentiable: for i > 0 the point where the shear
             // turns forward enters the contact at theta_q = acos(1 - i) ~ sqrt(2 i), so
@@ -683,7 +759,7 @@ impl ScmWheel {
                 pick(&self.integrate(theta1, shi)),
             );
             d_slip = [
-                0.0,
+                (b[0] - a[0]) / (shi - slo),
                 (b[1] - a[1]) / (shi - slo),
                 0.0,
                 (b[3] - a[3]) / (shi - slo),

@@ -572,6 +572,7 @@ mod tests {
             friction_angle: phi,
             janosi_k: k,
             elastic_k: None,
+            damping: None,
         }
     }
 

@@ -15,6 +15,7 @@ pub fn soil(k_phi: f64, k_c: f64, n: f64, c: f64, phi: f64, k: f64) -> Soil {
         friction_angle: phi,
         janosi_k: k,
         elastic_k: None,
+        damping: None,
     }
 }
 
