@@ -265,3 +265,50 @@ fn both_solvers_agree_on_the_damped_demo_soil_and_damping_costs_speed() {
         }
     }
 }
+
+/// Damping 3e4 on every fixture soil (the soft demo soil left out, as in
+/// `tests/shift_schedule.rs`: its bottoming verdicts differ at rest), both HMMWV gearings,
+/// 0-30 deg: the two solvers give the same verdict and, where mobile and settled, the same
+/// speed within 0.2 %.
+#[test]
+fn both_solvers_agree_with_damping_on_every_fixture_soil() {
+    let chrono = Vehicle::from_ron_file(
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("../../fixtures/vehicles/hmmwv_chrono.ron"),
+    )
+    .expect("fixture");
+    let mut best_gear = chrono.clone();
+    best_gear.transmission.shift_schedule = None;
+    let opt = WongReeceOptions::default();
+    let mut compared = 0;
+    for s in fixture_soils()
+        .into_iter()
+        .filter(|s| s.name != "Chrono soft demo soil")
+        .map(damped)
+    {
+        for v in [&chrono, &best_gear] {
+            let pt = Powertrain::new(v).expect("powertrain");
+            for slope in [0.0, 7.5, 15.0, 22.5, 30.0] {
+                let at = format!("{} at {slope} deg", s.name);
+                let p = SpeedProblem::new(v, &pt, &s, slope, opt).expect("problem");
+                let qs = quasi_static::solve(&p).unwrap_or_else(|e| panic!("{at}: {e}"));
+                let td =
+                    time_domain::simulate(&p, &TimeDomainOptions::default()).expect("time domain");
+                assert_eq!(qs.immobility, td.immobility, "{at}");
+                if qs.immobility.is_some() || qs.hunting.is_some() {
+                    continue;
+                }
+                assert!(td.converged, "{at}: the time domain did not settle");
+                assert!(
+                    (qs.speed - td.speed).abs() <= 2e-3 * qs.speed,
+                    "{at}: QS {} vs TD {}",
+                    qs.speed,
+                    td.speed
+                );
+                compared += 1;
+            }
+        }
+    }
+    println!("{compared} mobile points compared");
+    assert!(compared >= 60, "{compared}");
+}

@@ -24,6 +24,7 @@
 //!   does not roll back (speed is clamped at 0). The reason is an [`Immobility`].
 
 mod capped;
+mod course;
 mod dig_in;
 mod engine_speed;
 mod joint;

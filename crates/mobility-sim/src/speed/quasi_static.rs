@@ -15,12 +15,12 @@
 //! 3. Engine: the gearbox output speed at which the full-throttle envelope (best gear) falls
 //!    to the required output torque; vehicle speed from the wheel slips,
 //!    `V = r omega (1 - i)`.
-//! 4. Aerodynamic drag and its load transfer depend on `V`, and so do the wheels on a soil
-//!    with SCM damping (their surface speed, [`SpeedProblem::at_speed`]): steps 2-3 are
-//!    repeated as a secant iteration on `V = S(V)` until the speed changes by less than
-//!    `1e-8` relative (the inner solves leave `S` a few `1e-9` of noise; no convergence in
-//!    60 steps is an error). The joint fast path holds
-//!    the wheels at one speed and is skipped under damping.
+//! 4. Aerodynamic drag and its load transfer depend on `V`: steps 2-3 are repeated as a
+//!    secant iteration on `V = S(V)` until the speed changes by less than `1e-8` relative
+//!    (the inner solves leave `S` a few `1e-9` of noise; no convergence in 60 steps is an
+//!    error). Where the wheels depend on the speed too (SCM damping,
+//!    [`SpeedProblem::at_speed`]) the required torque grows with it and the run is followed
+//!    in speed instead ([`super::course`]; the joint fast path is not used).
 //! 5. Where full throttle would dig in at rest, the launch control of the time-domain model
 //!    holds the wheels at the best-traction torque `t_cap` ([`launch`]); if even `t_cap`
 //!    cannot balance the resistance at the engine's speed, the steady state is
@@ -589,6 +589,39 @@ pub fn solve_with(p: &SpeedProblem, fast: bool) -> Result<QuasiStaticSolution> {
     Ok(sol)
 }
 
+/// The traction balance at speed `V` (steps 2 of the module docs, the wheels at `V`), warm
+/// started from and updating `warm`; `Err(reason)` when the vehicle is immobile there.
+pub(super) fn balance_at(
+    p: &SpeedProblem,
+    v: f64,
+    t_start: f64,
+    warm: &mut [WheelState; 2],
+) -> Result<std::result::Result<Equilibrium, Immobility>> {
+    let drag = p.vehicle.aero_drag(v);
+    let loads = p.wheel_loads(0.0, drag);
+    if !(loads[0] > 0.0) {
+        return Ok(Err(Immobility::EngineLimited));
+    }
+    let f = p.external_resistance(loads, drag);
+    let moving;
+    let pv = if p.speed_dependent() {
+        moving = p.at_speed(v);
+        &moving
+    } else {
+        p
+    };
+    Ok(match equilibrium(pv, loads, f, t_start, warm)? {
+        Ok(eq) => {
+            *warm = eq.states;
+            Ok(eq)
+        }
+        // An undriven wheel bottoms out towed (reported as engine-limited, as the other
+        // failures of the speed map).
+        Err(Unreachable::Towed) => Err(Immobility::EngineLimited),
+        Err(Unreachable::Bottomed) => Err(Immobility::Bottomed),
+    })
+}
+
 /// Relative tolerance of the speed fixed point `V = S(V)` (module docs, step 4).
 const SPEED_FIXED_POINT_TOL: f64 = 1e-8;
 
@@ -634,22 +667,16 @@ fn steady(p: &SpeedProblem, l: &Launch, fast: bool) -> Result<QuasiStaticSolutio
     }
     // 2-4. Equilibrium and speed, iterated on the drag. `Err(reason)`: immobile.
     let mut warm = start;
+    if p.speed_dependent() {
+        // The required torque grows with the speed: follow the run in speed.
+        return super::course::steady(p, l, &mut warm);
+    }
     type Step = std::result::Result<(EngineSpeed, Equilibrium), Immobility>;
     let map = |v: f64, warm: &mut [WheelState; 2]| -> Result<Step> {
-        let drag = p.vehicle.aero_drag(v);
-        let loads = p.wheel_loads(0.0, drag);
-        if !(loads[0] > 0.0) {
-            return Ok(Err(Immobility::EngineLimited));
-        }
-        let f = p.external_resistance(loads, drag);
-        let eq = match equilibrium(&p.at_speed(v), loads, f, t_start, warm)? {
+        let eq = match balance_at(p, v, t_start, warm)? {
             Ok(eq) => eq,
-            // An undriven wheel bottoms out towed (reported as engine-limited, as the other
-            // failures of the speed map).
-            Err(Unreachable::Towed) => return Ok(Err(Immobility::EngineLimited)),
-            Err(Unreachable::Bottomed) => return Ok(Err(Immobility::Bottomed)),
+            Err(reason) => return Ok(Err(reason)),
         };
-        *warm = eq.states;
         let Some(at) = speed_for(p, &eq) else {
             return Ok(Err(Immobility::EngineLimited));
         };
@@ -660,7 +687,7 @@ fn steady(p: &SpeedProblem, l: &Launch, fast: bool) -> Result<QuasiStaticSolutio
         Err(reason) => return Ok(QuasiStaticSolution::immobile(reason)),
     };
     let mut v1 = at.speed;
-    if (p.vehicle.aero_drag(1.0) > 0.0 || p.speed_dependent()) && v1 > 0.0 {
+    if p.vehicle.aero_drag(1.0) > 0.0 && v1 > 0.0 {
         // Secant on h(V) = S(V) - V, starting from V0 = 0, V1 = S(0).
         let (mut va, mut ha) = (0.0, v1);
         let mut vb = v1;
