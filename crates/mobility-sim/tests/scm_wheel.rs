@@ -302,3 +302,53 @@ fn the_cheap_bottoming_check_agrees_with_the_full_solve() {
     }
     assert!(both[0] > 0 && both[1] > 0, "{both:?}");
 }
+
+#[test]
+fn entry_angle_derivatives_match_central_differences() {
+    // integrate_with_gradient's d/dtheta1 (a forward difference, for Newton Jacobians and
+    // the time domain's linearisation) against central differences of step 1e-5 theta1, on
+    // fresh soil and half the width in a rut, away from the rut's elastic-plastic switch.
+    let rut = Rut {
+        depth: 0.01,
+        yield_stress: 5e4,
+        shear: 0.004,
+    };
+    let mut worst: f64 = 0.0;
+    for s in fixture_soils() {
+        for w in [
+            wheel(&s),
+            wheel(&s).with_strips(&[Strip {
+                width: 0.5 * B,
+                rut,
+            }]),
+        ] {
+            for theta1 in [0.1, 0.35, 0.7] {
+                for i in [-0.3, 0.02, 0.2, 0.8] {
+                    let (c, g) = w.integrate_with_gradient(theta1, i);
+                    let h = 1e-5 * theta1;
+                    let (lo, hi) = (w.integrate(theta1 - h, i), w.integrate(theta1 + h, i));
+                    let cd = [
+                        (hi.load - lo.load) / (2.0 * h),
+                        (hi.thrust - lo.thrust) / (2.0 * h),
+                        (hi.torque - lo.torque) / (2.0 * h),
+                    ];
+                    let an = [g.d_theta1[0], g.d_theta1[1], g.d_theta1[3]];
+                    // Scale: the integral per radian of entry angle.
+                    let scale = [c.load, c.load, c.load * R].map(|x| x.abs() / theta1 + 1.0);
+                    for k in 0..3 {
+                        let e = (an[k] - cd[k]).abs() / (cd[k].abs() + 1e-2 * scale[k]);
+                        worst = worst.max(e);
+                        assert!(
+                            e < 1e-5,
+                            "{} theta1 {theta1} i {i} [{k}]: {} vs {}",
+                            s.name,
+                            an[k],
+                            cd[k]
+                        );
+                    }
+                }
+            }
+        }
+    }
+    println!("largest relative difference: {worst:e}");
+}

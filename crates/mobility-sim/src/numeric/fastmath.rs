@@ -38,6 +38,18 @@ pub fn cos(x: f64) -> f64 {
                                     + x2 * (1.0 / 20_922_789_888_000.0))))))))
 }
 
+/// `x^y` for `x >= 0` as `exp(y ln x)` (0 at `x = 0` for `y > 0`): about twice as fast as
+/// `f64::powf` in the SCM pressure loop, relative error a few ulp times `|y ln x|` (tested
+/// against `powf`).
+#[inline]
+pub fn pow_nonneg(x: f64, y: f64) -> f64 {
+    if x > 0.0 {
+        (y * x.ln()).exp()
+    } else {
+        x.max(0.0).powf(y)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     #[test]
@@ -51,6 +63,21 @@ mod tests {
         }
         assert!(e < 1e-11, "{e:e}");
         assert_eq!(super::sin(3.0), 3f64.sin());
+    }
+
+    #[test]
+    fn pow_matches_powf() {
+        let mut e: f64 = 0.0;
+        for &y in &[0.13, 0.5, 0.79, 1.1, 1.8, 2.8, -0.2, 0.1] {
+            for k in 0..=2000 {
+                let x = 1e-7 * 1.01f64.powi(k);
+                let (a, b) = (super::pow_nonneg(x, y), x.powf(y));
+                e = e.max((a - b).abs() / b);
+            }
+        }
+        assert!(e < 1e-13, "{e:e}");
+        assert_eq!(super::pow_nonneg(0.0, 1.1), 0.0);
+        assert_eq!(super::pow_nonneg(-1e-9, 1.1), 0.0);
     }
     use std::f64::consts::FRAC_PI_2;
 }

@@ -20,6 +20,7 @@
 
 use super::SpeedProblem;
 use crate::error::{Result, SimError};
+use crate::numeric::roots::{Bracket, RootOptions, brent};
 use crate::terramechanics::wheel::{WheelSoil, WheelSolve, WheelState};
 
 /// Traction equilibrium at fixed loads: the common driven-wheel torque and wheel states.
@@ -131,14 +132,14 @@ pub(super) fn torque_by_slip_bisection(
 /// drops (the curve dips below the torque), so the launch holds the torque below the peak
 /// ([`super::quasi_static::LAUNCH_TORQUE_RESERVE`]).
 pub(super) fn interior_peak(w: &WheelSoil, fz: f64) -> Option<(f64, f64)> {
-    // Each vertical solve starts from the last entry angle found (the same load: on SCM
-    // the sinkage does not depend on slip, so it converges at once).
-    let guess = std::cell::Cell::new(None);
-    let torque = |i: f64| {
-        let (t, theta1) = w.torque_at(fz, i, guess.get())?;
-        guess.set(Some(theta1).filter(|t| *t > 0.0));
-        Some(t)
-    };
+    if let Some(curve) = w.torque_slope_curve(fz) {
+        return interior_peak_by_slope(curve);
+    }
+    interior_peak_by_scan(w.torque_curve(fz))
+}
+
+/// [`interior_peak`] on the torque alone (`None` where the wheel bottoms).
+fn interior_peak_by_scan(torque: impl Fn(f64) -> Option<f64>) -> Option<(f64, f64)> {
     const STEP: f64 = 0.05;
     let mut prev: Option<(f64, f64)> = None;
     let mut rising = false;
@@ -159,12 +160,14 @@ pub(super) fn interior_peak(w: &WheelSoil, fz: f64) -> Option<(f64, f64)> {
         prev = Some((i, t));
     }
     let centre = found?;
-    // Golden-section search for the maximum on [centre - STEP, centre + STEP].
+    // Golden-section search for the maximum on [centre - STEP, centre + STEP], to a slip
+    // interval of 1e-4 (16 steps): the torque is flat at its peak, so the peak torque is
+    // then exact to about 1e-9 relative, far inside the launch's 2 % reserve.
     let g = 0.5 * (5f64.sqrt() - 1.0);
     let (mut a, mut b) = (centre - STEP, (centre + STEP).min(1.0));
     let (mut c, mut d) = (b - g * (b - a), a + g * (b - a));
     let (mut tc, mut td) = (torque(c)?, torque(d)?);
-    for _ in 0..30 {
+    for _ in 0..16 {
         if tc > td {
             b = d;
             (d, td) = (c, tc);
@@ -179,6 +182,41 @@ pub(super) fn interior_peak(w: &WheelSoil, fz: f64) -> Option<(f64, f64)> {
     }
     let (i, t) = if tc > td { (c, tc) } else { (d, td) };
     Some((i, t))
+}
+
+/// [`interior_peak`] where the torque's slip derivative comes with it at the cost of one
+/// integration (SCM without damping: the entry angle is the same at every slip): the slope
+/// at 13 slips `-0.25, -0.15, ..., 0.95` (clear of the kink at `i = 0`); the first peak is
+/// where it turns from rising to falling, refined by Brent on `dT/di = 0` to `1e-7` in slip.
+fn interior_peak_by_slope(curve: impl Fn(f64) -> (f64, f64)) -> Option<(f64, f64)> {
+    let mut prev: Option<(f64, f64)> = None;
+    for j in 0..13 {
+        let i = -0.25 + 0.1 * f64::from(j);
+        let (t, s) = curve(i);
+        if !(t.is_finite() && s.is_finite()) {
+            prev = None;
+            continue;
+        }
+        if let Some((ip, sp)) = prev
+            && sp > 0.0
+            && s <= 0.0
+        {
+            let br = Bracket::new(ip, sp, i, s)?;
+            let root = brent(
+                |x| curve(x).1,
+                br,
+                RootOptions {
+                    x_tol: 1e-7,
+                    f_tol: 0.0,
+                    max_iter: 60,
+                },
+            );
+            let (a, b) = (curve(root.x).0, curve(ip).0.max(curve(i).0));
+            return Some(if a >= b { (root.x, a) } else { (ip, b) });
+        }
+        prev = Some((i, s));
+    }
+    None
 }
 
 /// Relative width (of `t_hi`) below which the torque bracket of [`equilibrium`] counts as
@@ -282,4 +320,73 @@ pub(super) fn equilibrium(
              {loads:?} N against a resistance of {f} N"
         ),
     ))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{interior_peak_by_scan, interior_peak_by_slope};
+    use crate::Soil;
+    use crate::terramechanics::wheel::WheelSoil;
+    use crate::terramechanics::wong_reece::WongReeceOptions;
+    use crate::vehicle::Vehicle;
+
+    /// A smooth curve with its first peak at `i0` and a valley after it.
+    fn bump(i0: f64) -> impl Fn(f64) -> (f64, f64) {
+        move |i: f64| {
+            let x = 4.0 * (i - i0);
+            (1000.0 * (x.sin() + 0.1 * i), 1000.0 * (4.0 * x.cos() + 0.1))
+        }
+    }
+
+    #[test]
+    fn both_peak_searches_find_a_known_peak() {
+        // dT/di = 0 at cos x = -0.025: x = acos(-0.025), i = i0 + x / 4 (the first with x > 0
+        // past the rise), and both searches agree with it.
+        for i0 in [-0.6, -0.45, -0.2, 0.0] {
+            let want = i0 + (-0.025f64).acos() / 4.0;
+            if !(-0.25..0.95).contains(&want) {
+                continue;
+            }
+            let c = bump(i0);
+            let (is, ts) = interior_peak_by_slope(&c).expect("peak by slope");
+            let (ic, tc) = interior_peak_by_scan(|i| Some(c(i).0)).expect("peak by scan");
+            assert!((is - want).abs() < 1e-6, "{is} vs {want}");
+            assert!((ic - want).abs() < 1e-3, "{ic} vs {want}");
+            assert!((ts - c(want).0).abs() < 1e-6 * c(want).0.abs(), "{ts}");
+            assert!((tc - ts).abs() < 1e-5 * ts.abs(), "{tc} vs {ts}");
+        }
+        // A curve that rises to full slip has no interior peak.
+        let rising = |i: f64| (i + i * i, 1.0 + 2.0 * i);
+        assert!(interior_peak_by_slope(rising).is_none());
+        assert!(interior_peak_by_scan(|i| Some(rising(i).0)).is_none());
+    }
+
+    #[test]
+    fn on_scm_wheels_the_slope_search_agrees_with_the_scan() {
+        let v = Vehicle::hmmwv().expect("fixture");
+        let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../fixtures/soils");
+        let mut checked = 0;
+        for e in std::fs::read_dir(dir).expect("fixtures") {
+            let soil = Soil::from_ron_file(e.expect("entry").path()).expect("soil");
+            let mut t = v.front.tyre.clone();
+            t.contact = crate::vehicle::ContactModel::Rigid;
+            let w = WheelSoil::new(&t, &soil, 0.406, 6000.0, WongReeceOptions::default());
+            for fz in [2000.0, 6000.0, 12000.0] {
+                let Some(curve) = w.torque_slope_curve(fz) else {
+                    continue;
+                };
+                let slope = interior_peak_by_slope(&curve);
+                let scan = interior_peak_by_scan(w.torque_curve(fz));
+                match (slope, scan) {
+                    (None, None) => {}
+                    (Some((_, a)), Some((_, b))) => {
+                        assert!((a - b).abs() <= 1e-6 * b.abs(), "{}: {a} vs {b}", soil.name)
+                    }
+                    other => panic!("{} at {fz} N: {other:?}", soil.name),
+                }
+                checked += 1;
+            }
+        }
+        assert!(checked >= 20, "{checked}");
+    }
 }

@@ -296,6 +296,12 @@ impl ScmWheel {
         self.damping > 0.0
     }
 
+    /// Whether the load (and so the sinkage at a given load) is the same at every slip: no
+    /// damping at this travel speed.
+    pub fn load_independent_of_slip(&self) -> bool {
+        !(self.damping > 0.0 && self.travel_speed > 0.0)
+    }
+
     /// The travel speed the damping is evaluated at (m/s).
     pub fn travel_speed(&self) -> f64 {
         self.travel_speed
@@ -506,7 +512,7 @@ impl ScmWheel {
         let sigma_at = |law: Law, d: f64| {
             match law {
                 Law::Unload { zpf } => self.ke * (d - zpf),
-                Law::Plastic => k * d.max(0.0).powf(self.n),
+                Law::Plastic => k * fm::pow_nonneg(d, self.n),
                 Law::Reload { zp0 } => self.ke * (d - zp0),
             }
             .max(0.0)
@@ -635,7 +641,7 @@ impl ScmWheel {
                     let (sigma, dsigma) = match sg.law {
                         Law::Unload { zpf } => (self.ke * (d - zpf), dpeak),
                         Law::Plastic => {
-                            let dn1 = d.max(0.0).powf(self.n - 1.0);
+                            let dn1 = fm::pow_nonneg(d, self.n - 1.0);
                             (k * dn1 * d.max(0.0), k * self.n * dn1 * r * s1)
                         }
                         Law::Reload { zp0 } => (self.ke * (d - zp0), self.ke * r * s1),
@@ -664,6 +670,14 @@ impl ScmWheel {
         }
         let rb = r * self.width;
         (rb * w, rb * dw)
+    }
+
+    /// The torque at `theta1` and slip `i` and its analytic slip derivative `dT/di` at that
+    /// entry angle, from one integration (the derivative of `strip`; no special treatment
+    /// of the kink at `i = 0`).
+    pub fn torque_and_slip_slope(&self, theta1: f64, slip: f64) -> (f64, f64) {
+        let (c, d, _) = self.eval(theta1, slip);
+        (c.torque, d[2])
     }
 
     /// Contact integrals at `theta1` and slip `i` over every strip.
@@ -722,9 +736,10 @@ impl ScmWheel {
         (c, d, outs)
     }
 
-    /// Integrals and their derivatives: with respect to slip analytically (see `strip`) except within `1e-5` of `i = 0`, where the pull has a
-    /// square-root onset and the chord slope over `+-1e-6` is returned; with respect to
-    /// `theta1` by central differences of step `1e-6 theta1` (one-sided at `theta1 = 0`).
+    /// Integrals and their derivatives: with respect to slip analytically (see `strip`)
+    /// except within `1e-5` of `i = 0`, where the pull has a square-root onset and the chord
+    /// slope over `+-1e-6` is returned; with respect to `theta1` by a forward difference of
+    /// step `1e-7 theta1`.
     pub fn integrate_with_gradient(
         &self,
         theta1: f64,
@@ -732,13 +747,12 @@ impl ScmWheel {
     ) -> (ContactIntegrals, ContactGradient) {
         let (c, ds, _) = self.eval(theta1, slip);
         let pick = |c: &ContactIntegrals| [c.load, c.thrust, c.resistance, c.torque];
-        let ht = 1e-6 * theta1.max(1e-3);
-        let (tlo, thi) = ((theta1 - ht).max(0.0), theta1 + ht);
-        let (a, b) = (
-            pick(&self.integrate(tlo, slip)),
-            pick(&self.integrate(thi, slip)),
-        );
-        let h = thi - tlo;
+        // Forward difference: one integration where a central one takes two; with the step
+        // near sqrt(eps) theta1 the error is about 1e-8 relative, ample for the Newton
+        // Jacobians and linearisations that use it (tested against central differences).
+        let ht = 1e-7 * theta1.max(1e-3);
+        let (a, b) = (pick(&c), pick(&self.integrate(theta1 + ht, slip)));
+        let h = ht;
         let d_theta1 = [
             (b[0] - a[0]) / h,
             (b[1] - a[1]) / h,

@@ -359,6 +359,39 @@ impl WheelSoil {
         Some(((1.0 - w) * integrals.torque + w * f.torque, theta1))
     }
 
+    /// For scans of the torque-slip curve at load `fz`: a closure giving the torque of
+    /// [`WheelSoil::torque_at`] at each slip. On a purely rigid SCM contact without damping
+    /// the entry angle does not depend on slip and is solved once (each slip then costs
+    /// one integration); otherwise each slip is solved, warm-started from the last.
+    pub fn torque_curve(&self, fz: f64) -> impl Fn(f64) -> Option<f64> + '_ {
+        let entry = (self.mode(fz) == ContactMode::Rigid && self.flexible_weight(fz).0 <= 0.0)
+            .then(|| self.rigid.slip_free_entry(fz))
+            .flatten();
+        let guess = std::cell::Cell::new(None);
+        move |i: f64| match entry {
+            Some(theta1) => Some(self.rigid.integrate(theta1, i).torque),
+            None => {
+                let (t, theta1) = self.torque_at(fz, i, guess.get())?;
+                guess.set(Some(theta1).filter(|t| *t > 0.0));
+                Some(t)
+            }
+        }
+    }
+
+    /// Where [`WheelSoil::torque_curve`] solves the entry angle once (a purely rigid SCM
+    /// contact without damping), the torque and its slip derivative at each slip, one
+    /// integration each; `None` otherwise.
+    pub fn torque_slope_curve(&self, fz: f64) -> Option<impl Fn(f64) -> (f64, f64) + '_> {
+        if !(self.mode(fz) == ContactMode::Rigid && self.flexible_weight(fz).0 <= 0.0) {
+            return None;
+        }
+        let RigidContact::Scm(w) = &self.rigid else {
+            return None;
+        };
+        let theta1 = self.rigid.slip_free_entry(fz)?;
+        Some(move |i: f64| w.torque_and_slip_slope(theta1, i))
+    }
+
     /// Whether [`WheelSoil::at_slip`] would report [`WheelSolve::Bottomed`] at load `fz` and
     /// slip `i`, without computing the state's integrals and derivatives.
     pub fn bottoms(&self, fz: f64, slip: f64) -> bool {
