@@ -93,6 +93,7 @@ fn speed(c: &mut Criterion) {
     cycle(c, "quasi_static/table_4_2_lhs", &qs, &all);
     cycle(c, "quasi_static/mobile_only", &qs, &mobile);
     cycle(c, "quasi_static_scm/table_4_2_lhs", &scm, &all);
+    cycle(c, "quasi_static_scm/mobile_only", &scm, &scm_mobile);
     cycle(c, "time_domain/table_4_2_lhs", &td, &all);
     cycle(c, "time_domain/mobile_only", &td, &mobile);
 }

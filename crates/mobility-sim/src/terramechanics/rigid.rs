@@ -84,10 +84,10 @@ impl RigidContact {
 
     /// The SCM entry angle at load `fz` where it is the same at every slip (no damping at
     /// the wheel's speed), `None` for Wong-Reece, with damping, or when the wheel bottoms.
-    pub fn slip_free_entry(&self, fz: f64) -> Option<f64> {
+    pub fn slip_free_entry(&self, fz: f64, guess: Option<f64>) -> Option<f64> {
         match self {
             RigidContact::Scm(w) if w.load_independent_of_slip() => {
-                match scm_vertical(w, fz, 0.0, None) {
+                match scm_vertical(w, fz, 0.0, guess) {
                     Sinkage::Equilibrium { theta1, .. } => Some(theta1),
                     Sinkage::Bottomed { .. } => None,
                 }

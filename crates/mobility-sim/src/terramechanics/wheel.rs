@@ -365,7 +365,7 @@ impl WheelSoil {
     /// one integration); otherwise each slip is solved, warm-started from the last.
     pub fn torque_curve(&self, fz: f64) -> impl Fn(f64) -> Option<f64> + '_ {
         let entry = (self.mode(fz) == ContactMode::Rigid && self.flexible_weight(fz).0 <= 0.0)
-            .then(|| self.rigid.slip_free_entry(fz))
+            .then(|| self.rigid.slip_free_entry(fz, None))
             .flatten();
         let guess = std::cell::Cell::new(None);
         move |i: f64| match entry {
@@ -388,7 +388,7 @@ impl WheelSoil {
         let RigidContact::Scm(w) = &self.rigid else {
             return None;
         };
-        let theta1 = self.rigid.slip_free_entry(fz)?;
+        let theta1 = self.rigid.slip_free_entry(fz, None)?;
         Some(move |i: f64| w.torque_and_slip_slope(theta1, i))
     }
 
@@ -564,10 +564,36 @@ impl WheelSoil {
         };
         let tol = 1e-9 * torque.abs().max(1e-3 * fz * self.radius);
         let mut hi_checked = false;
+        // A purely rigid SCM contact without damping has one entry angle at every slip: the
+        // iterations then need only the torque and its slope there (one integration each),
+        // and the full state is built once at the end.
+        let fixed = match &self.rigid {
+            RigidContact::Scm(w)
+                if self.mode(fz) == ContactMode::Rigid && self.flexible_weight(fz).0 <= 0.0 =>
+            {
+                self.rigid
+                    .slip_free_entry(fz, theta.or(guess.map(|g| g.theta1)))
+                    .map(|t| (w, t))
+            }
+            _ => None,
+        };
+        let full = |i: f64, theta: Option<f64>| match fixed {
+            Some((_, th)) => self.at_slip(fz, i, Some(th)),
+            None => self.at_slip(fz, i, theta),
+        };
         for _ in 0..60 {
-            let st = match self.at_slip(fz, i, theta) {
-                WheelSolve::State(s) => s,
-                WheelSolve::Bottomed => {
+            let cheap = fixed.map(|(w, th)| w.torque_and_slip_slope(th, i));
+            let eval = match cheap {
+                Some((t, s)) => Ok((t, s)),
+                None => Err(full(i, theta)),
+            };
+            let st = match eval {
+                Ok((t, s)) => Probe::Cheap {
+                    torque: t,
+                    slope: s,
+                },
+                Err(WheelSolve::State(s)) => Probe::Full(s),
+                Err(WheelSolve::Bottomed) => {
                     // Deeper slip-sinkage bottoms first: treat as "too much slip".
                     if i <= lo + 1e-12 {
                         return None;
@@ -578,10 +604,11 @@ impl WheelSoil {
                     continue;
                 }
             };
-            if (st.torque - torque).abs() <= tol {
-                return Some(st);
+            let (st_torque, st_slope) = st.torque_and_slope();
+            if (st_torque - torque).abs() <= tol {
+                return st.state(|| full(i, theta));
             }
-            let (p, dp) = phi(st.torque);
+            let (p, dp) = phi(st_torque);
             let f = p - target;
             if f < 0.0 {
                 lo = i;
@@ -593,9 +620,9 @@ impl WheelSoil {
                 hi_checked = true;
             }
             if hi - lo < 1e-13 {
-                return Some(st);
+                return st.state(|| full(i, theta));
             }
-            let slope = dp * st.dtorque_dslip;
+            let slope = dp * st_slope;
             let newton = if slope > 0.0 { i - f / slope } else { f64::NAN };
             let next = if newton > lo && newton < hi {
                 newton
@@ -605,8 +632,10 @@ impl WheelSoil {
             } else {
                 0.5 * (lo + hi)
             };
-            theta = Some((st.theta1 + st.dtheta_dslip * (next - i)).max(0.5 * st.theta1))
-                .filter(|t| *t > 0.0);
+            if let Probe::Full(st) = &st {
+                theta = Some((st.theta1 + st.dtheta_dslip * (next - i)).max(0.5 * st.theta1))
+                    .filter(|t| *t > 0.0);
+            }
             i = next;
         }
         None
@@ -663,6 +692,33 @@ fn saturation_map(target: f64, t_sat: Option<f64>) -> impl Fn(f64) -> (f64, f64)
             (-(1.0 - target / ts).ln() + (t - target) * d, d)
         }
         None => (t, 1.0),
+    }
+}
+
+/// One probe of the bracketed torque inversion: a full state, or the torque and its slip
+/// slope alone at a fixed entry angle.
+enum Probe {
+    Full(WheelState),
+    Cheap { torque: f64, slope: f64 },
+}
+
+impl Probe {
+    fn torque_and_slope(&self) -> (f64, f64) {
+        match self {
+            Probe::Full(s) => (s.torque, s.dtorque_dslip),
+            Probe::Cheap { torque, slope } => (*torque, *slope),
+        }
+    }
+
+    /// The full state (built by `full` for a cheap probe).
+    fn state(self, full: impl FnOnce() -> WheelSolve) -> Option<WheelState> {
+        match self {
+            Probe::Full(s) => Some(s),
+            Probe::Cheap { .. } => match full() {
+                WheelSolve::State(s) => Some(s),
+                WheelSolve::Bottomed => None,
+            },
+        }
     }
 }
 
