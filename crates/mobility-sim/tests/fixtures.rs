@@ -122,7 +122,7 @@ fn bad_vehicle_files_name_the_field() {
         .expect_err("curve");
     assert_eq!(field_of(&e), "engine.torque_curve[10].0");
     // Efficiency above one.
-    let e = Vehicle::from_ron_str(&edited("efficiency: 1.0,", "efficiency: 1.2,"), path)
+    let e = Vehicle::from_ron_str(&edited("efficiency: 0.88,", "efficiency: 1.2,"), path)
         .expect_err("eta");
     assert_eq!(field_of(&e), "driveline.efficiency");
     // CoG outside the wheelbase.

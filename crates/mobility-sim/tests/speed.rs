@@ -16,11 +16,13 @@ fn fixture_soil(name: &str) -> Soil {
     Soil::from_ron_file(p).expect("soil fixture")
 }
 
-/// The HMMWV with Wong-Reece rigid parts (the regressions found on that model).
+/// The HMMWV with Wong-Reece rigid parts and the lossless driveline it had when the
+/// regressions below were found on it (the knife-edge points are knife edges of that vehicle).
 fn wong_reece_hmmwv() -> Vehicle {
     let mut v = Vehicle::hmmwv().expect("fixture");
     v.front.tyre.terramechanics = mobility_sim::terramechanics::rigid::Terramechanics::WongReece;
     v.rear.tyre.terramechanics = mobility_sim::terramechanics::rigid::Terramechanics::WongReece;
+    v.driveline.efficiency = 1.0;
     v
 }
 

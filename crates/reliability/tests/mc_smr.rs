@@ -371,14 +371,15 @@ fn worst_case_map_of_a_plane() {
 
 /// The check: the SMR of a cell from a surrogate equals the Monte Carlo frequency
 /// computed directly from the simulator on the same samples (within the surrogate's
-/// misclassification, here nil or nearly), for Table 4.3's slope ID 5 (26.5 deg) on soil 1
-/// (SMR about 0.09 with the SCM wheel: both outcomes occur in 3000 samples).
+/// misclassification, here nil or nearly), for Table 4.3's slope ID 5 (26.5 deg) on soil 3
+/// (SMR about 0.08 with the SCM wheel and the default HMMWV's 12 % driveline loss: both
+/// outcomes occur in 3000 samples; soil 1, used before that loss, is down to 0.04).
 #[test]
 fn smr_from_akmcs_surrogate_equals_simulator_frequency() {
     let sim = MaxSpeedSimulator::new(Vehicle::hmmwv().expect("hmmwv"), SpeedMethod::QuasiStatic)
         .expect("sim");
     let table = table_4_3();
-    let marg = reliability::smr::id_marginals(&table, 5, 1).expect("marginals");
+    let marg = reliability::smr::id_marginals(&table, 5, 3).expect("marginals");
     // Direct: the simulator on 3000 samples of the combination.
     let opts = SmrOptions {
         threshold: 2.0,
@@ -390,11 +391,11 @@ fn smr_from_akmcs_surrogate_equals_simulator_frequency() {
         &SimSpeedModel::new(&sim, 0).expect("model"),
         &table,
         5,
-        1,
+        3,
         &opts,
     )
     .expect("direct");
-    println!("simulator SMR(5, 1) = {:.4} {:?}", direct.smr, direct.ci95);
+    println!("simulator SMR(5, 3) = {:.4} {:?}", direct.smr, direct.ci95);
     assert!(direct.smr > 0.05 && direct.smr < 0.95, "{}", direct.smr);
     // Surrogate: AK-MCS of g = V - 2 over a 3000-row population of the same distribution.
     let ls = SimulatorLimitState::new(&sim, 0, 2.0).expect("ls");
@@ -437,14 +438,14 @@ fn smr_from_akmcs_surrogate_equals_simulator_frequency() {
         &gp_model,
         &table,
         5,
-        1,
+        3,
         &SmrOptions {
             threshold: 0.0,
             ..opts
         },
     )
     .expect("gp");
-    println!("GP SMR(5, 1) = {:.4}", via_gp.smr);
+    println!("GP SMR(5, 3) = {:.4}", via_gp.smr);
     assert!(
         (via_gp.smr - direct.smr).abs() <= 0.01,
         "{} vs {}",
