@@ -87,9 +87,11 @@ pub mod domains {
     pub const SMR_SOIL: Domain = Domain::new("smr-soil");
     /// Map refinement's samples of the map's combinations (kept apart from the final maps').
     pub const MAP_REFINE: Domain = Domain::new("map-refine");
+    /// Normals of the per-ID fields at a path's points (MMR): stream = field key and point.
+    pub const MMR_PATH: Domain = Domain::new("mmr-path");
 
     /// All of the above.
-    pub const ALL: [Domain; 13] = [
+    pub const ALL: [Domain; 14] = [
         FIELD_REALIZATION,
         SYNTH_MAPS,
         PIECEWISE_FIELD,
@@ -103,6 +105,7 @@ pub mod domains {
         SMR_COMBO,
         SMR_SOIL,
         MAP_REFINE,
+        MMR_PATH,
     ];
 }
 

@@ -44,6 +44,14 @@ pub enum ReliabilityError {
         /// The model's message.
         message: String,
     },
+    /// A point of a path that cannot be used (unknown or water ID, missing slope ID).
+    #[error("path point {point}: {message}")]
+    Path {
+        /// Index of the point on the path (from 0).
+        point: usize,
+        /// What is wrong with it.
+        message: String,
+    },
     /// From the common base (files, input schemas).
     #[error(transparent)]
     Core(#[from] ormp_core::CoreError),

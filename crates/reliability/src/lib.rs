@@ -35,6 +35,7 @@ pub mod coords;
 mod error;
 pub mod limit_state;
 pub mod mc;
+pub mod mmr;
 pub mod population;
 pub mod smr;
 

@@ -1,0 +1,382 @@
+//! Mission mobility reliability (MMR) of a path (dissertation Eqs. 3.8, 3.9, 3.28): the
+//! probability that the vehicle is mobile at every point of the path, `V(d) >= e` for all
+//! `d` on it, where the terrain parameters at the points are realizations of per-ID random
+//! fields (Eqs. 3.10-3.16). A sample fails when any point fails (Eq. 3.9).
+//!
+//! *Fields.* Each parameter of a statistics table's slope and soil groups is, over the area
+//! of each ID, a stationary Gaussian field with that ID's mean, standard deviation and
+//! squared-exponential correlation `exp(-(dx/l1)^2 - (dy/l2)^2)` (Eq. 3.7 with the table's
+//! lengths, in the table's length unit: map cells for Table 3.1); fields of different IDs
+//! and different parameters are independent. A path needs the fields at its points only, so
+//! each is sampled exactly there, `Y = mu + sigma L z`, with `L` the Cholesky factor of the
+//! correlation matrix of the field's points plus a fixed nugget [`NUGGET`] (the factor of a
+//! squared-exponential kernel at points much closer than its length is otherwise not
+//! numerically positive definite; the nugget adds white noise of `1e-4 sigma`) and `z`
+//! standard normals. The dissertation's KL expansion at 95 % energy is an approximation of
+//! the same distribution.
+//!
+//! *Extension.* The factor is built row by row (Cholesky-Banachiewicz), so appending points
+//! adds rows and leaves the old ones as they were; the normals of the `q`-th point of a
+//! field come from their own stream (domain [`domains::MMR_PATH`], keyed by the field and
+//! `q`). A path extended by a segment therefore has, sample by sample, exactly the
+//! realizations of the longer path computed afresh, and since each sample keeps its survival
+//! (the index of its first failing point), the MMR of the extension costs the segment alone
+//! ([`PathMmr::extend`]).
+//!
+//! ```
+//! use reliability::mmr::{Eq342, PathMmr, PathPoint};
+//! use terrain_field::tables::builtin::table_3_1;
+//!
+//! let table = table_3_1();
+//! let mut mmr = PathMmr::new(&table, 2.0, 2000, 7)?;
+//! let path: Vec<PathPoint> = (0..20)
+//!     .map(|k| PathPoint { x: 2.0 * k as f64, y: 0.0, slope_id: Some(3), soil_id: 2 })
+//!     .collect();
+//! mmr.extend(&Eq342, &path)?;
+//! let e = mmr.estimate();
+//! assert!(e.mmr <= e.smr_min);
+//! # Ok::<(), reliability::ReliabilityError>(())
+//! ```
+
+use ormp_core::streams::{DomainStreams, Streams, domains};
+use rand_distr::{Distribution, StandardNormal};
+use serde::{Deserialize, Serialize};
+use terrain_field::tables::{PropertyGroup, StatsTable};
+
+use crate::error::{ReliabilityError, Result};
+use crate::mc::Estimate;
+use crate::smr::model::SpeedModel;
+
+mod eq342;
+pub use eq342::Eq342;
+
+/// Nugget added to the diagonal of every field's correlation matrix (module docs).
+pub const NUGGET: f64 = 1e-8;
+
+/// Marker of a sample that has not failed at any point.
+const ALIVE: u32 = u32::MAX;
+
+/// One point of a path: coordinates in the statistics table's length unit and its IDs.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct PathPoint {
+    /// First coordinate (`d_1`).
+    pub x: f64,
+    /// Second coordinate (`d_2`).
+    pub y: f64,
+    /// Slope ID (required when the table has slope statistics, ignored otherwise).
+    pub slope_id: Option<i32>,
+    /// Soil ID.
+    pub soil_id: i32,
+}
+
+/// MMR of the path so far.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct MmrEstimate {
+    /// `MMR = Pr{V(d) >= e for every point d}` (Eq. 3.28).
+    pub mmr: f64,
+    /// The mission failure probability `1 - MMR` (Eq. 3.9), its COV and Wilson interval.
+    pub failure: Estimate,
+    /// The smallest per-point SMR on the same samples (an upper bound of MMR).
+    pub smr_min: f64,
+    /// Points on the path.
+    pub points: usize,
+}
+
+/// One parameter's field on one ID, restricted to the path's points.
+#[derive(Debug, Clone)]
+struct Field {
+    /// Stream key: group, parameter and ID.
+    key: u64,
+    mean: f64,
+    std: f64,
+    lengths: (f64, f64),
+    /// Coordinates of the field's points, in path order.
+    xy: Vec<[f64; 2]>,
+    /// Packed lower-triangular Cholesky factor, row `q` at `q (q + 1) / 2`.
+    l: Vec<f64>,
+    /// Standard normals, point-major: `z[q * n + s]`.
+    z: Vec<f64>,
+}
+
+impl Field {
+    /// Appends a point: a new row of the factor and its column of normals; returns the
+    /// realizations of every sample there.
+    fn push(&mut self, xy: [f64; 2], n: usize, streams: &DomainStreams) -> Vec<f64> {
+        let q = self.xy.len();
+        let (l1, l2) = self.lengths;
+        let corr = |a: [f64; 2], b: [f64; 2]| {
+            let (dx, dy) = ((a[0] - b[0]) / l1, (a[1] - b[1]) / l2);
+            (-(dx * dx) - dy * dy).exp()
+        };
+        let row0 = self.l.len();
+        for j in 0..q {
+            let rj = j * (j + 1) / 2;
+            let mut v = corr(xy, self.xy[j]);
+            for k in 0..j {
+                v -= self.l[row0 + k] * self.l[rj + k];
+            }
+            self.l.push(v / self.l[rj + j]);
+        }
+        let ss: f64 = self.l[row0..].iter().map(|v| v * v).sum();
+        // 1 + nugget - |row|^2 >= nugget up to rounding: the factor stays positive.
+        self.l.push((1.0 + NUGGET - ss).max(NUGGET).sqrt());
+        self.xy.push(xy);
+        let stream = (self.key << 20) | q as u64;
+        let mut rng = streams.stream(stream);
+        self.z
+            .extend((0..n).map(|_| -> f64 { StandardNormal.sample(&mut rng) }));
+        let mut y = vec![0.0; n];
+        for (j, &lij) in self.l[row0..].iter().enumerate() {
+            for (ys, zs) in y.iter_mut().zip(&self.z[j * n..(j + 1) * n]) {
+                *ys += lij * zs;
+            }
+        }
+        for ys in &mut y {
+            *ys = self.mean + self.std * *ys;
+        }
+        y
+    }
+}
+
+/// The MMR of a path built point by point (module docs).
+#[derive(Debug, Clone)]
+pub struct PathMmr {
+    slope: Option<PropertyGroup>,
+    soil: PropertyGroup,
+    water_id: Option<i32>,
+    threshold: f64,
+    n: usize,
+    streams: DomainStreams,
+    fields: Vec<Field>,
+    /// `(group, parameter, id)` of each field, for lookup.
+    field_keys: Vec<(u8, usize, i32)>,
+    points: Vec<PathPoint>,
+    first_failure: Vec<u32>,
+    passes: Vec<u32>,
+}
+
+impl PathMmr {
+    /// An empty path on `table`'s fields, failure below speed `threshold` (m/s, the `e` of
+    /// Eq. 3.9), `n` samples from `seed`.
+    pub fn new(table: &StatsTable, threshold: f64, n: usize, seed: u64) -> Result<Self> {
+        if !threshold.is_finite() {
+            return Err(ReliabilityError::invalid(
+                "threshold",
+                threshold,
+                "must be finite",
+            ));
+        }
+        if n == 0 || n > u32::MAX as usize {
+            return Err(ReliabilityError::invalid(
+                "samples",
+                n,
+                "must lie in [1, 2^32)",
+            ));
+        }
+        Ok(PathMmr {
+            slope: table.slope.clone(),
+            soil: table.soil.clone(),
+            water_id: table.water_id,
+            threshold,
+            n,
+            streams: Streams::new(seed).domain(domains::MMR_PATH),
+            fields: Vec::new(),
+            field_keys: Vec::new(),
+            points: Vec::new(),
+            first_failure: vec![ALIVE; n],
+            passes: Vec::new(),
+        })
+    }
+
+    /// Input row length: the slope parameters, then the soil parameters.
+    pub fn dim(&self) -> usize {
+        self.slope.as_ref().map_or(0, |g| g.parameters.len()) + self.soil.parameters.len()
+    }
+
+    /// Appends `segment` to the path and evaluates `model` at its points for every sample
+    /// (the model's input rows: the slope parameters, then the soil parameters).
+    pub fn extend<M: SpeedModel + ?Sized>(
+        &mut self,
+        model: &M,
+        segment: &[PathPoint],
+    ) -> Result<()> {
+        if model.dim() != self.dim() {
+            return Err(ReliabilityError::DimensionMismatch {
+                what: "speed model inputs against the table's parameters",
+                expected: self.dim(),
+                got: model.dim(),
+            });
+        }
+        let start = self.points.len();
+        // Check the whole segment first, so that a bad point leaves the path unchanged.
+        for (k, p) in segment.iter().enumerate() {
+            self.check_point(start + k, p)?;
+        }
+        let (n, dim) = (self.n, self.dim());
+        let mut rows = vec![0.0; n * dim];
+        let mut speed = vec![0.0; n];
+        for (k, p) in segment.iter().enumerate() {
+            let index = start + k;
+            let mut column = 0;
+            let groups: [(u8, Option<i32>); 2] = [(0, p.slope_id), (1, Some(p.soil_id))];
+            for (g, id) in groups {
+                let Some(id) = id else { continue };
+                let count = match g {
+                    0 => match &self.slope {
+                        Some(s) => s.parameters.len(),
+                        None => continue,
+                    },
+                    _ => self.soil.parameters.len(),
+                };
+                for param in 0..count {
+                    let f = self.field(g, param, id)?;
+                    let y = self.fields[f].push([p.x, p.y], n, &self.streams);
+                    for (s, v) in y.into_iter().enumerate() {
+                        rows[s * dim + column] = v;
+                    }
+                    column += 1;
+                }
+            }
+            model.predict(&rows, &mut speed, None)?;
+            let mut pass = 0u32;
+            for (s, &v) in speed.iter().enumerate() {
+                if !v.is_finite() {
+                    return Err(ReliabilityError::NonFinite {
+                        what: "speed model".into(),
+                        value: v,
+                        point: rows[s * dim..(s + 1) * dim].to_vec(),
+                    });
+                }
+                if v >= self.threshold {
+                    pass += 1;
+                } else if self.first_failure[s] == ALIVE {
+                    self.first_failure[s] = index as u32;
+                }
+            }
+            self.passes.push(pass);
+            self.points.push(*p);
+        }
+        Ok(())
+    }
+
+    /// The estimate over the path so far (MMR 1 on an empty path).
+    pub fn estimate(&self) -> MmrEstimate {
+        let failures = self.first_failure.iter().filter(|f| **f != ALIVE).count() as u64;
+        let failure = Estimate::from_counts(failures, self.n as u64);
+        let smr_min = self
+            .passes
+            .iter()
+            .map(|p| f64::from(*p) / self.n as f64)
+            .fold(1.0, f64::min);
+        MmrEstimate {
+            mmr: 1.0 - failure.pf,
+            failure,
+            smr_min,
+            points: self.points.len(),
+        }
+    }
+
+    /// Per sample, the index of the first point where it fails (`None`: mobile everywhere).
+    pub fn first_failures(&self) -> impl Iterator<Item = Option<usize>> + '_ {
+        self.first_failure
+            .iter()
+            .map(|f| (*f != ALIVE).then_some(*f as usize))
+    }
+
+    /// The SMR of each point on the same samples (`Pr{V >= e}` there, Eq. 4.8).
+    pub fn point_smr(&self) -> Vec<f64> {
+        self.passes
+            .iter()
+            .map(|p| f64::from(*p) / self.n as f64)
+            .collect()
+    }
+
+    /// The path's points.
+    pub fn points(&self) -> &[PathPoint] {
+        &self.points
+    }
+
+    /// Samples per point.
+    pub fn samples(&self) -> usize {
+        self.n
+    }
+
+    fn check_point(&self, index: usize, p: &PathPoint) -> Result<()> {
+        let bad = |message: String| {
+            Err(ReliabilityError::Path {
+                point: index,
+                message,
+            })
+        };
+        if !(p.x.is_finite() && p.y.is_finite()) {
+            return bad(format!("coordinates ({}, {}) are not finite", p.x, p.y));
+        }
+        let ids = [
+            ("slope", self.slope.as_ref(), p.slope_id),
+            ("soil", Some(&self.soil), Some(p.soil_id)),
+        ];
+        for (what, group, id) in ids {
+            let Some(group) = group else { continue };
+            let Some(id) = id else {
+                return bad(format!("no {what} ID (the table has {what} statistics)"));
+            };
+            if Some(id) == self.water_id {
+                return bad(format!("{what} ID {id} is water (no statistics)"));
+            }
+            let Some(stats) = group.id(id) else {
+                return bad(format!(
+                    "{what} ID {id} is not in the table (IDs {:?})",
+                    group.id_list()
+                ));
+            };
+            if let Some(k) = stats.values.iter().position(|v| v.lengths.is_none()) {
+                return bad(format!(
+                    "{what} ID {id}: parameter {} has no correlation lengths (a random variable, \
+                     not a field)",
+                    group.parameters[k].name
+                ));
+            }
+        }
+        Ok(())
+    }
+
+    /// The field of `(group, param, id)`, created on first use (the point was checked).
+    fn field(&mut self, group: u8, param: usize, id: i32) -> Result<usize> {
+        if let Some(f) = self
+            .field_keys
+            .iter()
+            .position(|k| *k == (group, param, id))
+        {
+            return Ok(f);
+        }
+        let g = if group == 0 {
+            self.slope.as_ref()
+        } else {
+            Some(&self.soil)
+        };
+        let stat = g
+            .and_then(|g| g.id(id))
+            .map(|s| s.values[param])
+            .ok_or_else(|| ReliabilityError::invalid("path ID", id, "not in the table"))?;
+        let lengths = stat.lengths.ok_or_else(|| {
+            ReliabilityError::invalid("path ID", id, "has no correlation lengths")
+        })?;
+        // Key: group (1 bit), parameter (11 bits), ID (32 bits); the point index takes the
+        // low 20 bits of the stream number.
+        let key = (u64::from(group) << 43) | ((param as u64 & 0x7ff) << 32) | u64::from(id as u32);
+        self.fields.push(Field {
+            key,
+            mean: stat.mean,
+            std: stat.std,
+            lengths,
+            xy: Vec::new(),
+            l: Vec::new(),
+            z: Vec::new(),
+        });
+        self.field_keys.push((group, param, id));
+        Ok(self.fields.len() - 1)
+    }
+}
+
+#[cfg(test)]
+mod tests;
