@@ -99,6 +99,19 @@ const H2X2: F = (
 );
 const PATH: F = ("p.csv", Text("x,y\n2,5\n18,5\n"));
 const FAR_PATH: F = ("far.csv", Text("x,y\n2,5\n900,5\n"));
+/// A path on the cells of [`IDS`], and one that leaves them at its second row.
+const ON_IDS: F = ("on.csv", Text("x,y\n0.5,0.5\n1.5,0.5\n"));
+const OFF_IDS: F = ("off.csv", Text("x,y\n0.5,0.5\n9,0.5\n"));
+const NAN_PATH: F = ("nan.csv", Text("x,y\n0.5,0.5\nNaN,0.5\n"));
+/// Soil IDs with water (Table 3.1's ID 0) or NODATA in the second cell.
+const WATER_IDS: F = (
+    "water.asc",
+    Text(asc!("ncols 2\nnrows 1\n", "NODATA_value -9999\n1 0\n")),
+);
+const HOLE_IDS: F = (
+    "hole.asc",
+    Text(asc!("ncols 2\nnrows 1\n", "NODATA_value -9999\n1 -9999\n")),
+);
 const IDS: F = (
     "ids.asc",
     Text(asc!("ncols 2\nnrows 1\n", "NODATA_value -9999\n1 2\n")),
@@ -343,6 +356,14 @@ const CASES: &[Case] = &[
     c("a word in a query cell", "gp predict --model {dir}/m.ron --x {dir}/badx.csv --out {dir}/p.csv", &[BADX], 1, &["badx.csv:4", "`x1`", "`x`"]).needs(Need::Model),
     c("a NaN query cell", "gp predict --model {dir}/m.ron --x {dir}/nanx.csv --out {dir}/p.csv", &[NANX], 1, &["nanx.csv:3", "`x0`", "not a finite number"]).needs(Need::Model),
     c("smr-map with a model of other inputs", "smr-map --model {dir}/m.ron --slope-ids {dir}/ids.asc --soil-ids {dir}/ids.asc --n-mcs 10 --out {dir}/smr", &[IDS], 1, &["inputs do not match", "first difference at input 0: expected `slope_deg`, got `x0`"]).needs(Need::Model),
+    // mmr.
+    c("an MMR path off the maps", "mmr --slope-ids {dir}/ids.asc --soil-ids {dir}/ids.asc --path {dir}/off.csv", &[IDS, OFF_IDS], 1, &["path row 2", "lies off the maps"]),
+    c("an MMR path without a slope-ID map", "mmr --soil-ids {dir}/ids.asc --path {dir}/on.csv", &[IDS, ON_IDS], 1, &["a slope-ID map is needed"]),
+    c("an MMR path on water", "mmr --slope-ids {dir}/ids.asc --soil-ids {dir}/water.asc --path {dir}/on.csv", &[IDS, WATER_IDS, ON_IDS], 1, &["path row 2", "lies on water"]),
+    c("an MMR path on NODATA", "mmr --slope-ids {dir}/ids.asc --soil-ids {dir}/hole.asc --path {dir}/on.csv", &[IDS, HOLE_IDS, ON_IDS], 1, &["path row 2", "NODATA of the soil-ID map"]),
+    c("an MMR path with NaN", "mmr --slope-ids {dir}/ids.asc --soil-ids {dir}/ids.asc --path {dir}/nan.csv", &[IDS, NAN_PATH], 1, &["nan.csv:3", "not a finite number"]),
+    c("10^9 MMR samples", "mmr --slope-ids {dir}/ids.asc --soil-ids {dir}/ids.asc --path {dir}/on.csv --samples 1e9", &[IDS, ON_IDS], 1, &["the MMR of a 2-point path with 1000000000 samples of 4 inputs would need"]),
+    c("0 MMR samples", "mmr --slope-ids {dir}/ids.asc --soil-ids {dir}/ids.asc --path {dir}/on.csv --samples 0", &[IDS, ON_IDS], 2, &["must be at least 1"]),
     // smr-map.
     c("10^9 SMR samples per combination", "smr-map --simulator hmmwv --slope-ids {dir}/ids.asc --soil-ids {dir}/ids.asc --n-mcs 1e9 --out {dir}/smr", &[IDS], 1, &["1000000000 Monte Carlo samples of 7 inputs would need"]),
     c("0 SMR samples", "smr-map --simulator hmmwv --slope-ids {dir}/ids.asc --soil-ids {dir}/ids.asc --n-mcs 0 --out {dir}/smr", &[IDS], 2, &["'--n-mcs <N_MCS>'", "must be at least 1"]),

@@ -53,6 +53,18 @@ pub enum MissionError {
         /// Why it is refused.
         reason: String,
     },
+    /// A point of a path file that cannot be used (off the maps, NODATA, water).
+    #[error("path row {row} at ({x}, {y}) {reason}")]
+    PathRow {
+        /// Data row of the path file, from 1.
+        row: usize,
+        /// First coordinate (map units).
+        x: f64,
+        /// Second coordinate (map units).
+        y: f64,
+        /// What is wrong.
+        reason: String,
+    },
     /// A CSV output that cannot be written.
     #[error("cannot write {path}: {message}")]
     Write {

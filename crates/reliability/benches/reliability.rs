@@ -4,7 +4,8 @@
 //! and the kinked problem (issue 16: <= 10 s each outside the limit-state calls, which are
 //! negligible here) and on the parabolic small-Pf problem (its population grows to about
 //! 4.4 x 10^6 rows); and the SMR map of the 60 x 60 six-ID map of Table 4.3 with 10^4
-//! samples per cell (<= 1 s). The per-iteration time on a 10^6 population is measured by
+//! samples per cell (<= 1 s); the MMR of a 400-point path with 10^4 samples on Eq. 3.42
+//! (issue 12: <= 0.2 s) and its extension by a 10-point segment (<= 5 ms). The per-iteration time on a 10^6 population is measured by
 //! `cargo xtask bench akmcs`, the whole benchmark set against plain Monte Carlo by
 //! `examples/akmcs_benchmarks.rs`.
 
@@ -13,6 +14,7 @@ use mobility_sim::{MaxSpeedSimulator, Simulator, SpeedMethod, Vehicle};
 use ormp_core::streams::{Streams, domains};
 use reliability::akmcs::START_POPULATION;
 use reliability::benchmarks::{FourBranch, Kinked, Parabolic, Series};
+use reliability::mmr::{Eq342, PathMmr, PathPoint};
 use reliability::smr::{GpSpeedModel, SmrOptions, smr_map_by_id};
 use reliability::{AkMcs, AkMcsOptions, LimitState, Population, Refit};
 use std::hint::black_box;
@@ -121,5 +123,50 @@ fn bench_smr_map(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, bench_akmcs, bench_smr_map);
+/// A 400-point path from (250, 150) to (900, 450) cells as in the Ch. 3 case study, its IDs
+/// changing every 40 points (slope IDs 1-9, soil IDs 1-9 of Table 3.1).
+fn ch3_like_path() -> Vec<PathPoint> {
+    (0..400i32)
+        .map(|k| {
+            let t = k as f64 / 399.0;
+            PathPoint {
+                x: 250.0 + 650.0 * t,
+                y: 150.0 + 300.0 * t,
+                slope_id: Some(1 + (k / 40) % 9),
+                soil_id: 1 + (k / 40 + 4) % 9,
+            }
+        })
+        .collect()
+}
+
+/// MMR of a 400-point path with 10^4 samples on Eq. 3.42 (issue 12 target <= 0.2 s), and
+/// its extension by one 10-point segment (target <= 5 ms).
+fn bench_mmr(c: &mut Criterion) {
+    let table = terrain_field::tables::builtin::table_3_1();
+    let path = ch3_like_path();
+    let mut g = c.benchmark_group("mmr");
+    g.sample_size(10);
+    g.bench_function("path_400_points_1e4_eq342", |b| {
+        b.iter(|| {
+            let mut m = PathMmr::new(&table, 2.0, 10_000, 3).expect("mmr");
+            m.extend(&Eq342, &path).expect("extend");
+            black_box(m.estimate())
+        })
+    });
+    let mut base = PathMmr::new(&table, 2.0, 10_000, 3).expect("mmr");
+    base.extend(&Eq342, &path[..390]).expect("extend");
+    g.bench_function("extend_by_10_points_1e4_eq342", |b| {
+        b.iter_batched(
+            || base.clone(),
+            |mut m| {
+                m.extend(&Eq342, &path[390..]).expect("extend");
+                black_box(m.estimate())
+            },
+            criterion::BatchSize::LargeInput,
+        )
+    });
+    g.finish();
+}
+
+criterion_group!(benches, bench_akmcs, bench_smr_map, bench_mmr);
 criterion_main!(benches);

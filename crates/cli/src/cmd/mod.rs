@@ -4,6 +4,7 @@ mod args;
 mod field;
 mod gp;
 mod map;
+mod mmr;
 mod reliability;
 mod sim;
 mod smr;
@@ -37,6 +38,8 @@ enum Command {
     Reliability(reliability::ReliabilityCmd),
     /// State mobility reliability (SMR), speed and GO/NO-GO maps from slope/soil maps.
     SmrMap(smr::SmrMapArgs),
+    /// Mission mobility reliability (MMR) of a path over slope/soil-ID maps.
+    Mmr(mmr::MmrArgs),
 }
 
 /// Runs the parsed command line.
@@ -48,5 +51,6 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Gp(c) => gp::run(c),
         Command::Reliability(c) => reliability::run(c),
         Command::SmrMap(a) => smr::run(a),
+        Command::Mmr(a) => mmr::run(a),
     }
 }

@@ -40,6 +40,7 @@
 
 use ormp_core::streams::{DomainStreams, Streams, domains};
 use rand_distr::{Distribution, StandardNormal};
+use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use terrain_field::tables::{PropertyGroup, StatsTable};
 
@@ -52,6 +53,13 @@ pub use eq342::Eq342;
 
 /// Nugget added to the diagonal of every field's correlation matrix (module docs).
 pub const NUGGET: f64 = 1e-8;
+
+/// Samples per chunk of normals (one stream each) and per parallel task.
+const CHUNK: usize = 4096;
+
+/// Largest number of points of one field (19 bits of the stream number are the chunk, 20 the
+/// point, 25 the field).
+const MAX_FIELD_POINTS: usize = 1 << 20;
 
 /// Marker of a sample that has not failed at any point.
 const ALIVE: u32 = u32::MAX;
@@ -121,19 +129,41 @@ impl Field {
         // 1 + nugget - |row|^2 >= nugget up to rounding: the factor stays positive.
         self.l.push((1.0 + NUGGET - ss).max(NUGGET).sqrt());
         self.xy.push(xy);
-        let stream = (self.key << 20) | q as u64;
-        let mut rng = streams.stream(stream);
-        self.z
-            .extend((0..n).map(|_| -> f64 { StandardNormal.sample(&mut rng) }));
+        // Normals chunk by chunk, each chunk from its own stream (thread-count independent).
+        let base = self.z.len();
+        self.z.resize(base + n, 0.0);
+        let key = self.key;
+        self.z[base..]
+            .par_chunks_mut(CHUNK)
+            .enumerate()
+            .for_each(|(c, zs)| {
+                let mut rng = streams.stream((key << 39) | ((q as u64) << 19) | c as u64);
+                for z in zs {
+                    *z = StandardNormal.sample(&mut rng);
+                }
+            });
+        // Entries below 1e-14 move a realization by less than 1e-13 sigma: skipped (in a
+        // fresh computation and an extension alike).
+        let row: Vec<(usize, f64)> = self.l[row0..]
+            .iter()
+            .copied()
+            .enumerate()
+            .filter(|(_, v)| v.abs() >= 1e-14)
+            .collect();
+        let z = &self.z;
         let mut y = vec![0.0; n];
-        for (j, &lij) in self.l[row0..].iter().enumerate() {
-            for (ys, zs) in y.iter_mut().zip(&self.z[j * n..(j + 1) * n]) {
-                *ys += lij * zs;
+        y.par_chunks_mut(CHUNK).enumerate().for_each(|(c, ys)| {
+            let s0 = c * CHUNK;
+            for &(j, lij) in &row {
+                let zj = &z[j * n + s0..j * n + s0 + ys.len()];
+                for (yv, zv) in ys.iter_mut().zip(zj) {
+                    *yv += lij * zv;
+                }
             }
-        }
-        for ys in &mut y {
-            *ys = self.mean + self.std * *ys;
-        }
+            for yv in ys.iter_mut() {
+                *yv = self.mean + self.std * *yv;
+            }
+        });
         y
     }
 }
@@ -166,11 +196,20 @@ impl PathMmr {
                 "must be finite",
             ));
         }
-        if n == 0 || n > u32::MAX as usize {
+        if n == 0 || n > (1 << 31) {
             return Err(ReliabilityError::invalid(
                 "samples",
                 n,
-                "must lie in [1, 2^32)",
+                "must lie in [1, 2^31]",
+            ));
+        }
+        let params =
+            table.soil.parameters.len() + table.slope.as_ref().map_or(0, |g| g.parameters.len());
+        if params > 256 {
+            return Err(ReliabilityError::invalid(
+                "table parameters",
+                params,
+                "at most 256 per group",
             ));
         }
         Ok(PathMmr {
@@ -212,6 +251,25 @@ impl PathMmr {
         for (k, p) in segment.iter().enumerate() {
             self.check_point(start + k, p)?;
         }
+        if start + segment.len() > MAX_FIELD_POINTS {
+            return Err(ReliabilityError::invalid(
+                "path points",
+                start + segment.len(),
+                "at most 2^20",
+            ));
+        }
+        // The normals kept per field point (one per sample and parameter), plus a segment
+        // point's input rows: refused before allocating beyond the memory budget.
+        let total = start + segment.len();
+        let kept = ormp_core::budget::bytes_for::<f64>(&[total, self.dim() + 1, self.n]);
+        ormp_core::budget::check(
+            format!(
+                "the MMR of a {total}-point path with {} samples of {} inputs",
+                self.n,
+                self.dim()
+            ),
+            kept,
+        )?;
         let (n, dim) = (self.n, self.dim());
         let mut rows = vec![0.0; n * dim];
         let mut speed = vec![0.0; n];
@@ -237,7 +295,9 @@ impl PathMmr {
                     column += 1;
                 }
             }
-            model.predict(&rows, &mut speed, None)?;
+            rows.par_chunks(CHUNK * dim)
+                .zip(speed.par_chunks_mut(CHUNK))
+                .try_for_each(|(x, v)| model.predict(x, v, None))?;
             let mut pass = 0u32;
             for (s, &v) in speed.iter().enumerate() {
                 if !v.is_finite() {
@@ -269,7 +329,7 @@ impl PathMmr {
             .map(|p| f64::from(*p) / self.n as f64)
             .fold(1.0, f64::min);
         MmrEstimate {
-            mmr: 1.0 - failure.pf,
+            mmr: (self.n as u64 - failures) as f64 / self.n as f64,
             failure,
             smr_min,
             points: self.points.len(),
@@ -323,6 +383,9 @@ impl PathMmr {
             if Some(id) == self.water_id {
                 return bad(format!("{what} ID {id} is water (no statistics)"));
             }
+            if !(0..=i32::from(u16::MAX)).contains(&id) {
+                return bad(format!("{what} ID {id} is outside [0, 65535]"));
+            }
             let Some(stats) = group.id(id) else {
                 return bad(format!(
                     "{what} ID {id} is not in the table (IDs {:?})",
@@ -361,9 +424,9 @@ impl PathMmr {
         let lengths = stat.lengths.ok_or_else(|| {
             ReliabilityError::invalid("path ID", id, "has no correlation lengths")
         })?;
-        // Key: group (1 bit), parameter (11 bits), ID (32 bits); the point index takes the
-        // low 20 bits of the stream number.
-        let key = (u64::from(group) << 43) | ((param as u64 & 0x7ff) << 32) | u64::from(id as u32);
+        // Key: group (1 bit), parameter (8 bits), ID (16 bits, checked); the point index and
+        // the chunk take the low 39 bits of the stream number.
+        let key = (u64::from(group) << 24) | ((param as u64) << 16) | u64::from(id as u16);
         self.fields.push(Field {
             key,
             mean: stat.mean,

@@ -175,6 +175,9 @@ fn realizations_have_the_kernel_mean_variance_and_correlation() {
             "variance {v}"
         );
     }
+    // The sample correlation coefficient, whose standard error is (1 - rho^2) / sqrt(n).
+    let sd =
+        |y: &[f64], m: f64| (y.iter().map(|x| (x - m) * (x - m)).sum::<f64>() / n as f64).sqrt();
     for i in 0..pts.len() {
         for j in 0..i {
             let (mi, mj) = (mean(&ys[i]), mean(&ys[j]));
@@ -184,11 +187,14 @@ fn realizations_have_the_kernel_mean_variance_and_correlation() {
                 .map(|(a, b)| (a - mi) * (b - mj))
                 .sum::<f64>()
                 / n as f64
-                / 0.25;
+                / (sd(&ys[i], mi) * sd(&ys[j], mj));
             let (dx, dy) = ((pts[i][0] - pts[j][0]) / 4.0, (pts[i][1] - pts[j][1]) / 2.0);
             let rho = (-(dx * dx) - dy * dy).exp();
-            let se = (1.0 - rho * rho) / (n as f64).sqrt() + 1e-3;
-            assert!((c - rho).abs() < 4.0 * se, "corr({i}, {j}) {c} vs {rho}");
+            let se = (1.0 - rho * rho) / (n as f64).sqrt();
+            assert!(
+                (c - rho).abs() < 4.0 * se + 1e-6,
+                "corr({i}, {j}) {c} vs {rho}"
+            );
         }
     }
 }

@@ -1,0 +1,83 @@
+//! `ormp mmr`: mission mobility reliability of a path (Eqs. 3.8, 3.28) over slope- and
+//! soil-ID maps, by Monte Carlo on the per-ID random fields at the path's points.
+
+use std::path::PathBuf;
+
+use anyhow::Context as _;
+use clap::{Args, ValueEnum};
+use mission::mmr::{path_points, run_mmr};
+use ormp_core::table::NumTable;
+use reliability::mmr::Eq342;
+use terrain_field::asc::read_id_map;
+use terrain_field::tables::StatsTable;
+
+use crate::output::emit_json;
+
+const MMR_HELP: &str = "Prints JSON {\"mmr\", \"pf\", \"cov\", \"ci95\", \"calls\", \"samples\", \
+\"points\", \"smr_min\"}. The path file has columns x,y in map units (the ID maps' \
+georeference), one row per point, used as given; a point off the maps, on NODATA or on \
+water is an error naming its row. Each parameter of each ID is a stationary Gaussian field \
+with the table's mean, standard deviation and squared-exponential correlation lengths, \
+sampled exactly at the path's points; a sample fails when the speed falls below the \
+threshold at any point.";
+
+#[derive(Debug, Clone, Copy, ValueEnum)]
+enum BuiltinModel {
+    /// The analytic speed of the Ch. 3 case study (Eq. 3.42; Table 3.1's four parameters).
+    Ch3,
+}
+
+#[derive(Debug, Args)]
+#[command(after_help = MMR_HELP)]
+pub struct MmrArgs {
+    /// Slope-ID map (.asc, integer IDs of --table); needed when the table has slope
+    /// statistics.
+    #[arg(long, value_name = "S.asc")]
+    slope_ids: Option<PathBuf>,
+    /// Soil-ID map (.asc, integer IDs of --table).
+    #[arg(long, value_name = "G.asc")]
+    soil_ids: PathBuf,
+    /// Slope/soil statistics table (RON; default: the built-in Table 3.1).
+    #[arg(long, value_name = "T.ron")]
+    table: Option<PathBuf>,
+    /// Built-in speed model.
+    #[arg(long, value_enum, default_value = "ch3")]
+    model_builtin: BuiltinModel,
+    /// The path: CSV with columns x,y in map units.
+    #[arg(long, value_name = "P.csv")]
+    path: PathBuf,
+    /// Mobility threshold e (m/s): a point fails when V < e.
+    #[arg(long, default_value_t = 2.0, allow_negative_numbers = true)]
+    threshold: f64,
+    /// Monte Carlo samples, at least 1 (e.g. 10000 or 1e4).
+    #[arg(long, default_value_t = 10_000, allow_negative_numbers = true, value_parser = super::args::positive_count)]
+    samples: usize,
+    /// Seed of the samples, 0 to 2^64 - 1.
+    #[arg(long, default_value_t = 0, allow_negative_numbers = true, value_parser = super::args::seed)]
+    seed: u64,
+    /// Write the JSON here instead of stdout.
+    #[arg(long, value_name = "R.json")]
+    out: Option<PathBuf>,
+}
+
+/// Runs `ormp mmr`.
+pub fn run(a: MmrArgs) -> anyhow::Result<()> {
+    let table = match &a.table {
+        Some(p) => StatsTable::load(p)?,
+        None => terrain_field::tables::builtin::table_3_1(),
+    };
+    let soil = read_id_map(&a.soil_ids)?;
+    let slope = a.slope_ids.as_ref().map(read_id_map).transpose()?;
+    let t = NumTable::read(&a.path)?;
+    let xy: Vec<[f64; 2]> = t
+        .select(&["x", "y"])?
+        .chunks_exact(2)
+        .map(|c| [c[0], c[1]])
+        .collect();
+    let points = path_points(&xy, slope.as_ref(), &soil, &table)
+        .with_context(|| format!("path {}", a.path.display()))?;
+    let report = match a.model_builtin {
+        BuiltinModel::Ch3 => run_mmr(&Eq342, &table, &points, a.threshold, a.samples, a.seed)?,
+    };
+    emit_json(&serde_json::to_value(report)?, a.out.as_deref())
+}

@@ -1,0 +1,95 @@
+//! `ormp mmr` end to end: a path file over two ID maps gives the MMR the library computes on
+//! the same points (the map-units-to-cells conversion and the ID lookup checked by building
+//! the points by hand). Bad paths are rows of `bad_input.rs`.
+
+use std::path::Path;
+
+mod common;
+use common::{json, ormp};
+use reliability::mmr::{Eq342, PathMmr, PathPoint};
+
+/// A 40 x 20 map of 10 m cells: slope ID 3 west of x = 200, 5 east; soil ID 1 west of x =
+/// 250, 3 up to x = 380, water (0) beyond.
+fn maps(dir: &Path) -> (String, String) {
+    let asc = |name: &str, f: &dyn Fn(usize) -> i32| {
+        let mut t = String::from(
+            "ncols 40\nnrows 20\nxllcorner 0\nyllcorner 0\ncellsize 10\nNODATA_value -9999\n",
+        );
+        for _ in 0..20 {
+            let row: Vec<String> = (0..40).map(|c| f(c).to_string()).collect();
+            t.push_str(&row.join(" "));
+            t.push('\n');
+        }
+        let p = dir.join(name);
+        std::fs::write(&p, t).expect("write");
+        p.display().to_string()
+    };
+    (
+        asc("slope.asc", &|c| if c < 20 { 3 } else { 5 }),
+        asc("soil.asc", &|c| match c {
+            0..25 => 1,
+            25..38 => 3,
+            _ => 0,
+        }),
+    )
+}
+
+fn path_file(dir: &Path, name: &str, xy: &[(f64, f64)]) -> String {
+    let mut t = String::from("x,y\n");
+    for (x, y) in xy {
+        t.push_str(&format!("{x},{y}\n"));
+    }
+    let p = dir.join(name);
+    std::fs::write(&p, t).expect("write");
+    p.display().to_string()
+}
+
+#[test]
+fn mmr_of_a_path_equals_the_library_on_the_same_points() {
+    let dir = tempfile::tempdir().expect("tmp");
+    let (slope, soil) = maps(dir.path());
+    let xy: Vec<(f64, f64)> = (0..30).map(|k| (5.0 + 10.0 * k as f64, 103.0)).collect();
+    let path = path_file(dir.path(), "path.csv", &xy);
+    let out = ormp(&[
+        "mmr",
+        "--slope-ids",
+        &slope,
+        "--soil-ids",
+        &soil,
+        "--path",
+        &path,
+        "--threshold",
+        "2.01",
+        "--samples",
+        "5000",
+        "--seed",
+        "3",
+    ]);
+    let v = json(&out);
+    assert_eq!(v["points"], 30);
+    assert_eq!(v["samples"], 5000);
+    assert_eq!(v["calls"], 150_000);
+    let (mmr, pf) = (
+        v["mmr"].as_f64().expect("mmr"),
+        v["pf"].as_f64().expect("pf"),
+    );
+    assert!((mmr + pf - 1.0).abs() < 1e-12);
+    assert!(mmr > 0.05 && mmr <= v["smr_min"].as_f64().expect("smr_min"));
+    // The same points by hand: Table 3.1 lengths are in cells, so x / 10, y / 10.
+    let points: Vec<PathPoint> = xy
+        .iter()
+        .map(|&(x, y)| {
+            let c = (x / 10.0).floor() as usize;
+            PathPoint {
+                x: x / 10.0,
+                y: y / 10.0,
+                slope_id: Some(if c < 20 { 3 } else { 5 }),
+                soil_id: if c < 25 { 1 } else { 3 },
+            }
+        })
+        .collect();
+    let table = terrain_field::tables::builtin::table_3_1();
+    let mut m = PathMmr::new(&table, 2.01, 5000, 3).expect("mmr");
+    m.extend(&Eq342, &points).expect("extend");
+    assert_eq!(m.estimate().mmr, mmr);
+}

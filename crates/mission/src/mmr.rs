@@ -1,0 +1,152 @@
+//! An MMR job (dissertation Eqs. 3.8, 3.28; [`reliability::mmr`]): a path given in map
+//! units over slope-ID and soil-ID maps, the IDs' statistics table, a speed model, a
+//! threshold, the samples and a seed.
+//!
+//! The path is used as given, point by point: each point takes the IDs of the cell it lies
+//! in, and a point off the maps, on NODATA or on the table's water ID is an error naming its
+//! row. Coordinates reach the fields in the table's length unit: map cells
+//! (`(x - xll) / cellsize`) for tables written in cells (Table 3.1), map units otherwise.
+
+use reliability::mmr::{PathMmr, PathPoint};
+use reliability::smr::SpeedModel;
+use serde::{Deserialize, Serialize};
+use terrain_field::Grid;
+use terrain_field::tables::{LengthUnit, StatsTable};
+
+use crate::error::{MissionError, Result};
+
+/// What an MMR run reports (the JSON of `ormp mmr`).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct MmrReport {
+    /// Mission mobility reliability (Eq. 3.28).
+    pub mmr: f64,
+    /// Mission failure probability `1 - MMR` (Eq. 3.9).
+    pub pf: f64,
+    /// Coefficient of variation of `pf` (infinite when no sample failed).
+    pub cov: f64,
+    /// Wilson 95 % interval of `pf`.
+    pub ci95: (f64, f64),
+    /// Speed-model evaluations (points x samples for Monte Carlo).
+    pub calls: u64,
+    /// Monte Carlo samples.
+    pub samples: u64,
+    /// Points on the path.
+    pub points: usize,
+    /// The smallest per-point SMR on the same samples.
+    pub smr_min: f64,
+}
+
+/// The path's points with their IDs (module docs); rows are numbered from 1 as in the
+/// path file's data rows.
+pub fn path_points(
+    xy: &[[f64; 2]],
+    slope_ids: Option<&Grid<i32>>,
+    soil_ids: &Grid<i32>,
+    table: &StatsTable,
+) -> Result<Vec<PathPoint>> {
+    if let Some(s) = slope_ids
+        && !s.same_layout(soil_ids)
+    {
+        return Err(MissionError::Layout {
+            a: "the soil-ID map".into(),
+            b: "the slope-ID map".into(),
+            detail: format!(
+                "{} x {} cells at ({}, {}) size {} against {} x {} at ({}, {}) size {}",
+                s.ncols(),
+                s.nrows(),
+                s.geo().xll,
+                s.geo().yll,
+                s.cellsize(),
+                soil_ids.ncols(),
+                soil_ids.nrows(),
+                soil_ids.geo().xll,
+                soil_ids.geo().yll,
+                soil_ids.cellsize()
+            ),
+        });
+    }
+    if table.slope.is_some() && slope_ids.is_none() {
+        return Err(MissionError::invalid(
+            "slope IDs",
+            "none",
+            format!(
+                "{} has slope statistics: a slope-ID map is needed",
+                table.table
+            ),
+        ));
+    }
+    let geo = soil_ids.geo();
+    let nodata = geo.nodata;
+    let id_at = |g: &Grid<i32>, c: usize, r: usize| {
+        g.get(c, r).copied().filter(|v| f64::from(*v) != nodata)
+    };
+    let mut out = Vec::with_capacity(xy.len());
+    for (k, &[x, y]) in xy.iter().enumerate() {
+        let row = k + 1;
+        let bad = |why: String| MissionError::PathRow {
+            row,
+            x,
+            y,
+            reason: why,
+        };
+        let (c, r) = soil_ids
+            .world_to_cell(x, y)
+            .ok_or_else(|| bad("lies off the maps".into()))?;
+        let soil_id =
+            id_at(soil_ids, c, r).ok_or_else(|| bad("lies on NODATA of the soil-ID map".into()))?;
+        let slope_id = match (slope_ids, &table.slope) {
+            (Some(s), Some(_)) => Some(
+                id_at(s, c, r).ok_or_else(|| bad("lies on NODATA of the slope-ID map".into()))?,
+            ),
+            _ => None,
+        };
+        if table
+            .water_id
+            .is_some_and(|w| w == soil_id || Some(w) == slope_id)
+        {
+            return Err(bad("lies on water (no statistics)".into()));
+        }
+        let (px, py) = match table.length_unit {
+            LengthUnit::Cells => ((x - geo.xll) / geo.cellsize, (y - geo.yll) / geo.cellsize),
+            LengthUnit::Metres => (x, y),
+        };
+        out.push(PathPoint {
+            x: px,
+            y: py,
+            slope_id,
+            soil_id,
+        });
+    }
+    Ok(out)
+}
+
+/// MMR of `points` by Monte Carlo with `samples` samples from `seed`.
+pub fn run_mmr<M: SpeedModel + ?Sized>(
+    model: &M,
+    table: &StatsTable,
+    points: &[PathPoint],
+    threshold: f64,
+    samples: usize,
+    seed: u64,
+) -> Result<MmrReport> {
+    if points.is_empty() {
+        return Err(MissionError::invalid(
+            "path",
+            "empty",
+            "needs at least one point",
+        ));
+    }
+    let mut m = PathMmr::new(table, threshold, samples, seed)?;
+    m.extend(model, points)?;
+    let e = m.estimate();
+    Ok(MmrReport {
+        mmr: e.mmr,
+        pf: e.failure.pf,
+        cov: e.failure.cov,
+        ci95: e.failure.ci95,
+        calls: (points.len() * samples) as u64,
+        samples: samples as u64,
+        points: points.len(),
+        smr_min: e.smr_min,
+    })
+}
