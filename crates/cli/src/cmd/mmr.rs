@@ -14,7 +14,7 @@ use terrain_field::tables::StatsTable;
 use crate::output::emit_json;
 
 const MMR_HELP: &str = "Prints JSON {\"mmr\", \"pf\", \"cov\", \"ci95\", \"calls\", \"samples\", \
-\"points\", \"smr_min\"}. The path file has columns x,y in map units (the ID maps' \
+\"points\", \"smr_min\"} (cov is null when no sample failed). The path file has columns x,y in map units (the ID maps' \
 georeference), one row per point, used as given; a point off the maps, on NODATA or on \
 water is an error naming its row. Each parameter of each ID is a stationary Gaussian field \
 with the table's mean, standard deviation and squared-exponential correlation lengths, \
