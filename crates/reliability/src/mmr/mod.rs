@@ -54,8 +54,12 @@ pub use eq342::Eq342;
 /// Nugget added to the diagonal of every field's correlation matrix (module docs).
 pub const NUGGET: f64 = 1e-8;
 
-/// Samples per chunk of normals (one stream each) and per parallel task.
+/// Samples per chunk of normals (one stream each).
 const CHUNK: usize = 4096;
+
+/// Samples per parallel tile of a segment's realizations and model calls (small enough for
+/// a field's new realizations and one column of normals to stay in cache).
+const TILE: usize = 256;
 
 /// Largest number of points of one field (19 bits of the stream number are the chunk, 20 the
 /// point, 25 the field).
@@ -107,9 +111,10 @@ struct Field {
 }
 
 impl Field {
-    /// Appends a point: a new row of the factor and its column of normals; returns the
-    /// realizations of every sample there.
-    fn push(&mut self, xy: [f64; 2], n: usize, streams: &DomainStreams) -> Vec<f64> {
+    /// Appends a point: a new row of the factor and its column of normals (drawn chunk by
+    /// chunk, each chunk from its own stream, so independent of the thread count); returns
+    /// the point's index in the field.
+    fn add_point(&mut self, xy: [f64; 2], n: usize, streams: &DomainStreams) -> usize {
         let q = self.xy.len();
         let (l1, l2) = self.lengths;
         let corr = |a: [f64; 2], b: [f64; 2]| {
@@ -129,7 +134,6 @@ impl Field {
         // 1 + nugget - |row|^2 >= nugget up to rounding: the factor stays positive.
         self.l.push((1.0 + NUGGET - ss).max(NUGGET).sqrt());
         self.xy.push(xy);
-        // Normals chunk by chunk, each chunk from its own stream (thread-count independent).
         let base = self.z.len();
         self.z.resize(base + n, 0.0);
         let key = self.key;
@@ -142,28 +146,44 @@ impl Field {
                     *z = StandardNormal.sample(&mut rng);
                 }
             });
-        // Entries below 1e-14 move a realization by less than 1e-13 sigma: skipped (in a
-        // fresh computation and an extension alike).
-        let row: Vec<(usize, f64)> = self.l[row0..]
-            .iter()
-            .copied()
-            .enumerate()
-            .filter(|(_, v)| v.abs() >= 1e-14)
-            .collect();
-        let z = &self.z;
-        let mut y = vec![0.0; n];
-        y.par_chunks_mut(CHUNK).enumerate().for_each(|(c, ys)| {
-            let s0 = c * CHUNK;
-            for &(j, lij) in &row {
-                let zj = &z[j * n + s0..j * n + s0 + ys.len()];
-                for (yv, zv) in ys.iter_mut().zip(zj) {
-                    *yv += lij * zv;
+        q
+    }
+
+    /// Realizations of the field's points `q0..q1` for samples `s0..s0 + len` of `n`:
+    /// `out[(q - q0) len + s] = mu + sigma sum_j L[q, j] z[j, s0 + s]`, the sum over `j` in
+    /// increasing order with entries below 1e-14 skipped (they move a realization by less
+    /// than 1e-13 sigma), whatever the segment and tile the point is computed in.
+    fn realize(
+        &self,
+        (q0, q1): (usize, usize),
+        (s0, len): (usize, usize),
+        n: usize,
+        out: &mut [f64],
+    ) {
+        out.fill(0.0);
+        for j in 0..q1 {
+            let zj = &self.z[j * n + s0..j * n + s0 + len];
+            for q in q0.max(j)..q1 {
+                let lqj = self.l[q * (q + 1) / 2 + j];
+                if lqj.abs() >= 1e-14 {
+                    let yq = &mut out[(q - q0) * len..(q - q0 + 1) * len];
+                    for (y, z) in yq.iter_mut().zip(zj) {
+                        *y += lqj * z;
+                    }
                 }
             }
-            for yv in ys.iter_mut() {
-                *yv = self.mean + self.std * *yv;
-            }
-        });
+        }
+        for y in out.iter_mut() {
+            *y = self.mean + self.std * *y;
+        }
+    }
+
+    /// Appends a point and returns its realizations for every sample (tests).
+    #[cfg(test)]
+    fn push(&mut self, xy: [f64; 2], n: usize, streams: &DomainStreams) -> Vec<f64> {
+        let q = self.add_point(xy, n, streams);
+        let mut y = vec![0.0; n];
+        self.realize((q, q + 1), (0, n), n, &mut y);
         y
     }
 }
@@ -271,34 +291,88 @@ impl PathMmr {
             kept,
         )?;
         let (n, dim) = (self.n, self.dim());
-        let mut rows = vec![0.0; n * dim];
-        let mut speed = vec![0.0; n];
-        for (k, p) in segment.iter().enumerate() {
-            let index = start + k;
-            let mut column = 0;
+        // 1. Factor rows and normals, in path order; each segment point's inputs are
+        //    (field, index in the field) per input column.
+        let mut cols: Vec<(usize, usize)> = Vec::with_capacity(segment.len() * dim);
+        for p in segment {
             let groups: [(u8, Option<i32>); 2] = [(0, p.slope_id), (1, Some(p.soil_id))];
             for (g, id) in groups {
-                let Some(id) = id else { continue };
-                let count = match g {
-                    0 => match &self.slope {
-                        Some(s) => s.parameters.len(),
-                        None => continue,
-                    },
+                let count = match (g, &self.slope) {
+                    (0, Some(s)) => s.parameters.len(),
+                    (0, None) => continue,
                     _ => self.soil.parameters.len(),
                 };
+                let Some(id) = id else { continue };
                 for param in 0..count {
                     let f = self.field(g, param, id)?;
-                    let y = self.fields[f].push([p.x, p.y], n, &self.streams);
-                    for (s, v) in y.into_iter().enumerate() {
-                        rows[s * dim + column] = v;
-                    }
-                    column += 1;
+                    let q = self.fields[f].add_point([p.x, p.y], n, &self.streams);
+                    cols.push((f, q));
                 }
             }
-            rows.par_chunks(CHUNK * dim)
-                .zip(speed.par_chunks_mut(CHUNK))
-                .try_for_each(|(x, v)| model.predict(x, v, None))?;
-            let mut pass = 0u32;
+        }
+        // The new points of each field, `q0..q1`.
+        let mut spans: Vec<Option<(usize, usize)>> = vec![None; self.fields.len()];
+        for &(f, q) in &cols {
+            let sp = spans[f].get_or_insert((q, q + 1));
+            sp.0 = sp.0.min(q);
+            sp.1 = sp.1.max(q + 1);
+        }
+        // 2. Tiles of samples in parallel: realizations, the model at every point, and each
+        //    sample's first failure in the segment.
+        let tiles: Vec<(Vec<u32>, Vec<u32>)> = (0..n.div_ceil(TILE))
+            .into_par_iter()
+            .map(|t| self.segment_tile(model, &cols, &spans, segment.len(), t))
+            .collect::<Result<_>>()?;
+        let mut passes = vec![0u32; segment.len()];
+        for (t, (pass, first)) in tiles.iter().enumerate() {
+            for (a, b) in passes.iter_mut().zip(pass) {
+                *a += b;
+            }
+            for (s, &k) in first.iter().enumerate() {
+                let f = &mut self.first_failure[t * TILE + s];
+                if *f == ALIVE && k != ALIVE {
+                    *f = (start + k as usize) as u32;
+                }
+            }
+        }
+        self.passes.extend(passes);
+        self.points.extend_from_slice(segment);
+        Ok(())
+    }
+
+    /// One tile of samples of a segment (see `extend`): per segment point the samples that
+    /// pass, and per sample of the tile the first failing segment point ([`ALIVE`] if none).
+    fn segment_tile<M: SpeedModel + ?Sized>(
+        &self,
+        model: &M,
+        cols: &[(usize, usize)],
+        spans: &[Option<(usize, usize)>],
+        points: usize,
+        t: usize,
+    ) -> Result<(Vec<u32>, Vec<u32>)> {
+        let (n, dim) = (self.n, self.dim());
+        let s0 = t * TILE;
+        let len = TILE.min(n - s0);
+        let mut ys: Vec<Vec<f64>> = vec![Vec::new(); self.fields.len()];
+        for (f, sp) in spans.iter().enumerate() {
+            if let Some((q0, q1)) = *sp {
+                ys[f] = vec![0.0; (q1 - q0) * len];
+                self.fields[f].realize((q0, q1), (s0, len), n, &mut ys[f]);
+            }
+        }
+        let mut rows = vec![0.0; len * dim];
+        let mut speed = vec![0.0; len];
+        let mut pass = vec![0u32; points];
+        let mut first = vec![ALIVE; len];
+        for k in 0..points {
+            for (c, &(f, q)) in cols[k * dim..(k + 1) * dim].iter().enumerate() {
+                let q0 = spans[f].map_or(0, |sp| sp.0);
+                let y = &ys[f][(q - q0) * len..(q - q0 + 1) * len];
+                for (s, v) in y.iter().enumerate() {
+                    rows[s * dim + c] = *v;
+                }
+            }
+            model.predict(&rows, &mut speed, None)?;
             for (s, &v) in speed.iter().enumerate() {
                 if !v.is_finite() {
                     return Err(ReliabilityError::NonFinite {
@@ -308,15 +382,13 @@ impl PathMmr {
                     });
                 }
                 if v >= self.threshold {
-                    pass += 1;
-                } else if self.first_failure[s] == ALIVE {
-                    self.first_failure[s] = index as u32;
+                    pass[k] += 1;
+                } else if first[s] == ALIVE {
+                    first[s] = k as u32;
                 }
             }
-            self.passes.push(pass);
-            self.points.push(*p);
         }
-        Ok(())
+        Ok((pass, first))
     }
 
     /// The estimate over the path so far (MMR 1 on an empty path).

@@ -251,3 +251,22 @@ fn bad_points_name_the_point_and_leave_the_path_unchanged() {
     assert!(PathMmr::new(&table, f64::NAN, 10, 1).is_err());
     assert!(PathMmr::new(&table, 2.0, 0, 1).is_err());
 }
+
+#[test]
+fn same_seed_same_result_whatever_the_thread_count() {
+    let table = table_3_1();
+    let run = |threads: usize| {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .expect("pool");
+        pool.install(|| {
+            let mut m = PathMmr::new(&table, 2.01, 9000, 5).expect("mmr");
+            m.extend(&Eq342, &mixed_path(40)).expect("extend");
+            (m.estimate(), m.first_failures().collect::<Vec<_>>())
+        })
+    };
+    let one = run(1);
+    assert_eq!(one, run(3));
+    assert!(one.0.mmr < 1.0 && one.0.mmr > 0.0, "{:?}", one.0);
+}
