@@ -195,6 +195,8 @@ pub fn run(a: SmrMapArgs) -> anyhow::Result<()> {
         }
         (None, None) => bail!("give --model M.ron or --simulator hmmwv|gator"),
     };
+    // Refuse a sample count beyond the memory budget before anything is written.
+    reliability::smr::check_sample_budget(a.n_mcs, model.dim())?;
     ensure_dir(&a.out)?;
     let spinner = indicatif::ProgressBar::new_spinner().with_message(format!(
         "SMR: {} Monte Carlo samples per combination",

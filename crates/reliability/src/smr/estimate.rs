@@ -142,19 +142,21 @@ fn smr_point_valid<M: SpeedModel + ?Sized>(
         });
     }
     let n_mcs = opts.options().n_mcs;
-    // Rows, means, sds and the model's scratch, on each of the threads that may run
-    // combinations at once.
-    ormp_core::budget::check(
-        format!("{n_mcs} Monte Carlo samples of {} inputs", model.dim()),
-        ormp_core::budget::bytes_for::<f64>(&[
-            n_mcs,
-            model.dim() + 4,
-            rayon::current_num_threads(),
-        ]),
-    )?;
+    check_sample_budget(n_mcs, model.dim())?;
     let rows = draw_rows(marginals, rng, n_mcs);
     let mean_row: Vec<f64> = marginals.iter().map(marginal_mean).collect();
     smr_of_rows(model, &rows, &mean_row, opts)
+}
+
+/// Whether `n_mcs` samples of `dim` inputs fit the memory budget: rows, means, sds and the
+/// model's scratch, on each of the threads that may run combinations at once (checked by
+/// every SMR estimate; front ends call it before they create output directories).
+pub fn check_sample_budget(n_mcs: usize, dim: usize) -> Result<()> {
+    ormp_core::budget::check(
+        format!("{n_mcs} Monte Carlo samples of {dim} inputs"),
+        ormp_core::budget::bytes_for::<f64>(&[n_mcs, dim + 4, rayon::current_num_threads()]),
+    )?;
+    Ok(())
 }
 
 /// SMR of one ID combination (stream of the module docs).

@@ -36,7 +36,7 @@ pub mod marginals;
 pub mod model;
 pub mod options;
 
-pub use estimate::{SmrCell, combo_samples, smr_for_ids, smr_point};
+pub use estimate::{SmrCell, check_sample_budget, combo_samples, smr_for_ids, smr_point};
 pub use go_no_go::{GO, NO_DATA, NO_GO, go_no_go};
 pub use maps::{SmrMaps, smr_map_by_id, smr_map_with_slope, worst_case_smr_map};
 pub use marginals::{id_marginals, soil_marginals};
