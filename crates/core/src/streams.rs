@@ -89,9 +89,11 @@ pub mod domains {
     pub const MAP_REFINE: Domain = Domain::new("map-refine");
     /// Normals of the per-ID fields at a path's points (MMR): stream = field key and point.
     pub const MMR_PATH: Domain = Domain::new("mmr-path");
+    /// Particle-filter resampling (stream `2k`) and rejuvenation jitter (`2k + 1`).
+    pub const PARTICLE_FILTER: Domain = Domain::new("particle-filter");
 
     /// All of the above.
-    pub const ALL: [Domain; 14] = [
+    pub const ALL: [Domain; 15] = [
         FIELD_REALIZATION,
         SYNTH_MAPS,
         PIECEWISE_FIELD,
@@ -106,6 +108,7 @@ pub mod domains {
         SMR_SOIL,
         MAP_REFINE,
         MMR_PATH,
+        PARTICLE_FILTER,
     ];
 }
 
