@@ -127,9 +127,7 @@ fn with_a_rigid_elastic_response_the_second_pass_reloads_at_the_first_pass_peak(
 }
 
 fn chrono_hmmwv(multipass: bool) -> Vehicle {
-    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../../fixtures/vehicles/hmmwv_chrono.ron");
-    let mut v = Vehicle::from_ron_file(path).expect("vehicle");
+    let mut v = common::chrono_hmmwv();
     v.multipass = multipass;
     v
 }

@@ -12,15 +12,14 @@
 //! * both speed solvers agree on the damped demo soil, and the damping costs speed.
 
 mod common;
-use common::{fixture_soil, fixture_soils, soil};
+use common::{chrono_hmmwv, fixture_soil, fixture_soils, scm_fresh_and_rutted, soil};
 
 use mobility_sim::Soil;
-use mobility_sim::Vehicle;
 use mobility_sim::powertrain::Powertrain;
 use mobility_sim::speed::SpeedProblem;
 use mobility_sim::speed::quasi_static;
 use mobility_sim::speed::time_domain::{self, TimeDomainOptions};
-use mobility_sim::terramechanics::scm::{Rut, ScmOptions, ScmWheel, Strip};
+use mobility_sim::terramechanics::scm::{ScmOptions, ScmWheel};
 use mobility_sim::terramechanics::wong_reece::{WongReece, WongReeceOptions};
 
 const R: f64 = 0.467;
@@ -111,20 +110,9 @@ fn full_slip_pull_is_coulomb_on_the_damped_load() {
 
 #[test]
 fn damped_slip_derivatives_match_central_differences() {
-    let rut = Rut {
-        depth: 0.01,
-        yield_stress: 5e4,
-        shear: 0.004,
-    };
     let mut worst: f64 = 0.0;
     for s in fixture_soils().into_iter().map(damped) {
-        for w in [
-            wheel(&s),
-            wheel(&s).with_strips(&[Strip {
-                width: 0.5 * B,
-                rut,
-            }]),
-        ] {
+        for w in scm_fresh_and_rutted(&s) {
             let w = w.with_travel_speed(6.0);
             for theta1 in [0.1, 0.35, 0.7] {
                 for i in [-0.4, -0.05, 0.003, 0.02, 0.1, 0.3, 0.6, 0.95] {
@@ -220,11 +208,7 @@ fn damping_dissipates_power() {
 
 #[test]
 fn both_solvers_agree_on_the_damped_demo_soil_and_damping_costs_speed() {
-    let chrono = Vehicle::from_ron_file(
-        std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
-            .join("../../fixtures/vehicles/hmmwv_chrono.ron"),
-    )
-    .expect("fixture");
+    let chrono = chrono_hmmwv();
     let mut best_gear = chrono.clone();
     best_gear.transmission.shift_schedule = None;
     let demo = fixture_soil("hmmwv_demo");
@@ -272,11 +256,7 @@ fn both_solvers_agree_on_the_damped_demo_soil_and_damping_costs_speed() {
 /// speed within 0.2 %.
 #[test]
 fn both_solvers_agree_with_damping_on_every_fixture_soil() {
-    let chrono = Vehicle::from_ron_file(
-        std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
-            .join("../../fixtures/vehicles/hmmwv_chrono.ron"),
-    )
-    .expect("fixture");
+    let chrono = chrono_hmmwv();
     let mut best_gear = chrono.clone();
     best_gear.transmission.shift_schedule = None;
     let opt = WongReeceOptions::default();

@@ -10,7 +10,7 @@
 //! * a rut whose yield stress covers the wheel's pressure carries load elastically.
 
 mod common;
-use common::{fixture_soils, soil};
+use common::{fixture_soils, scm_fresh_and_rutted, soil};
 
 use mobility_sim::Soil;
 use mobility_sim::numeric::quadrature::adaptive_simpson;
@@ -198,18 +198,7 @@ fn slip_derivatives_match_central_differences() {
     // against central differences of the integrals, which place their own cuts.
     let mut worst: f64 = 0.0;
     for s in fixture_soils() {
-        let rut = Rut {
-            depth: 0.01,
-            yield_stress: 5e4,
-            shear: 0.004,
-        };
-        for w in [
-            wheel(&s),
-            wheel(&s).with_strips(&[Strip {
-                width: 0.5 * B,
-                rut,
-            }]),
-        ] {
+        for w in scm_fresh_and_rutted(&s) {
             for theta1 in [0.1, 0.35, 0.7] {
                 for i in [-0.4, -0.05, 0.003, 0.02, 0.1, 0.3, 0.6, 0.95] {
                     let (c, g) = w.integrate_with_gradient(theta1, i);
@@ -308,20 +297,9 @@ fn entry_angle_derivatives_match_central_differences() {
     // integrate_with_gradient's d/dtheta1 (a forward difference, for Newton Jacobians and
     // the time domain's linearisation) against central differences of step 1e-5 theta1, on
     // fresh soil and half the width in a rut, away from the rut's elastic-plastic switch.
-    let rut = Rut {
-        depth: 0.01,
-        yield_stress: 5e4,
-        shear: 0.004,
-    };
     let mut worst: f64 = 0.0;
     for s in fixture_soils() {
-        for w in [
-            wheel(&s),
-            wheel(&s).with_strips(&[Strip {
-                width: 0.5 * B,
-                rut,
-            }]),
-        ] {
+        for w in scm_fresh_and_rutted(&s) {
             for theta1 in [0.1, 0.35, 0.7] {
                 for i in [-0.3, 0.02, 0.2, 0.8] {
                     let (c, g) = w.integrate_with_gradient(theta1, i);

@@ -3,19 +3,13 @@
 //! state machine; the two are independent and must agree.
 
 mod common;
+use common::chrono_hmmwv;
 
-use mobility_sim::Vehicle;
 use mobility_sim::powertrain::{Powertrain, RPM};
 use mobility_sim::speed::SpeedProblem;
 use mobility_sim::speed::quasi_static;
 use mobility_sim::speed::time_domain::{TimeDomainOptions, simulate};
 use mobility_sim::terramechanics::wong_reece::WongReeceOptions;
-
-fn chrono_hmmwv() -> Vehicle {
-    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../../fixtures/vehicles/hmmwv_chrono.ron");
-    Vehicle::from_ron_file(path).expect("vehicle")
-}
 
 /// Every fixture soil at 0-20 deg: same speed (within 0.2 %) and same gear in both solvers
 /// wherever the schedule has a steady state, and the steady gear respects the schedule (the

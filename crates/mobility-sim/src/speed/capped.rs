@@ -24,13 +24,7 @@ pub(super) fn capped_speed(
         if !(loads[0] > 0.0) {
             return None;
         }
-        let moving;
-        let pv = if p.speed_dependent() {
-            moving = p.at_speed(v);
-            &moving
-        } else {
-            p
-        };
+        let pv = p.at_speed(v);
         for k in 0..2 {
             let target = if driven[k] { t_cap } else { 0.0 };
             warm[k] = torque_state(&pv.wheels[k], loads[k], target, Some(&warm[k]), None)?;

@@ -180,16 +180,18 @@ impl<'a> SpeedProblem<'a> {
     }
 
     /// The problem with the wheels travelling at `v` (m/s,
-    /// [`WheelSoil::with_travel_speed`]); a clone when nothing depends on the speed.
-    pub fn at_speed(&self, v: f64) -> SpeedProblem<'a> {
-        let mut q = self.clone();
-        if self.speed_dependent() {
-            q.wheels = [
-                self.wheels[0].with_travel_speed(v),
-                self.wheels[1].with_travel_speed(v),
-            ];
+    /// [`WheelSoil::with_travel_speed`]): this problem itself when nothing depends on the
+    /// speed, else a copy.
+    pub fn at_speed(&self, v: f64) -> std::borrow::Cow<'_, SpeedProblem<'a>> {
+        if !self.speed_dependent() {
+            return std::borrow::Cow::Borrowed(self);
         }
-        q
+        let mut q = self.clone();
+        q.wheels = [
+            self.wheels[0].with_travel_speed(v),
+            self.wheels[1].with_travel_speed(v),
+        ];
+        std::borrow::Cow::Owned(q)
     }
 
     /// Per-wheel loads `[front, rear]` (N) at longitudinal acceleration `accel` (m/s^2) and

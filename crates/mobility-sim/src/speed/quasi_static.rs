@@ -603,23 +603,18 @@ pub(super) fn balance_at(
         return Ok(Err(Immobility::EngineLimited));
     }
     let f = p.external_resistance(loads, drag);
-    let moving;
-    let pv = if p.speed_dependent() {
-        moving = p.at_speed(v);
-        &moving
-    } else {
-        p
-    };
-    Ok(match equilibrium(pv, loads, f, t_start, warm)? {
-        Ok(eq) => {
-            *warm = eq.states;
-            Ok(eq)
-        }
-        // An undriven wheel bottoms out towed (reported as engine-limited, as the other
-        // failures of the speed map).
-        Err(Unreachable::Towed) => Err(Immobility::EngineLimited),
-        Err(Unreachable::Bottomed) => Err(Immobility::Bottomed),
-    })
+    Ok(
+        match equilibrium(&p.at_speed(v), loads, f, t_start, warm)? {
+            Ok(eq) => {
+                *warm = eq.states;
+                Ok(eq)
+            }
+            // An undriven wheel bottoms out towed (reported as engine-limited, as the other
+            // failures of the speed map).
+            Err(Unreachable::Towed) => Err(Immobility::EngineLimited),
+            Err(Unreachable::Bottomed) => Err(Immobility::Bottomed),
+        },
+    )
 }
 
 /// Relative tolerance of the speed fixed point `V = S(V)` (module docs, step 4).

@@ -80,3 +80,29 @@ pub fn fixture_wheels() -> Vec<(
     }
     out
 }
+
+/// The Chrono-equivalent HMMWV (`fixtures/vehicles/hmmwv_chrono.ron`).
+pub fn chrono_hmmwv() -> mobility_sim::Vehicle {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../../fixtures/vehicles/hmmwv_chrono.ron");
+    mobility_sim::Vehicle::from_ron_file(path).expect("vehicle")
+}
+
+/// The HMMWV's rigid SCM wheel (r 0.467 m, b 0.254 m) on `s`, sinkage capped at its radius,
+/// on fresh soil and with half its width in a rut (plastic depth 10 mm, yield stress 50 kPa,
+/// accumulated shear 4 mm).
+pub fn scm_fresh_and_rutted(s: &Soil) -> [mobility_sim::terramechanics::scm::ScmWheel; 2] {
+    use mobility_sim::terramechanics::scm::{Rut, ScmOptions, ScmWheel, Strip};
+    let (r, b) = (0.467, 0.254);
+    let w = ScmWheel::new(r, b, s, r, ScmOptions::default());
+    let rut = Rut {
+        depth: 0.01,
+        yield_stress: 5e4,
+        shear: 0.004,
+    };
+    let rutted = w.with_strips(&[Strip {
+        width: 0.5 * b,
+        rut,
+    }]);
+    [w, rutted]
+}
