@@ -6,7 +6,7 @@ use std::path::Path;
 
 mod common;
 use common::{json, ormp};
-use reliability::mmr::{Eq342, PathMmr, PathPoint};
+use reliability::mmr::{Eq342, PathMmr, PathPoint, SilkOptions, silk};
 
 /// A 40 x 20 map of 10 m cells: slope ID 3 west of x = 200, 5 east; soil ID 1 west of x =
 /// 250, 3 up to x = 380, water (0) beyond.
@@ -92,4 +92,46 @@ fn mmr_of_a_path_equals_the_library_on_the_same_points() {
     let mut m = PathMmr::new(&table, 2.01, 5000, 3).expect("mmr");
     m.extend(&Eq342, &points).expect("extend");
     assert_eq!(m.estimate().mmr, mmr);
+
+    // SILK on the same realizations: the library's result, a few calls, and within three
+    // standard errors of the Monte Carlo estimate.
+    let out = ormp(&[
+        "mmr",
+        "--slope-ids",
+        &slope,
+        "--soil-ids",
+        &soil,
+        "--path",
+        &path,
+        "--threshold",
+        "2.01",
+        "--samples",
+        "5000",
+        "--seed",
+        "3",
+        "--method",
+        "silk",
+    ]);
+    let s = json(&out);
+    assert_eq!(s["method"], "silk");
+    assert_eq!(s["converged"], true);
+    let r = silk(
+        m.fields(),
+        2.01,
+        &Eq342,
+        &SilkOptions {
+            seed: 3,
+            ..SilkOptions::default()
+        },
+    )
+    .expect("silk");
+    assert_eq!(s["pf"].as_f64(), Some(r.failure.pf));
+    assert_eq!(s["calls"].as_u64(), Some(r.calls as u64));
+    assert_eq!(s["history"].as_array().map(Vec::len), Some(r.history.len()));
+    let se = (pf * (1.0 - pf) / 5000.0).sqrt();
+    assert!(
+        (r.failure.pf - pf).abs() <= 3.0 * se,
+        "{} vs {pf}",
+        r.failure.pf
+    );
 }

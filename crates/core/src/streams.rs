@@ -91,9 +91,14 @@ pub mod domains {
     pub const MMR_PATH: Domain = Domain::new("mmr-path");
     /// Particle-filter resampling (stream `2k`) and rejuvenation jitter (`2k + 1`).
     pub const PARTICLE_FILTER: Domain = Domain::new("particle-filter");
+    /// SILK's initial design (stream 0: the Latin hypercube of IDs and unit values).
+    pub const SILK: Domain = Domain::new("silk");
+    /// During-mission updating of a path: the fresh normals of a point's prior (stream =
+    /// step and field) and of each forecast of the unfinished path.
+    pub const PATH_UPDATE: Domain = Domain::new("path-update");
 
     /// All of the above.
-    pub const ALL: [Domain; 15] = [
+    pub const ALL: [Domain; 17] = [
         FIELD_REALIZATION,
         SYNTH_MAPS,
         PIECEWISE_FIELD,
@@ -109,6 +114,8 @@ pub mod domains {
         MAP_REFINE,
         MMR_PATH,
         PARTICLE_FILTER,
+        SILK,
+        PATH_UPDATE,
     ];
 }
 

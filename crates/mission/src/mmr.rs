@@ -7,7 +7,7 @@
 //! row. Coordinates reach the fields in the table's length unit: map cells
 //! (`(x - xll) / cellsize`) for tables written in cells (Table 3.1), map units otherwise.
 
-use reliability::mmr::{PathMmr, PathPoint};
+use reliability::mmr::{PathFields, PathMmr, PathPoint, SilkIteration, SilkOptions, silk};
 use reliability::smr::SpeedModel;
 use serde::{Deserialize, Serialize};
 use terrain_field::Grid;
@@ -16,8 +16,10 @@ use terrain_field::tables::{LengthUnit, StatsTable};
 use crate::error::{MissionError, Result};
 
 /// What an MMR run reports (the JSON of `ormp mmr`).
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct MmrReport {
+    /// `mcs` (Monte Carlo on the model) or `silk` (adaptive Kriging, Eqs. 3.21-3.27).
+    pub method: String,
     /// Mission mobility reliability (Eq. 3.28).
     pub mmr: f64,
     /// Mission failure probability `1 - MMR` (Eq. 3.9).
@@ -26,14 +28,22 @@ pub struct MmrReport {
     pub cov: f64,
     /// Wilson 95 % interval of `pf`.
     pub ci95: (f64, f64),
-    /// Speed-model evaluations (points x samples for Monte Carlo).
+    /// Speed-model evaluations (points x samples for Monte Carlo; the training points for
+    /// SILK).
     pub calls: u64,
     /// Monte Carlo samples.
     pub samples: u64,
     /// Points on the path.
     pub points: usize,
-    /// The smallest per-point SMR on the same samples.
-    pub smr_min: f64,
+    /// The smallest per-point SMR on the same samples (Monte Carlo only).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub smr_min: Option<f64>,
+    /// SILK: whether the stopping rule `eps_r^max < 0.05` held within the call budget.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub converged: Option<bool>,
+    /// SILK: calls, estimated `pf`, `eps_r^max` and `N_2` at every iteration.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub history: Option<Vec<SilkIteration>>,
 }
 
 /// The path's points with their IDs (module docs); rows are numbered from 1 as in the
@@ -140,6 +150,7 @@ pub fn run_mmr<M: SpeedModel + ?Sized>(
     m.extend(model, points)?;
     let e = m.estimate();
     Ok(MmrReport {
+        method: "mcs".into(),
         mmr: e.mmr,
         pf: e.failure.pf,
         cov: e.failure.cov,
@@ -147,6 +158,44 @@ pub fn run_mmr<M: SpeedModel + ?Sized>(
         calls: (points.len() * samples) as u64,
         samples: samples as u64,
         points: points.len(),
-        smr_min: e.smr_min,
+        smr_min: Some(e.smr_min),
+        converged: None,
+        history: None,
+    })
+}
+
+/// MMR of `points` by SILK (Eqs. 3.21-3.27) on `samples` realizations from `seed`, with
+/// `model` as the true model it learns.
+pub fn run_mmr_silk<M: SpeedModel + ?Sized>(
+    model: &M,
+    table: &StatsTable,
+    points: &[PathPoint],
+    threshold: f64,
+    samples: usize,
+    seed: u64,
+    options: &SilkOptions,
+) -> Result<MmrReport> {
+    if points.is_empty() {
+        return Err(MissionError::invalid(
+            "path",
+            "empty",
+            "needs at least one point",
+        ));
+    }
+    let mut fields = PathFields::new(table, samples, seed)?;
+    fields.push(points)?;
+    let r = silk(&fields, threshold, model, options)?;
+    Ok(MmrReport {
+        method: "silk".into(),
+        mmr: 1.0 - r.failure.pf,
+        pf: r.failure.pf,
+        cov: r.failure.cov,
+        ci95: r.failure.ci95,
+        calls: r.calls as u64,
+        samples: samples as u64,
+        points: points.len(),
+        smr_min: None,
+        converged: Some(r.converged),
+        history: Some(r.history),
     })
 }

@@ -5,16 +5,17 @@ use std::path::PathBuf;
 
 use anyhow::Context as _;
 use clap::{Args, ValueEnum};
-use mission::mmr::{path_points, run_mmr};
+use mission::mmr::{path_points, run_mmr, run_mmr_silk};
 use ormp_core::table::NumTable;
-use reliability::mmr::Eq342;
+use reliability::mmr::{Eq342, SilkOptions};
 use terrain_field::asc::read_id_map;
 use terrain_field::tables::StatsTable;
 
 use crate::output::emit_json;
 
 const MMR_HELP: &str = "Prints JSON {\"mmr\", \"pf\", \"cov\", \"ci95\", \"calls\", \"samples\", \
-\"points\", \"smr_min\"} (cov is null when no sample failed). The path file has columns x,y in map units (the ID maps' \
+\"points\", \"smr_min\"} (cov is null when no sample failed); with --method silk, smr_min \
+gives way to \"converged\" and \"history\" (calls, pf, eps_max, uncertain per iteration). The path file has columns x,y in map units (the ID maps' \
 georeference), one row per point, used as given; a point off the maps, on NODATA or on \
 water is an error naming its row. Each parameter of each ID is a stationary Gaussian field \
 with the table's mean, standard deviation and squared-exponential correlation lengths, \
@@ -25,6 +26,15 @@ threshold at any point.";
 enum BuiltinModel {
     /// The analytic speed of the Ch. 3 case study (Eq. 3.42; Table 3.1's four parameters).
     Ch3,
+}
+
+#[derive(Debug, Clone, Copy, ValueEnum)]
+enum Method {
+    /// Monte Carlo: the model at every point of every sample.
+    Mcs,
+    /// SILK (Eqs. 3.21-3.27): a Kriging surrogate of the model learned on the samples'
+    /// realizations until eps_r^max < 0.05; calls counts the model evaluations.
+    Silk,
 }
 
 #[derive(Debug, Args)]
@@ -52,6 +62,15 @@ pub struct MmrArgs {
     /// Monte Carlo samples, at least 1 (e.g. 10000 or 1e4).
     #[arg(long, default_value_t = 10_000, allow_negative_numbers = true, value_parser = super::args::positive_count)]
     samples: usize,
+    /// Estimator.
+    #[arg(long, value_enum, default_value = "mcs")]
+    method: Method,
+    /// SILK: initial training points (Eqs. 3.17-3.18).
+    #[arg(long, default_value_t = 15, value_parser = super::args::positive_count)]
+    initial: usize,
+    /// SILK: largest number of model calls, initial points included.
+    #[arg(long, default_value_t = 200, value_parser = super::args::positive_count)]
+    max_calls: usize,
     /// Seed of the samples, 0 to 2^64 - 1.
     #[arg(long, default_value_t = 0, allow_negative_numbers = true, value_parser = super::args::seed)]
     seed: u64,
@@ -76,8 +95,21 @@ pub fn run(a: MmrArgs) -> anyhow::Result<()> {
         .collect();
     let points = path_points(&xy, slope.as_ref(), &soil, &table)
         .with_context(|| format!("path {}", a.path.display()))?;
-    let report = match a.model_builtin {
-        BuiltinModel::Ch3 => run_mmr(&Eq342, &table, &points, a.threshold, a.samples, a.seed)?,
+    let model = match a.model_builtin {
+        BuiltinModel::Ch3 => Eq342,
+    };
+    let report = match a.method {
+        Method::Mcs => run_mmr(&model, &table, &points, a.threshold, a.samples, a.seed)?,
+        Method::Silk => {
+            let options = SilkOptions {
+                initial: a.initial,
+                max_calls: a.max_calls,
+                seed: a.seed,
+                ..SilkOptions::default()
+            };
+            let (t, s, seed) = (a.threshold, a.samples, a.seed);
+            run_mmr_silk(&model, &table, &points, t, s, seed, &options)?
+        }
     };
     emit_json(&serde_json::to_value(report)?, a.out.as_deref())
 }

@@ -3,9 +3,12 @@
 //! Eq. 3.42), the sampler's covariance against the kernel, extension against a fresh
 //! computation, and bad points.
 
+use super::fields::Field;
 use super::*;
+use ormp_core::streams::{Streams, domains};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
+use rand_distr::{Distribution, StandardNormal};
 use terrain_field::tables::builtin::table_3_1;
 
 /// A plain Monte Carlo SMR of one point with independent Gaussian inputs `(mean, std)`.

@@ -1,0 +1,459 @@
+//! The per-ID random fields of a statistics table, sampled exactly at a path's points
+//! (Eqs. 3.10-3.16; see the module docs of [`crate::mmr`]): [`PathFields`].
+//!
+//! Each field keeps its points in path order, the packed lower Cholesky factor `L` of their
+//! correlation matrix (plus [`NUGGET`]), built row by row, and a column of standard normals
+//! per point (one per sample). A realization is `y_q = mu + sigma sum_{k <= q} L[q, k] z_k`.
+//! Because the factor is in path order, the conditional law of a point given the points
+//! before it is `mu + sigma (sum_{k < q} L[q, k] z_k + L[q, q] z_q)` with `z_q` fresh: the
+//! particle filter of `bayes-update` conditions a path's unfinished part on its finished part
+//! (Eqs. 3.34-3.38) by keeping each particle's own normals of the finished points
+//! ([`PathFields::realize_with`], [`PathFields::factor_row`]).
+
+use ormp_core::streams::{DomainStreams, Streams, domains};
+use rand_distr::{Distribution, StandardNormal};
+use rayon::prelude::*;
+use terrain_field::tables::{PropertyGroup, StatsTable};
+
+use super::{NUGGET, PathPoint};
+use crate::error::{ReliabilityError, Result};
+
+/// Samples per chunk of normals (one stream each).
+const CHUNK: usize = 4096;
+
+/// Largest number of points of one field (19 bits of the stream number are the chunk, 20 the
+/// point, 25 the field).
+pub(crate) const MAX_FIELD_POINTS: usize = 1 << 20;
+
+/// Factor entries below this are skipped in realizations (they move one by less than
+/// `1e-13 sigma`).
+const FACTOR_FLOOR: f64 = 1e-14;
+
+/// One parameter's field on one ID, restricted to the path's points.
+#[derive(Debug, Clone)]
+pub(crate) struct Field {
+    /// Stream key: group, parameter and ID.
+    pub(crate) key: u64,
+    pub(crate) mean: f64,
+    pub(crate) std: f64,
+    pub(crate) lengths: (f64, f64),
+    /// Coordinates of the field's points, in path order.
+    pub(crate) xy: Vec<[f64; 2]>,
+    /// Packed lower-triangular Cholesky factor, row `q` at `q (q + 1) / 2`.
+    pub(crate) l: Vec<f64>,
+    /// Standard normals, point-major: `z[q * n + s]`.
+    pub(crate) z: Vec<f64>,
+}
+
+impl Field {
+    /// Appends a point: a new row of the factor and its column of normals (drawn chunk by
+    /// chunk, each chunk from its own stream, so independent of the thread count); returns
+    /// the point's index in the field.
+    pub(crate) fn add_point(&mut self, xy: [f64; 2], n: usize, streams: &DomainStreams) -> usize {
+        let q = self.xy.len();
+        let (l1, l2) = self.lengths;
+        let corr = |a: [f64; 2], b: [f64; 2]| {
+            let (dx, dy) = ((a[0] - b[0]) / l1, (a[1] - b[1]) / l2);
+            (-(dx * dx) - dy * dy).exp()
+        };
+        let row0 = self.l.len();
+        for j in 0..q {
+            let rj = j * (j + 1) / 2;
+            let mut v = corr(xy, self.xy[j]);
+            for k in 0..j {
+                v -= self.l[row0 + k] * self.l[rj + k];
+            }
+            self.l.push(v / self.l[rj + j]);
+        }
+        let ss: f64 = self.l[row0..].iter().map(|v| v * v).sum();
+        // 1 + nugget - |row|^2 >= nugget up to rounding: the factor stays positive.
+        self.l.push((1.0 + NUGGET - ss).max(NUGGET).sqrt());
+        self.xy.push(xy);
+        let base = self.z.len();
+        self.z.resize(base + n, 0.0);
+        let key = self.key;
+        self.z[base..]
+            .par_chunks_mut(CHUNK)
+            .enumerate()
+            .for_each(|(c, zs)| {
+                let mut rng = streams.stream((key << 39) | ((q as u64) << 19) | c as u64);
+                for z in zs {
+                    *z = StandardNormal.sample(&mut rng);
+                }
+            });
+        q
+    }
+
+    /// Row `q` of the factor (`q + 1` entries).
+    pub(crate) fn row(&self, q: usize) -> &[f64] {
+        &self.l[q * (q + 1) / 2..(q + 1) * (q + 2) / 2]
+    }
+
+    /// Realizations of the field's points `q0..q1` for columns `s0..s0 + len` of normals `z`
+    /// (point-major, `width` per point, at least `q1` points):
+    /// `out[(q - q0) len + s] = mu + sigma sum_j L[q, j] z[j, s0 + s]`, the sum over `j` in
+    /// increasing order with entries below [`FACTOR_FLOOR`] skipped, whatever the segment
+    /// and tile the point is computed in.
+    pub(crate) fn realize_from(
+        &self,
+        z: &[f64],
+        width: usize,
+        (q0, q1): (usize, usize),
+        (s0, len): (usize, usize),
+        out: &mut [f64],
+    ) {
+        out.fill(0.0);
+        for j in 0..q1 {
+            let zj = &z[j * width + s0..j * width + s0 + len];
+            for q in q0.max(j)..q1 {
+                let lqj = self.l[q * (q + 1) / 2 + j];
+                if lqj.abs() >= FACTOR_FLOOR {
+                    let yq = &mut out[(q - q0) * len..(q - q0 + 1) * len];
+                    for (y, z) in yq.iter_mut().zip(zj) {
+                        *y += lqj * z;
+                    }
+                }
+            }
+        }
+        for y in out.iter_mut() {
+            *y = self.mean + self.std * *y;
+        }
+    }
+
+    /// [`Field::realize_from`] on the field's own normals (`n` per point).
+    pub(crate) fn realize(&self, q: (usize, usize), s: (usize, usize), n: usize, out: &mut [f64]) {
+        self.realize_from(&self.z, n, q, s, out);
+    }
+
+    /// Appends a point and returns its realizations for every sample (tests).
+    #[cfg(test)]
+    pub(crate) fn push(&mut self, xy: [f64; 2], n: usize, streams: &DomainStreams) -> Vec<f64> {
+        let q = self.add_point(xy, n, streams);
+        let mut y = vec![0.0; n];
+        self.realize((q, q + 1), (0, n), n, &mut y);
+        y
+    }
+}
+
+/// Where an input of a path point comes from: field `field`, its point `q`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct FieldPoint {
+    /// Index of the field ([`PathFields::field_count`]).
+    pub field: usize,
+    /// Index of the point within the field.
+    pub q: usize,
+}
+
+/// Mean, standard deviation and `(group, parameter, id)` of one field.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FieldInfo {
+    /// `0` slope, `1` soil.
+    pub group: u8,
+    /// Index of the parameter within its group.
+    pub parameter: usize,
+    /// Slope or soil ID.
+    pub id: i32,
+    /// Mean of the field.
+    pub mean: f64,
+    /// Standard deviation of the field.
+    pub std: f64,
+    /// Points of the path in this field.
+    pub points: usize,
+}
+
+/// The per-ID fields of a table at a path's points, `n` samples each (module docs).
+#[derive(Debug, Clone)]
+pub struct PathFields {
+    slope: Option<PropertyGroup>,
+    soil: PropertyGroup,
+    water_id: Option<i32>,
+    n: usize,
+    streams: DomainStreams,
+    fields: Vec<Field>,
+    /// `(group, parameter, id)` of each field, for lookup.
+    field_keys: Vec<(u8, usize, i32)>,
+    points: Vec<PathPoint>,
+    /// Per path point, `dim` sources of its input columns.
+    cols: Vec<FieldPoint>,
+}
+
+impl PathFields {
+    /// The fields of `table` on an empty path, `n` samples from `seed` (stream domain
+    /// [`domains::MMR_PATH`]).
+    pub fn new(table: &StatsTable, n: usize, seed: u64) -> Result<Self> {
+        if n == 0 || n > (1 << 31) {
+            return Err(ReliabilityError::invalid(
+                "samples",
+                n,
+                "must lie in [1, 2^31]",
+            ));
+        }
+        let params =
+            table.soil.parameters.len() + table.slope.as_ref().map_or(0, |g| g.parameters.len());
+        if params > 256 {
+            return Err(ReliabilityError::invalid(
+                "table parameters",
+                params,
+                "at most 256 per group",
+            ));
+        }
+        Ok(PathFields {
+            slope: table.slope.clone(),
+            soil: table.soil.clone(),
+            water_id: table.water_id,
+            n,
+            streams: Streams::new(seed).domain(domains::MMR_PATH),
+            fields: Vec::new(),
+            field_keys: Vec::new(),
+            points: Vec::new(),
+            cols: Vec::new(),
+        })
+    }
+
+    /// Input row length: the slope parameters, then the soil parameters.
+    pub fn dim(&self) -> usize {
+        self.slope.as_ref().map_or(0, |g| g.parameters.len()) + self.soil.parameters.len()
+    }
+
+    /// Samples per point.
+    pub fn samples(&self) -> usize {
+        self.n
+    }
+
+    /// The path's points.
+    pub fn points(&self) -> &[PathPoint] {
+        &self.points
+    }
+
+    /// Number of fields the path touches.
+    pub fn field_count(&self) -> usize {
+        self.fields.len()
+    }
+
+    /// Field `f`'s group, parameter, ID, moments and point count.
+    pub fn field_info(&self, f: usize) -> FieldInfo {
+        let (group, parameter, id) = self.field_keys[f];
+        let fd = &self.fields[f];
+        FieldInfo {
+            group,
+            parameter,
+            id,
+            mean: fd.mean,
+            std: fd.std,
+            points: fd.xy.len(),
+        }
+    }
+
+    /// The names of the input columns (slope parameters, then soil parameters).
+    pub fn input_names(&self) -> Vec<String> {
+        let slope = self.slope.iter().flat_map(|g| g.parameters.iter());
+        slope
+            .chain(self.soil.parameters.iter())
+            .map(|p| p.name.clone())
+            .collect()
+    }
+
+    /// The sources of path point `k`'s input columns.
+    pub fn point_sources(&self, k: usize) -> &[FieldPoint] {
+        let d = self.dim();
+        &self.cols[k * d..(k + 1) * d]
+    }
+
+    /// Row `q` of field `f`'s factor: `L[q, 0..=q]`.
+    pub fn factor_row(&self, f: usize, q: usize) -> &[f64] {
+        self.fields[f].row(q)
+    }
+
+    /// Realizations of field `f`'s points `q0..q1` from caller-given normals `z`
+    /// (point-major, `width` columns per point, rows `0..q1`): `out[(q - q0) width + s]`.
+    pub fn realize_with(
+        &self,
+        f: usize,
+        z: &[f64],
+        width: usize,
+        (q0, q1): (usize, usize),
+        out: &mut [f64],
+    ) -> Result<()> {
+        if q0 > q1 || z.len() < q1 * width || out.len() != (q1 - q0) * width {
+            return Err(ReliabilityError::DimensionMismatch {
+                what: "normals or output of a field realization",
+                expected: q1 * width,
+                got: z.len(),
+            });
+        }
+        self.fields[f].realize_from(z, width, (q0, q1), (0, width), out);
+        Ok(())
+    }
+
+    /// The input row of sample `s` at path point `k`.
+    pub fn row(&self, s: usize, k: usize) -> Vec<f64> {
+        self.point_sources(k)
+            .iter()
+            .map(|fp| {
+                let mut y = [0.0];
+                self.fields[fp.field].realize((fp.q, fp.q + 1), (s, 1), self.n, &mut y);
+                y[0]
+            })
+            .collect()
+    }
+
+    /// Appends `segment` (every point checked first, so that a bad point leaves the path
+    /// unchanged; refused beyond the memory budget): a factor row and a column of normals
+    /// per point and field.
+    pub fn push(&mut self, segment: &[PathPoint]) -> Result<()> {
+        let start = self.points.len();
+        for (k, p) in segment.iter().enumerate() {
+            self.check_point(start + k, p)?;
+        }
+        if start + segment.len() > MAX_FIELD_POINTS {
+            return Err(ReliabilityError::invalid(
+                "path points",
+                start + segment.len(),
+                "at most 2^20",
+            ));
+        }
+        // The normals kept per field point (one per sample and parameter), plus a segment
+        // point's input rows.
+        let total = start + segment.len();
+        let kept = ormp_core::budget::bytes_for::<f64>(&[total, self.dim() + 1, self.n]);
+        ormp_core::budget::check(
+            format!(
+                "the MMR of a {total}-point path with {} samples of {} inputs",
+                self.n,
+                self.dim()
+            ),
+            kept,
+        )?;
+        let n = self.n;
+        for p in segment {
+            let groups: [(u8, Option<i32>); 2] = [(0, p.slope_id), (1, Some(p.soil_id))];
+            for (g, id) in groups {
+                let count = match (g, &self.slope) {
+                    (0, Some(s)) => s.parameters.len(),
+                    (0, None) => continue,
+                    _ => self.soil.parameters.len(),
+                };
+                let Some(id) = id else { continue };
+                for param in 0..count {
+                    let f = self.field(g, param, id)?;
+                    let q = self.fields[f].add_point([p.x, p.y], n, &self.streams);
+                    self.cols.push(FieldPoint { field: f, q });
+                }
+            }
+        }
+        self.points.extend_from_slice(segment);
+        Ok(())
+    }
+
+    /// Input rows of path points `k0..k1` for samples `s0..s0 + len`, point-major:
+    /// `rows[(k - k0) len dim + s dim + c]`.
+    pub fn tile_rows(&self, (k0, k1): (usize, usize), (s0, len): (usize, usize)) -> Vec<f64> {
+        let dim = self.dim();
+        let cols = &self.cols[k0 * dim..k1 * dim];
+        // The points of each field among `k0..k1`, `q0..q1`.
+        let mut spans: Vec<Option<(usize, usize)>> = vec![None; self.fields.len()];
+        for fp in cols {
+            let sp = spans[fp.field].get_or_insert((fp.q, fp.q + 1));
+            sp.0 = sp.0.min(fp.q);
+            sp.1 = sp.1.max(fp.q + 1);
+        }
+        let mut ys: Vec<Vec<f64>> = vec![Vec::new(); self.fields.len()];
+        for (f, sp) in spans.iter().enumerate() {
+            if let Some((q0, q1)) = *sp {
+                ys[f] = vec![0.0; (q1 - q0) * len];
+                self.fields[f].realize((q0, q1), (s0, len), self.n, &mut ys[f]);
+            }
+        }
+        let mut rows = vec![0.0; (k1 - k0) * len * dim];
+        for (k, point) in cols.chunks(dim).enumerate() {
+            let block = &mut rows[k * len * dim..(k + 1) * len * dim];
+            for (c, fp) in point.iter().enumerate() {
+                let q0 = spans[fp.field].map_or(0, |sp| sp.0);
+                let y = &ys[fp.field][(fp.q - q0) * len..(fp.q - q0 + 1) * len];
+                for (s, v) in y.iter().enumerate() {
+                    block[s * dim + c] = *v;
+                }
+            }
+        }
+        rows
+    }
+
+    fn check_point(&self, index: usize, p: &PathPoint) -> Result<()> {
+        let bad = |message: String| {
+            Err(ReliabilityError::Path {
+                point: index,
+                message,
+            })
+        };
+        if !(p.x.is_finite() && p.y.is_finite()) {
+            return bad(format!("coordinates ({}, {}) are not finite", p.x, p.y));
+        }
+        let ids = [
+            ("slope", self.slope.as_ref(), p.slope_id),
+            ("soil", Some(&self.soil), Some(p.soil_id)),
+        ];
+        for (what, group, id) in ids {
+            let Some(group) = group else { continue };
+            let Some(id) = id else {
+                return bad(format!("no {what} ID (the table has {what} statistics)"));
+            };
+            if Some(id) == self.water_id {
+                return bad(format!("{what} ID {id} is water (no statistics)"));
+            }
+            if !(0..=i32::from(u16::MAX)).contains(&id) {
+                return bad(format!("{what} ID {id} is outside [0, 65535]"));
+            }
+            let Some(stats) = group.id(id) else {
+                return bad(format!(
+                    "{what} ID {id} is not in the table (IDs {:?})",
+                    group.id_list()
+                ));
+            };
+            if let Some(k) = stats.values.iter().position(|v| v.lengths.is_none()) {
+                return bad(format!(
+                    "{what} ID {id}: parameter {} has no correlation lengths (a random variable, \
+                     not a field)",
+                    group.parameters[k].name
+                ));
+            }
+        }
+        Ok(())
+    }
+
+    /// The field of `(group, param, id)`, created on first use (the point was checked).
+    fn field(&mut self, group: u8, param: usize, id: i32) -> Result<usize> {
+        if let Some(f) = self
+            .field_keys
+            .iter()
+            .position(|k| *k == (group, param, id))
+        {
+            return Ok(f);
+        }
+        let g = if group == 0 {
+            self.slope.as_ref()
+        } else {
+            Some(&self.soil)
+        };
+        let stat = g
+            .and_then(|g| g.id(id))
+            .map(|s| s.values[param])
+            .ok_or_else(|| ReliabilityError::invalid("path ID", id, "not in the table"))?;
+        let lengths = stat.lengths.ok_or_else(|| {
+            ReliabilityError::invalid("path ID", id, "has no correlation lengths")
+        })?;
+        // Key: group (1 bit), parameter (8 bits), ID (16 bits, checked); the point index and
+        // the chunk take the low 39 bits of the stream number.
+        let key = (u64::from(group) << 24) | ((param as u64) << 16) | u64::from(id as u16);
+        self.fields.push(Field {
+            key,
+            mean: stat.mean,
+            std: stat.std,
+            lengths,
+            xy: Vec::new(),
+            l: Vec::new(),
+            z: Vec::new(),
+        });
+        self.field_keys.push((group, param, id));
+        Ok(self.fields.len() - 1)
+    }
+}
