@@ -24,6 +24,10 @@
 //! (resampling step `k` on stream `2k`, its jitter on `2k + 1`), and the likelihood is
 //! evaluated in parallel: the same seed gives the same posterior whatever the thread count.
 
+pub mod path;
+
+pub use path::{Forecast, PathFilter, PathFilterOptions, PointObservation, PointPosterior};
+
 use ormp_core::streams::{DomainStreams, Streams, domains};
 use rand::Rng;
 use rand_distr::{Distribution, StandardNormal};
@@ -48,6 +52,12 @@ pub enum UpdateError {
     Degenerate {
         /// The first particle's log-likelihood.
         first: f64,
+    },
+    /// A model evaluation (the speed model or the path's fields) failed.
+    #[error("model: {message}")]
+    Model {
+        /// The model's message.
+        message: String,
     },
 }
 
@@ -208,31 +218,14 @@ impl ParticleSet {
         let w = self.weights();
         let k = self.resamplings;
         self.resamplings += 1;
-        let u0: f64 = self.streams.stream(2 * k).random::<f64>() / n as f64;
+        let u0: f64 = self.streams.stream(2 * k).random::<f64>();
         let mut out = Vec::with_capacity(n * d);
-        let (mut j, mut cum) = (0usize, w[0]);
-        for i in 0..n {
-            let u = u0 + i as f64 / n as f64;
-            while u > cum && j + 1 < n {
-                j += 1;
-                cum += w[j];
-            }
+        for j in systematic_indices(&w, u0) {
             out.extend_from_slice(self.particle(j));
         }
         if a < 1.0 {
-            let l = cholesky_psd(&c, d);
-            let h = (1.0 - a * a).sqrt();
             let mut rng = self.streams.stream(2 * k + 1);
-            let mut e = vec![0.0; d];
-            for x in out.chunks_mut(d) {
-                for ek in e.iter_mut() {
-                    *ek = StandardNormal.sample(&mut rng);
-                }
-                for r in 0..d {
-                    let jitter: f64 = (0..=r).map(|s| l[r * d + s] * e[s]).sum();
-                    x[r] = a * x[r] + (1.0 - a) * m[r] + h * jitter;
-                }
-            }
+            liu_west(&mut out, d, &m, &c, a, &mut rng);
         }
         self.x = out;
         self.log_w = vec![0.0; n];
@@ -257,6 +250,49 @@ impl ParticleSet {
             self.resample(a)?;
         }
         Ok(StepReport { ess, resampled })
+    }
+}
+
+/// Systematic resampling (Kitagawa 1996): the ancestors of `N = w.len()` equally weighted
+/// particles from normalised weights `w`, pointer `i` at `(u0 + i) / N` with `u0` in
+/// `[0, 1)`; ancestor `j` is copied within one of `N w_j` times.
+pub fn systematic_indices(w: &[f64], u0: f64) -> Vec<usize> {
+    let n = w.len();
+    let mut out = Vec::with_capacity(n);
+    let (mut j, mut cum) = (0usize, w.first().copied().unwrap_or(0.0));
+    for i in 0..n {
+        let u = (u0 + i as f64) / n as f64;
+        while u > cum && j + 1 < n {
+            j += 1;
+            cum += w[j];
+        }
+        out.push(j);
+    }
+    out
+}
+
+/// The Liu-West move of resampled particles `x` (row-major, `d` per particle):
+/// `x <- a x + (1 - a) m + h L e` with `h^2 = 1 - a^2`, `L L^T = c` (`d x d`, row-major) and
+/// `e` standard normals from `rng`; keeps a cloud of mean `m` and covariance `c` at them.
+pub fn liu_west<R: Rng + ?Sized>(
+    x: &mut [f64],
+    d: usize,
+    m: &[f64],
+    c: &[f64],
+    a: f64,
+    rng: &mut R,
+) {
+    let l = cholesky_psd(c, d);
+    let h = (1.0 - a * a).sqrt();
+    let mut e = vec![0.0; d];
+    for x in x.chunks_mut(d) {
+        for ek in e.iter_mut() {
+            *ek = StandardNormal.sample(rng);
+        }
+        for r in 0..d {
+            let jitter: f64 = (0..=r).map(|s| l[r * d + s] * e[s]).sum();
+            x[r] = a * x[r] + (1.0 - a) * m[r] + h * jitter;
+        }
     }
 }
 

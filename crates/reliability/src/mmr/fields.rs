@@ -259,6 +259,12 @@ impl PathFields {
         &self.cols[k * d..(k + 1) * d]
     }
 
+    /// The standard normals of field `f`'s point `q`, one per sample (those of every
+    /// realization [`PathFields::tile_rows`] makes).
+    pub fn normals(&self, f: usize, q: usize) -> &[f64] {
+        &self.fields[f].z[q * self.n..(q + 1) * self.n]
+    }
+
     /// Row `q` of field `f`'s factor: `L[q, 0..=q]`.
     pub fn factor_row(&self, f: usize, q: usize) -> &[f64] {
         self.fields[f].row(q)
