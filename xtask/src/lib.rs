@@ -3,6 +3,7 @@
 //! `cargo test` can run a tiny version of each.
 
 pub mod bench;
+pub mod ch3;
 pub mod ch4;
 pub mod figures;
 pub mod maps;
@@ -38,6 +39,14 @@ pub fn run_case_study(
             };
             maps::run(&cfg, &root.join("maps"))
         }
+        "ch3" => {
+            let cfg = if quick {
+                ch3::Ch3Config::quick(seed)
+            } else {
+                ch3::Ch3Config::full(seed)
+            };
+            Ok(serde_json::to_value(ch3::run(&cfg, &root.join("ch3"))?)?)
+        }
         "ch4" => {
             let cfg = if quick {
                 ch4::Ch4Config::quick(seed)
@@ -46,7 +55,7 @@ pub fn run_case_study(
             };
             Ok(serde_json::to_value(ch4::run(&cfg, &root.join("ch4"))?)?)
         }
-        other => bail!("unknown case study `{other}`; available: maps, ch4"),
+        other => bail!("unknown case study `{other}`; available: maps, ch3, ch4"),
     }
 }
 

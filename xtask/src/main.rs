@@ -18,8 +18,9 @@ struct Cli {
 enum Command {
     /// Runs a case study; outputs go to target/case-studies/NAME/.
     CaseStudy {
-        /// Which study: `maps` (the synthetic maps of Chs. 3-5), `ch4` (Sec. 4.3: AK-MCS, SMR
-        /// and GO/NO-GO maps, Figs. 4.16-4.18).
+        /// Which study: `maps` (the synthetic maps of Chs. 3-5), `ch3` (Sec. 3.3: MMR of a
+        /// path, SILK against MCS, during-mission updating, Figs. 3.13-3.18), `ch4` (Sec. 4.3:
+        /// AK-MCS, SMR and GO/NO-GO maps, Figs. 4.16-4.18).
         name: String,
         /// A small, fast version (CI).
         #[arg(long)]

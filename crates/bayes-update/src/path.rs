@@ -20,10 +20,20 @@
 //!    adds no weight.
 //! 3. Reweighting by the observed speeds (Eqs. 3.32-3.33): `N(v | mu_V(y), sigma_eps^2 +
 //!    sigma_V^2(y))` with the model's mean and standard deviation at the particle's inputs.
-//! 4. When the effective sample size falls below a fraction of `N`: systematic resampling
-//!    of whole particles (inputs and history), then the Liu-West move of the current point's
-//!    unobserved inputs (mean and covariance kept; the remedy for the copies resampling
-//!    makes). The whitened values of the point are then computed from the final inputs.
+//! 4. The point's whitened values are computed from the inputs and appended to the history.
+//! 5. When the effective sample size falls below a fraction of `N`: systematic resampling
+//!    of whole particles (histories and their log-likelihoods), then the degeneracy remedy,
+//!    a *resample-move* step (Gilks and Berzuini 2001): a few preconditioned Crank-Nicolson
+//!    moves of each particle's whitened history of the unobserved fields,
+//!    `z' = sqrt(1 - beta^2) z + beta xi` with `xi ~ N(0, I)`, accepted with probability
+//!    `min(1, L(v_{1:c} | z') / L(v_{1:c} | z))`. The proposal keeps the prior `N(0, I)` of
+//!    `z`, so the move leaves the posterior invariant; `beta` adapts between moves to an
+//!    acceptance rate between 0.2 and 0.5. A move changes a particle's field values at every
+//!    finished point consistently. (A Liu-West kernel on the current point's values alone,
+//!    as [`crate::ParticleSet`] uses for static parameters, does not do here: with the
+//!    squared-exponential kernel a point is almost determined by the points before it, its
+//!    whitened value divides a jitter by `L[q,q]`, as small as `1e-4`, and the next
+//!    prior explodes.)
 //!
 //! *Forecast* (Eqs. 3.38-3.41): every particle realizes the unfinished points of every
 //! field as above, the model's mean speed is evaluated there, and the particle's first
@@ -33,19 +43,22 @@
 //! within the next `N_e` points.
 //!
 //! *Randomness.* The fresh normals are the [`PathFields`] normals of each field point, one
-//! per particle column (domain `mmr-path` of the filter's seed); resampling and the Liu-West
-//! move use domain [`domains::PATH_UPDATE`], stream `2c` and `2c + 1` at step `c`. Model
-//! calls run in parallel; the result does not depend on the thread count.
+//! per particle column (domain `mmr-path` of the filter's seed); resampling and the moves use
+//! domain [`domains::PATH_UPDATE`] (resampling at step `c` on stream `c << 20`, move `m`'s
+//! normals of field `f` on `(c << 20) | (1 + 2 (m F + f))` and its uniforms on the next).
+//! Model calls run in parallel over fixed batches; the result does not depend on the thread
+//! count.
 
 use ormp_core::streams::{DomainStreams, Streams, domains};
 use rand::Rng;
+use rand_distr::Distribution;
 use rayon::prelude::*;
 use reliability::mmr::{PathFields, PathPoint};
 use reliability::smr::SpeedModel;
 use serde::{Deserialize, Serialize};
 use terrain_field::tables::StatsTable;
 
-use crate::{Result, UpdateError, gaussian_log_likelihood, invalid, liu_west, systematic_indices};
+use crate::{Result, UpdateError, gaussian_log_likelihood, invalid, systematic_indices};
 
 /// Particles per model call batch.
 const BATCH: usize = 1024;
@@ -64,8 +77,10 @@ pub struct PathFilterOptions {
     /// Resample when the effective sample size falls below this fraction of `N` (default
     /// 0.5).
     pub ess_threshold: f64,
-    /// Liu-West shrinkage `a` in `(0, 1]` (default 0.98; 1 disables the move).
-    pub shrinkage: f64,
+    /// Resample-move steps after each resampling (default 3; 0 disables the remedy).
+    pub moves: usize,
+    /// Initial pCN step `beta` in `(0, 1]` (default 0.2; adapted between moves).
+    pub move_beta: f64,
     /// Seed (default 0).
     pub seed: u64,
 }
@@ -77,7 +92,8 @@ impl Default for PathFilterOptions {
             noise_std: 0.1,
             observed: vec![0],
             ess_threshold: 0.5,
-            shrinkage: 0.98,
+            moves: 3,
+            move_beta: 0.2,
             seed: 0,
         }
     }
@@ -128,8 +144,14 @@ pub struct PathFilter<'m, M: SpeedModel + ?Sized> {
     fields: PathFields,
     /// Whitened values of the finished points, per field point-major: `zp[f][q * N + j]`.
     zp: Vec<Vec<f64>>,
-    /// Normalised log weights.
+    /// Log weights.
     log_w: Vec<f64>,
+    /// Per particle, the log-likelihood of every observation so far under its history.
+    total_ll: Vec<f64>,
+    /// The observed speeds of the finished points.
+    seen: Vec<Vec<f64>>,
+    /// Current pCN step.
+    beta: f64,
     finished: usize,
     streams: DomainStreams,
 }
@@ -161,10 +183,10 @@ impl<'m, M: SpeedModel + ?Sized> PathFilter<'m, M> {
                 "must lie in [0, 1]",
             ));
         }
-        if !(options.shrinkage > 0.0 && options.shrinkage <= 1.0) {
+        if !(options.move_beta > 0.0 && options.move_beta <= 1.0) {
             return Err(invalid(
-                "shrinkage a",
-                options.shrinkage,
+                "move_beta",
+                options.move_beta,
                 "must lie in (0, 1]",
             ));
         }
@@ -198,10 +220,13 @@ impl<'m, M: SpeedModel + ?Sized> PathFilter<'m, M> {
             model,
             threshold,
             streams: Streams::new(options.seed).domain(domains::PATH_UPDATE),
+            beta: options.move_beta,
             options,
             fields,
             zp,
             log_w: vec![0.0; n],
+            total_ll: vec![0.0; n],
+            seen: Vec::new(),
             finished: 0,
         })
     }
@@ -274,21 +299,20 @@ impl<'m, M: SpeedModel + ?Sized> PathFilter<'m, M> {
             return Err(UpdateError::Degenerate { first: ll[0] });
         }
         self.log_w = new;
+        for (t, l) in self.total_ll.iter_mut().zip(&ll) {
+            *t += l;
+        }
+        // 4. The point joins the history.
+        self.record(c, &x);
+        self.seen.push(obs.speeds.clone());
+        self.finished += 1;
         let w = self.weights();
         let ess = 1.0 / w.iter().map(|v| v * v).sum::<f64>();
-        // 4. Resampling of whole particles and the Liu-West move of the free inputs.
+        // 5. Resampling of whole particles, then the resample-move remedy.
         let resampled = ess < self.options.ess_threshold * n as f64;
         if resampled {
-            let free: Vec<usize> = (0..d)
-                .filter(|k| !self.options.observed.contains(k))
-                .collect();
-            let (m, cov) = moments(&x, d, &w, &free);
-            let u0: f64 = self.streams.stream(2 * c as u64).random();
+            let u0: f64 = self.streams.stream((c as u64) << 20).random();
             let idx = systematic_indices(&w, u0);
-            let mut xr = Vec::with_capacity(n * d);
-            for &j in &idx {
-                xr.extend_from_slice(&x[j * d..(j + 1) * d]);
-            }
             for zp in &mut self.zp {
                 let old = zp.clone();
                 for (q, col) in zp.chunks_mut(n).enumerate() {
@@ -297,26 +321,14 @@ impl<'m, M: SpeedModel + ?Sized> PathFilter<'m, M> {
                     }
                 }
             }
-            if self.options.shrinkage < 1.0 && !free.is_empty() {
-                let mut sub: Vec<f64> = xr
-                    .chunks(d)
-                    .flat_map(|r| free.iter().map(|&k| r[k]))
-                    .collect();
-                let mut rng = self.streams.stream(2 * c as u64 + 1);
-                let a = self.options.shrinkage;
-                liu_west(&mut sub, free.len(), &m, &cov, a, &mut rng);
-                for (r, s) in xr.chunks_mut(d).zip(sub.chunks(free.len())) {
-                    for (&k, v) in free.iter().zip(s) {
-                        r[k] = *v;
-                    }
-                }
-            }
-            x = xr;
+            self.total_ll = idx.iter().map(|&j| self.total_ll[j]).collect();
             self.log_w = vec![0.0; n];
+            for m in 0..self.options.moves {
+                self.pcn_move(c, m)?;
+            }
         }
-        self.record(c, &x);
-        self.finished += 1;
         let w = self.weights();
+        let x: Vec<f64> = (0..n).flat_map(|j| self.inputs_at(j, c)).collect();
         Ok(PointPosterior {
             point: c,
             ess,
@@ -326,6 +338,111 @@ impl<'m, M: SpeedModel + ?Sized> PathFilter<'m, M> {
                 .collect(),
             ci95: (0..d).map(|k| weighted_ci95(&x, d, k, &w)).collect(),
         })
+    }
+
+    /// Fields that are not observed directly (their histories differ between particles).
+    fn free_fields(&self) -> Vec<bool> {
+        let mut free = vec![true; self.fields.field_count()];
+        for k in 0..self.finished {
+            for (col, fp) in self.fields.point_sources(k).iter().enumerate() {
+                if self.options.observed.contains(&col) {
+                    free[fp.field] = false;
+                }
+            }
+        }
+        free
+    }
+
+    /// Log-likelihood of every finished observation for every particle under the whitened
+    /// histories `zp` (per field, point-major).
+    fn history_log_likelihood(&self, zp: &[Vec<f64>]) -> Result<Vec<f64>> {
+        let (n, d) = (self.options.particles, self.fields.dim());
+        let mut ys: Vec<Vec<f64>> = Vec::with_capacity(zp.len());
+        for (f, z) in zp.iter().enumerate() {
+            let q1 = z.len() / n;
+            let mut out = vec![0.0; q1 * n];
+            if q1 > 0 {
+                self.fields
+                    .realize_with(f, z, n, (0, q1), &mut out)
+                    .map_err(upstream)?;
+            }
+            ys.push(out);
+        }
+        let eps = self.options.noise_std;
+        let parts: Vec<Vec<f64>> = (0..n.div_ceil(BATCH))
+            .into_par_iter()
+            .map(|b| {
+                let (j0, len) = (b * BATCH, BATCH.min(n - b * BATCH));
+                let mut total = vec![0.0; len];
+                let (mut rows, mut mu, mut sd) =
+                    (vec![0.0; len * d], vec![0.0; len], vec![0.0; len]);
+                for (k, speeds) in self.seen.iter().enumerate() {
+                    for (col, fp) in self.fields.point_sources(k).iter().enumerate() {
+                        let y = &ys[fp.field][fp.q * n + j0..fp.q * n + j0 + len];
+                        for (s, v) in y.iter().enumerate() {
+                            rows[s * d + col] = *v;
+                        }
+                    }
+                    self.model
+                        .predict(&rows, &mut mu, Some(&mut sd))
+                        .map_err(upstream)?;
+                    for s in 0..len {
+                        total[s] += if mu[s].is_finite() && (eps > 0.0 || sd[s] > 0.0) {
+                            gaussian_log_likelihood(speeds, mu[s], sd[s], eps)
+                        } else {
+                            f64::NEG_INFINITY
+                        };
+                    }
+                }
+                Ok(total)
+            })
+            .collect::<Result<_>>()?;
+        Ok(parts.into_iter().flatten().collect())
+    }
+
+    /// One pCN move of every particle's free histories (module docs, step 5).
+    fn pcn_move(&mut self, c: usize, m: usize) -> Result<()> {
+        let n = self.options.particles;
+        let free = self.free_fields();
+        let nf = free.len() as u64;
+        let (beta, rho) = (self.beta, (1.0 - self.beta * self.beta).sqrt());
+        let mut proposal = self.zp.clone();
+        for (f, z) in proposal.iter_mut().enumerate() {
+            if !free[f] {
+                continue;
+            }
+            let key = ((c as u64) << 20) | (1 + 2 * (m as u64 * nf + f as u64));
+            let mut rng = self.streams.stream(key);
+            for v in z.iter_mut() {
+                let xi: f64 = rand_distr::StandardNormal.sample(&mut rng);
+                *v = rho * *v + beta * xi;
+            }
+        }
+        let ll = self.history_log_likelihood(&proposal)?;
+        let key = ((c as u64) << 20) | (2 + 2 * (m as u64 * nf + (nf - 1)));
+        let mut rng = self.streams.stream(key);
+        let mut accepted = 0usize;
+        for j in 0..n {
+            let u: f64 = rng.random();
+            if ll[j].is_finite() && u.ln() < ll[j] - self.total_ll[j] {
+                accepted += 1;
+                self.total_ll[j] = ll[j];
+                for (f, z) in self.zp.iter_mut().enumerate() {
+                    if free[f] {
+                        for q in 0..z.len() / n {
+                            z[q * n + j] = proposal[f][q * n + j];
+                        }
+                    }
+                }
+            }
+        }
+        let rate = accepted as f64 / n as f64;
+        if rate < 0.2 {
+            self.beta *= 0.6;
+        } else if rate > 0.5 {
+            self.beta = (self.beta * 1.5).min(1.0);
+        }
+        Ok(())
     }
 
     /// Prior inputs at point `c` for every particle, row-major (step 1).
@@ -483,26 +600,6 @@ fn normalise(log_w: &[f64]) -> Vec<f64> {
     let w: Vec<f64> = log_w.iter().map(|l| (l - m).exp()).collect();
     let s: f64 = w.iter().sum();
     w.into_iter().map(|v| v / s).collect()
-}
-
-/// Weighted mean and covariance of the columns `cols` of `x` (row-major, `d` per row).
-fn moments(x: &[f64], d: usize, w: &[f64], cols: &[usize]) -> (Vec<f64>, Vec<f64>) {
-    let p = cols.len();
-    let mut m = vec![0.0; p];
-    for (r, wj) in x.chunks(d).zip(w) {
-        for (mk, &k) in m.iter_mut().zip(cols) {
-            *mk += wj * r[k];
-        }
-    }
-    let mut c = vec![0.0; p * p];
-    for (r, wj) in x.chunks(d).zip(w) {
-        for a in 0..p {
-            for b in 0..p {
-                c[a * p + b] += wj * (r[cols[a]] - m[a]) * (r[cols[b]] - m[b]);
-            }
-        }
-    }
-    (m, c)
 }
 
 /// Weighted 2.5 % and 97.5 % quantiles of column `k`.

@@ -97,7 +97,6 @@ fn posterior_and_forecast_match_the_exact_gaussian_process() {
     let options = PathFilterOptions {
         particles: n,
         noise_std: noise,
-        shrinkage: 1.0,
         seed: 4,
         ..PathFilterOptions::default()
     };

@@ -103,6 +103,18 @@ const FAR_PATH: F = ("far.csv", Text("x,y\n2,5\n900,5\n"));
 const ON_IDS: F = ("on.csv", Text("x,y\n0.5,0.5\n1.5,0.5\n"));
 const OFF_IDS: F = ("off.csv", Text("x,y\n0.5,0.5\n9,0.5\n"));
 const NAN_PATH: F = ("nan.csv", Text("x,y\n0.5,0.5\nNaN,0.5\n"));
+/// Observations along [`ON_IDS`]: good, without `speed`, with NaN, off the path, out of
+/// order, an unknown column, and none.
+const OBS: F = (
+    "obs.csv",
+    Text("point,speed,slope\n1,3.0,5.1\n2,3.1,10.2\n"),
+);
+const OBS_NO_SPEED: F = ("nospeed.csv", Text("point,slope\n1,5.1\n"));
+const OBS_NAN: F = ("obsnan.csv", Text("point,speed\n1,3.0\n2,NaN\n"));
+const OBS_OFF: F = ("obsoff.csv", Text("point,speed\n1,3.0\n3,3.0\n"));
+const OBS_ORDER: F = ("obsorder.csv", Text("point,speed\n2,3.0\n1,3.0\n"));
+const OBS_COLUMN: F = ("obscol.csv", Text("point,speed,moisture\n1,3.0,0.2\n"));
+const OBS_EMPTY: F = ("obsempty.csv", Text("point,speed\n"));
 /// Soil IDs with water (Table 3.1's ID 0) or NODATA in the second cell.
 const WATER_IDS: F = (
     "water.asc",
@@ -364,6 +376,15 @@ const CASES: &[Case] = &[
     c("an MMR path with NaN", "mmr --slope-ids {dir}/ids.asc --soil-ids {dir}/ids.asc --path {dir}/nan.csv", &[IDS, NAN_PATH], 1, &["nan.csv:3", "not a finite number"]),
     c("10^9 MMR samples", "mmr --slope-ids {dir}/ids.asc --soil-ids {dir}/ids.asc --path {dir}/on.csv --samples 1e9", &[IDS, ON_IDS], 1, &["the MMR of a 2-point path with 1000000000 samples of 4 inputs would need"]),
     c("0 MMR samples", "mmr --slope-ids {dir}/ids.asc --soil-ids {dir}/ids.asc --path {dir}/on.csv --samples 0", &[IDS, ON_IDS], 2, &["must be at least 1"]),
+    // update.
+    c("observations without a speed column", "update --slope-ids {dir}/ids.asc --soil-ids {dir}/ids.asc --path {dir}/on.csv --observations {dir}/nospeed.csv --out {dir}/u", &[IDS, ON_IDS, OBS_NO_SPEED], 1, &["nospeed.csv", "no column `speed`"]),
+    c("a NaN observed speed", "update --slope-ids {dir}/ids.asc --soil-ids {dir}/ids.asc --path {dir}/on.csv --observations {dir}/obsnan.csv --out {dir}/u", &[IDS, ON_IDS, OBS_NAN], 1, &["obsnan.csv:3", "not a finite number"]),
+    c("an observation off the path", "update --slope-ids {dir}/ids.asc --soil-ids {dir}/ids.asc --path {dir}/on.csv --observations {dir}/obsoff.csv --out {dir}/u", &[IDS, ON_IDS, OBS_OFF], 1, &["obsoff.csv", "data row 2", "point 3 is not a path row in 1..=2"]),
+    c("observations out of order", "update --slope-ids {dir}/ids.asc --soil-ids {dir}/ids.asc --path {dir}/on.csv --observations {dir}/obsorder.csv --out {dir}/u", &[IDS, ON_IDS, OBS_ORDER], 1, &["data row 1", "out of order"]),
+    c("an observed column the table lacks", "update --slope-ids {dir}/ids.asc --soil-ids {dir}/ids.asc --path {dir}/on.csv --observations {dir}/obscol.csv --out {dir}/u", &[IDS, ON_IDS, OBS_COLUMN], 1, &["column `moisture`", "cohesive_strength"]),
+    c("an empty observation file", "update --slope-ids {dir}/ids.asc --soil-ids {dir}/ids.asc --path {dir}/on.csv --observations {dir}/obsempty.csv --out {dir}/u", &[IDS, ON_IDS, OBS_EMPTY], 1, &["obsempty.csv:1", "no data rows"]),
+    c("a negative observation noise", "update --slope-ids {dir}/ids.asc --soil-ids {dir}/ids.asc --path {dir}/on.csv --observations {dir}/obs.csv --noise -0.1 --out {dir}/u", &[IDS, ON_IDS, OBS], 1, &["noise_std = -0.1"]),
+    c("one particle", "update --slope-ids {dir}/ids.asc --soil-ids {dir}/ids.asc --path {dir}/on.csv --observations {dir}/obs.csv --particles 1 --out {dir}/u", &[IDS, ON_IDS, OBS], 1, &["particles = 1", "at least 2"]),
     // smr-map.
     c("10^9 SMR samples per combination", "smr-map --simulator hmmwv --slope-ids {dir}/ids.asc --soil-ids {dir}/ids.asc --n-mcs 1e9 --out {dir}/smr", &[IDS], 1, &["1000000000 Monte Carlo samples of 7 inputs would need"]),
     c("0 SMR samples", "smr-map --simulator hmmwv --slope-ids {dir}/ids.asc --soil-ids {dir}/ids.asc --n-mcs 0 --out {dir}/smr", &[IDS], 2, &["'--n-mcs <N_MCS>'", "must be at least 1"]),

@@ -7,6 +7,8 @@
 //! - [`write`](mod@write): the maps as `.asc` rasters with PNG figures and a combinations CSV.
 //! - [`report`]: typed reports of what was run and written.
 //! - [`mmr`]: the MMR of a path over slope- and soil-ID maps (Eqs. 3.8, 3.28).
+//! - [`update`]: during-mission updating of a path from observations (Eqs. 3.29-3.41):
+//!   posteriors, the failure probability of the rest of the path and the RMD CDF.
 //! - [`refine`]: map refinement, a second AK-MCS stage that learns a speed surrogate on the
 //!   map's own SMR samples (beyond the dissertation, see the Ch. 4 case study).
 //!
@@ -17,6 +19,7 @@ pub mod mmr;
 pub mod refine;
 pub mod report;
 pub mod smr_maps;
+pub mod update;
 pub mod write;
 
 pub use error::{MissionError, Result};

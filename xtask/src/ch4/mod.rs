@@ -21,7 +21,7 @@
 //! them and writes the study's figures and summary.
 
 mod config;
-mod output;
+pub(crate) mod output;
 mod report;
 mod summary;
 #[cfg(test)]

@@ -1,13 +1,13 @@
 //! `ormp mmr`: mission mobility reliability of a path (Eqs. 3.8, 3.28) over slope- and
 //! soil-ID maps, by Monte Carlo on the per-ID random fields at the path's points.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 use anyhow::Context as _;
 use clap::{Args, ValueEnum};
 use mission::mmr::{path_points, run_mmr, run_mmr_silk};
 use ormp_core::table::NumTable;
-use reliability::mmr::{Eq342, SilkOptions};
+use reliability::mmr::{Eq342, PathPoint, SilkOptions};
 use terrain_field::asc::read_id_map;
 use terrain_field::tables::StatsTable;
 
@@ -23,7 +23,7 @@ sampled exactly at the path's points; a sample fails when the speed falls below 
 threshold at any point.";
 
 #[derive(Debug, Clone, Copy, ValueEnum)]
-enum BuiltinModel {
+pub(crate) enum BuiltinModel {
     /// The analytic speed of the Ch. 3 case study (Eq. 3.42; Table 3.1's four parameters).
     Ch3,
 }
@@ -79,22 +79,38 @@ pub struct MmrArgs {
     out: Option<PathBuf>,
 }
 
-/// Runs `ormp mmr`.
-pub fn run(a: MmrArgs) -> anyhow::Result<()> {
-    let table = match &a.table {
+/// The table (default Table 3.1) and the path's points with their IDs from the maps.
+pub(crate) fn load_path(
+    table: Option<&Path>,
+    slope_ids: Option<&Path>,
+    soil_ids: &Path,
+    path: &Path,
+) -> anyhow::Result<(StatsTable, Vec<PathPoint>)> {
+    let table = match table {
         Some(p) => StatsTable::load(p)?,
         None => terrain_field::tables::builtin::table_3_1(),
     };
-    let soil = read_id_map(&a.soil_ids)?;
-    let slope = a.slope_ids.as_ref().map(read_id_map).transpose()?;
-    let t = NumTable::read(&a.path)?;
+    let soil = read_id_map(soil_ids)?;
+    let slope = slope_ids.map(read_id_map).transpose()?;
+    let t = NumTable::read(path)?;
     let xy: Vec<[f64; 2]> = t
         .select(&["x", "y"])?
         .chunks_exact(2)
         .map(|c| [c[0], c[1]])
         .collect();
     let points = path_points(&xy, slope.as_ref(), &soil, &table)
-        .with_context(|| format!("path {}", a.path.display()))?;
+        .with_context(|| format!("path {}", path.display()))?;
+    Ok((table, points))
+}
+
+/// Runs `ormp mmr`.
+pub fn run(a: MmrArgs) -> anyhow::Result<()> {
+    let (table, points) = load_path(
+        a.table.as_deref(),
+        a.slope_ids.as_deref(),
+        &a.soil_ids,
+        &a.path,
+    )?;
     let model = match a.model_builtin {
         BuiltinModel::Ch3 => Eq342,
     };

@@ -8,6 +8,7 @@ mod mmr;
 mod reliability;
 mod sim;
 mod smr;
+mod update;
 
 use clap::{Parser, Subcommand};
 
@@ -40,6 +41,9 @@ enum Command {
     SmrMap(smr::SmrMapArgs),
     /// Mission mobility reliability (MMR) of a path over slope/soil-ID maps.
     Mmr(mmr::MmrArgs),
+    /// During-mission updating of a path's MMR from observed speeds (particle filter):
+    /// Pf of the rest of the path and the remaining-mobilable-distance CDF.
+    Update(update::UpdateArgs),
 }
 
 /// Runs the parsed command line.
@@ -52,5 +56,6 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Reliability(c) => reliability::run(c),
         Command::SmrMap(a) => smr::run(a),
         Command::Mmr(a) => mmr::run(a),
+        Command::Update(a) => update::run(a),
     }
 }

@@ -51,7 +51,7 @@ mod fields;
 pub mod silk;
 pub use eq342::Eq342;
 pub use fields::{FieldInfo, FieldPoint, PathFields};
-pub use silk::{SilkIteration, SilkOptions, SilkResult, silk};
+pub use silk::{KrigingModel, SilkIteration, SilkOptions, SilkResult, silk};
 
 /// Nugget added to the diagonal of every field's correlation matrix (module docs).
 pub const NUGGET: f64 = 1e-8;

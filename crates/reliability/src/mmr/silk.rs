@@ -105,6 +105,48 @@ pub struct SilkResult {
     pub train_y: Vec<f64>,
 }
 
+impl SilkResult {
+    /// The final surrogate as a speed model (mean and standard deviation of Eq. 3.20), e.g.
+    /// for the likelihood of Eq. 3.32 in the during-mission filter.
+    pub fn model(&self) -> KrigingModel {
+        KrigingModel {
+            gp: self.gp.clone(),
+        }
+    }
+}
+
+/// A Kriging model of the speed on raw inputs, as a [`SpeedModel`] (Eq. 3.20).
+#[derive(Debug, Clone)]
+pub struct KrigingModel {
+    gp: Gp,
+}
+
+impl KrigingModel {
+    /// The model of `gp`.
+    pub fn new(gp: Gp) -> Self {
+        KrigingModel { gp }
+    }
+}
+
+impl SpeedModel for KrigingModel {
+    fn dim(&self) -> usize {
+        self.gp.dim()
+    }
+
+    fn predict(&self, x: &[f64], mean: &mut [f64], std: Option<&mut [f64]>) -> Result<()> {
+        match std {
+            Some(s) => {
+                self.gp.predict_into(x, mean, s)?;
+                for v in s.iter_mut() {
+                    *v = v.max(0.0).sqrt();
+                }
+            }
+            None => self.gp.predict_mean_into(x, mean)?,
+        }
+        Ok(())
+    }
+}
+
 /// Per-sample outcome of a learning pass.
 struct SampleQ {
     q_min: f64,
