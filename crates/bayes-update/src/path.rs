@@ -196,7 +196,9 @@ impl<'m, M: SpeedModel + ?Sized> PathFilter<'m, M> {
         if path.is_empty() {
             return Err(invalid("path", "no points", "needs at least one point"));
         }
-        let mut fields = PathFields::new(table, n, options.seed).map_err(upstream)?;
+        // The full factor: column q is point q (the histories are per point).
+        let mut fields =
+            PathFields::with_truncation(table, n, options.seed, 0.0).map_err(upstream)?;
         fields.push(path).map_err(upstream)?;
         if model.dim() != fields.dim() {
             return Err(invalid(

@@ -176,7 +176,8 @@ fn the_prior_forecast_is_the_mmr_of_the_path() {
     };
     let pf = PathFilter::new(&table, &pts, &Eq342, 2.01, options).expect("filter");
     let f = pf.forecast().expect("forecast");
-    let mut mmr = reliability::mmr::PathMmr::new(&table, 2.01, 3000, 8).expect("mmr");
+    let mut mmr =
+        reliability::mmr::PathMmr::with_truncation(&table, 2.01, 3000, 8, 0.0).expect("mmr");
     mmr.extend(&Eq342, &pts).expect("mmr");
     assert!((f.pf - mmr.estimate().failure.pf).abs() < 1e-12);
     assert!(f.pf > 0.01);

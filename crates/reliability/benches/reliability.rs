@@ -158,9 +158,11 @@ fn bench_mmr(c: &mut Criterion) {
     g.bench_function("extend_by_10_points_1e4_eq342", |b| {
         b.iter_batched(
             || base.clone(),
+            // Returned, so that freeing the path's normals (about 100 MB) is not timed.
             |mut m| {
                 m.extend(&Eq342, &path[390..]).expect("extend");
-                black_box(m.estimate())
+                black_box(m.estimate());
+                m
             },
             criterion::BatchSize::LargeInput,
         )

@@ -29,6 +29,17 @@ pub(crate) const MAX_FIELD_POINTS: usize = 1 << 20;
 /// `1e-13 sigma`).
 const FACTOR_FLOOR: f64 = 1e-14;
 
+/// The nugget of a truncated factor: small against the truncation, so that it does not
+/// decide which points add a column (a point's conditional variance in the regularised
+/// system carries about `nugget |w|^2`, `w` its interpolation weights), and large enough to
+/// keep the pivot block's condition number below `1e10`.
+const TRUNCATED_NUGGET: f64 = 1e-10;
+
+/// Default truncation of the factor: a point whose conditional variance given the earlier
+/// points (in units of `sigma^2`, nugget excluded) is at most this adds no column (module
+/// docs of [`crate::mmr`]).
+pub const DEFAULT_TRUNCATION: f64 = 1e-6;
+
 /// One parameter's field on one ID, restricted to the path's points.
 #[derive(Debug, Clone)]
 pub(crate) struct Field {
@@ -37,18 +48,41 @@ pub(crate) struct Field {
     pub(crate) mean: f64,
     pub(crate) std: f64,
     pub(crate) lengths: (f64, f64),
+    /// Truncation of the factor (0: every point is a column).
+    pub(crate) truncation: f64,
     /// Coordinates of the field's points, in path order.
     pub(crate) xy: Vec<[f64; 2]>,
-    /// Packed lower-triangular Cholesky factor, row `q` at `q (q + 1) / 2`.
-    pub(crate) l: Vec<f64>,
-    /// Standard normals, point-major: `z[q * n + s]`.
-    pub(crate) z: Vec<f64>,
+    /// Rows of the lower-triangular factor over the columns, packed: row `q` at
+    /// `rows[row_at[q].0..][..row_at[q].1]`.
+    pub(crate) rows: Vec<f64>,
+    pub(crate) row_at: Vec<(usize, usize)>,
+    /// The point of each column.
+    pub(crate) pivots: Vec<usize>,
+    /// Standard normals of each column, one per sample.
+    pub(crate) z: Vec<Box<[f64]>>,
 }
 
 impl Field {
-    /// Appends a point: a new row of the factor and its column of normals (drawn chunk by
-    /// chunk, each chunk from its own stream, so independent of the thread count); returns
-    /// the point's index in the field.
+    /// An empty field.
+    pub(crate) fn new(key: u64, mean: f64, std: f64, lengths: (f64, f64), truncation: f64) -> Self {
+        Field {
+            key,
+            mean,
+            std,
+            lengths,
+            truncation,
+            xy: Vec::new(),
+            rows: Vec::new(),
+            row_at: Vec::new(),
+            pivots: Vec::new(),
+            z: Vec::new(),
+        }
+    }
+
+    /// Appends a point: its row of the factor over the existing columns and, unless its
+    /// conditional variance is within the truncation, a new column with its normals (drawn
+    /// chunk by chunk, each chunk from its own stream keyed by the point, so independent of
+    /// the thread count); returns the point's index in the field.
     pub(crate) fn add_point(&mut self, xy: [f64; 2], n: usize, streams: &DomainStreams) -> usize {
         let q = self.xy.len();
         let (l1, l2) = self.lengths;
@@ -56,73 +90,83 @@ impl Field {
             let (dx, dy) = ((a[0] - b[0]) / l1, (a[1] - b[1]) / l2);
             (-(dx * dx) - dy * dy).exp()
         };
-        let row0 = self.l.len();
-        for j in 0..q {
-            let rj = j * (j + 1) / 2;
-            let mut v = corr(xy, self.xy[j]);
+        let mut v: Vec<f64> = Vec::with_capacity(self.pivots.len() + 1);
+        for (j, &p) in self.pivots.iter().enumerate() {
+            let rp = self.row(p);
+            let mut a = corr(xy, self.xy[p]);
             for k in 0..j {
-                v -= self.l[row0 + k] * self.l[rj + k];
+                a -= v[k] * rp[k];
             }
-            self.l.push(v / self.l[rj + j]);
+            v.push(a / rp[j]);
         }
-        let ss: f64 = self.l[row0..].iter().map(|v| v * v).sum();
-        // 1 + nugget - |row|^2 >= nugget up to rounding: the factor stays positive.
-        self.l.push((1.0 + NUGGET - ss).max(NUGGET).sqrt());
-        self.xy.push(xy);
-        let base = self.z.len();
-        self.z.resize(base + n, 0.0);
-        let key = self.key;
-        self.z[base..]
-            .par_chunks_mut(CHUNK)
-            .enumerate()
-            .for_each(|(c, zs)| {
+        let ss: f64 = v.iter().map(|x| x * x).sum();
+        // The nugget keeps every pivot positive (1 + nugget - |row|^2 >= nugget up to
+        // rounding) and the pivot block's condition number below 1 / nugget, so the rows of
+        // points without a column stay accurate. With truncation a point whose conditional
+        // variance beyond the nugget is at most `truncation` adds no column.
+        let nugget = if self.truncation > 0.0 {
+            TRUNCATED_NUGGET
+        } else {
+            NUGGET
+        };
+        let d = (1.0 + nugget - ss).max(nugget);
+        let column =
+            self.pivots.is_empty() || self.truncation <= 0.0 || d - nugget > self.truncation;
+        if column {
+            v.push(d.sqrt());
+            let mut z = vec![0.0; n].into_boxed_slice();
+            let key = self.key;
+            z.par_chunks_mut(CHUNK).enumerate().for_each(|(c, zs)| {
                 let mut rng = streams.stream((key << 39) | ((q as u64) << 19) | c as u64);
                 for z in zs {
                     *z = StandardNormal.sample(&mut rng);
                 }
             });
+            self.pivots.push(q);
+            self.z.push(z);
+        }
+        self.row_at.push((self.rows.len(), v.len()));
+        self.rows.extend_from_slice(&v);
+        self.xy.push(xy);
         q
     }
 
-    /// Row `q` of the factor (`q + 1` entries).
+    /// Row `q` of the factor (one entry per column up to its own, if it has one).
     pub(crate) fn row(&self, q: usize) -> &[f64] {
-        &self.l[q * (q + 1) / 2..(q + 1) * (q + 2) / 2]
+        let (at, len) = self.row_at[q];
+        &self.rows[at..at + len]
     }
 
-    /// Realizations of the field's points `q0..q1` for columns `s0..s0 + len` of normals `z`
-    /// (point-major, `width` per point, at least `q1` points):
-    /// `out[(q - q0) len + s] = mu + sigma sum_j L[q, j] z[j, s0 + s]`, the sum over `j` in
+    /// Realizations of the field's points `q0..q1` for samples `s0..s0 + len` from the
+    /// normals `col(j)` of each column `j` (at least `s0 + len` long):
+    /// `out[(q - q0) len + s] = mu + sigma sum_j L[q, j] col(j)[s0 + s]`, the sum over `j` in
     /// increasing order with entries below [`FACTOR_FLOOR`] skipped, whatever the segment
     /// and tile the point is computed in.
-    pub(crate) fn realize_from(
+    pub(crate) fn realize_cols<'a>(
         &self,
-        z: &[f64],
-        width: usize,
+        col: impl Fn(usize) -> &'a [f64],
         (q0, q1): (usize, usize),
         (s0, len): (usize, usize),
         out: &mut [f64],
     ) {
-        out.fill(0.0);
-        for j in 0..q1 {
-            let zj = &z[j * width + s0..j * width + s0 + len];
-            for q in q0.max(j)..q1 {
-                let lqj = self.l[q * (q + 1) / 2 + j];
+        for (q, yq) in (q0..q1).zip(out.chunks_mut(len)) {
+            yq.fill(0.0);
+            for (j, &lqj) in self.row(q).iter().enumerate() {
                 if lqj.abs() >= FACTOR_FLOOR {
-                    let yq = &mut out[(q - q0) * len..(q - q0 + 1) * len];
-                    for (y, z) in yq.iter_mut().zip(zj) {
+                    for (y, z) in yq.iter_mut().zip(&col(j)[s0..s0 + len]) {
                         *y += lqj * z;
                     }
                 }
             }
-        }
-        for y in out.iter_mut() {
-            *y = self.mean + self.std * *y;
+            for y in yq.iter_mut() {
+                *y = self.mean + self.std * *y;
+            }
         }
     }
 
-    /// [`Field::realize_from`] on the field's own normals (`n` per point).
-    pub(crate) fn realize(&self, q: (usize, usize), s: (usize, usize), n: usize, out: &mut [f64]) {
-        self.realize_from(&self.z, n, q, s, out);
+    /// [`Field::realize_cols`] on the field's own normals.
+    pub(crate) fn realize(&self, q: (usize, usize), s: (usize, usize), out: &mut [f64]) {
+        self.realize_cols(|j| &self.z[j], q, s, out);
     }
 
     /// Appends a point and returns its realizations for every sample (tests).
@@ -130,7 +174,7 @@ impl Field {
     pub(crate) fn push(&mut self, xy: [f64; 2], n: usize, streams: &DomainStreams) -> Vec<f64> {
         let q = self.add_point(xy, n, streams);
         let mut y = vec![0.0; n];
-        self.realize((q, q + 1), (0, n), n, &mut y);
+        self.realize((q, q + 1), (0, n), &mut y);
         y
     }
 }
@@ -168,6 +212,7 @@ pub struct PathFields {
     soil: PropertyGroup,
     water_id: Option<i32>,
     n: usize,
+    truncation: f64,
     streams: DomainStreams,
     fields: Vec<Field>,
     /// `(group, parameter, id)` of each field, for lookup.
@@ -179,8 +224,26 @@ pub struct PathFields {
 
 impl PathFields {
     /// The fields of `table` on an empty path, `n` samples from `seed` (stream domain
-    /// [`domains::MMR_PATH`]).
+    /// [`domains::MMR_PATH`]), the factor truncated at [`DEFAULT_TRUNCATION`].
     pub fn new(table: &StatsTable, n: usize, seed: u64) -> Result<Self> {
+        Self::with_truncation(table, n, seed, DEFAULT_TRUNCATION)
+    }
+
+    /// [`PathFields::new`] with the factor truncated at `truncation` (0: the full Cholesky
+    /// factor, one column per point; 0.05 keeps at least 95 % of every point's variance).
+    pub fn with_truncation(
+        table: &StatsTable,
+        n: usize,
+        seed: u64,
+        truncation: f64,
+    ) -> Result<Self> {
+        if !(0.0..1.0).contains(&truncation) {
+            return Err(ReliabilityError::invalid(
+                "truncation",
+                truncation,
+                "must lie in [0, 1)",
+            ));
+        }
         if n == 0 || n > (1 << 31) {
             return Err(ReliabilityError::invalid(
                 "samples",
@@ -202,6 +265,7 @@ impl PathFields {
             soil: table.soil.clone(),
             water_id: table.water_id,
             n,
+            truncation,
             streams: Streams::new(seed).domain(domains::MMR_PATH),
             fields: Vec::new(),
             field_keys: Vec::new(),
@@ -259,19 +323,26 @@ impl PathFields {
         &self.cols[k * d..(k + 1) * d]
     }
 
-    /// The standard normals of field `f`'s point `q`, one per sample (those of every
-    /// realization [`PathFields::tile_rows`] makes).
-    pub fn normals(&self, f: usize, q: usize) -> &[f64] {
-        &self.fields[f].z[q * self.n..(q + 1) * self.n]
+    /// The standard normals of field `f`'s column `j`, one per sample (those of every
+    /// realization [`PathFields::tile_rows`] makes). Without truncation column `j` is point
+    /// `j`.
+    pub fn normals(&self, f: usize, j: usize) -> &[f64] {
+        &self.fields[f].z[j]
     }
 
-    /// Row `q` of field `f`'s factor: `L[q, 0..=q]`.
+    /// Number of columns of field `f`'s factor (its points, without truncation).
+    pub fn columns(&self, f: usize) -> usize {
+        self.fields[f].pivots.len()
+    }
+
+    /// Row `q` of field `f`'s factor over its columns (`L[q, 0..=q]` without truncation).
     pub fn factor_row(&self, f: usize, q: usize) -> &[f64] {
         self.fields[f].row(q)
     }
 
     /// Realizations of field `f`'s points `q0..q1` from caller-given normals `z`
-    /// (point-major, `width` columns per point, rows `0..q1`): `out[(q - q0) width + s]`.
+    /// (column-major, `width` values per column, every column the points' rows use):
+    /// `out[(q - q0) width + s]`.
     pub fn realize_with(
         &self,
         f: usize,
@@ -280,14 +351,21 @@ impl PathFields {
         (q0, q1): (usize, usize),
         out: &mut [f64],
     ) -> Result<()> {
-        if q0 > q1 || z.len() < q1 * width || out.len() != (q1 - q0) * width {
+        let fd = &self.fields[f];
+        let cols = (q0..q1).map(|q| fd.row(q).len()).max().unwrap_or(0);
+        if q0 > q1 || q1 > fd.xy.len() || z.len() < cols * width || out.len() != (q1 - q0) * width {
             return Err(ReliabilityError::DimensionMismatch {
                 what: "normals or output of a field realization",
-                expected: q1 * width,
+                expected: cols * width,
                 got: z.len(),
             });
         }
-        self.fields[f].realize_from(z, width, (q0, q1), (0, width), out);
+        fd.realize_cols(
+            |j| &z[j * width..(j + 1) * width],
+            (q0, q1),
+            (0, width),
+            out,
+        );
         Ok(())
     }
 
@@ -297,7 +375,7 @@ impl PathFields {
             .iter()
             .map(|fp| {
                 let mut y = [0.0];
-                self.fields[fp.field].realize((fp.q, fp.q + 1), (s, 1), self.n, &mut y);
+                self.fields[fp.field].realize((fp.q, fp.q + 1), (s, 1), &mut y);
                 y[0]
             })
             .collect()
@@ -367,7 +445,7 @@ impl PathFields {
         for (f, sp) in spans.iter().enumerate() {
             if let Some((q0, q1)) = *sp {
                 ys[f] = vec![0.0; (q1 - q0) * len];
-                self.fields[f].realize((q0, q1), (s0, len), self.n, &mut ys[f]);
+                self.fields[f].realize((q0, q1), (s0, len), &mut ys[f]);
             }
         }
         let mut rows = vec![0.0; (k1 - k0) * len * dim];
@@ -450,15 +528,13 @@ impl PathFields {
         // Key: group (1 bit), parameter (8 bits), ID (16 bits, checked); the point index and
         // the chunk take the low 39 bits of the stream number.
         let key = (u64::from(group) << 24) | ((param as u64) << 16) | u64::from(id as u16);
-        self.fields.push(Field {
+        self.fields.push(Field::new(
             key,
-            mean: stat.mean,
-            std: stat.std,
+            stat.mean,
+            stat.std,
             lengths,
-            xy: Vec::new(),
-            l: Vec::new(),
-            z: Vec::new(),
-        });
+            self.truncation,
+        ));
         self.field_keys.push((group, param, id));
         Ok(self.fields.len() - 1)
     }

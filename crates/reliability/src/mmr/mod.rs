@@ -9,12 +9,22 @@
 //! lengths, in the table's length unit: map cells for Table 3.1); fields of different IDs
 //! and different parameters are independent. A path needs the fields at its points only, so
 //! each is sampled exactly there, `Y = mu + sigma L z`, with `L` the Cholesky factor of the
-//! correlation matrix of the field's points plus a fixed nugget [`NUGGET`] (the factor of a
+//! correlation matrix of the field's points plus a nugget (the factor of a
 //! squared-exponential kernel at points much closer than its length is otherwise not
-//! numerically positive definite; the nugget adds white noise of `1e-4 sigma`) and `z`
-//! standard normals. The dissertation's KL expansion at 95 % energy is an approximation of
-//! the same distribution.
+//! numerically positive definite) and `z` standard normals ([`PathFields`]).
 //!
+//! *Truncation.* Along a path most points of a smooth field are all but determined by the
+//! points before them. The factor is built in path order, and a point whose conditional
+//! variance given the earlier points is at most a truncation `tau` (default
+//! [`DEFAULT_TRUNCATION`] `= 1e-6` of `sigma^2`) adds no column (no new normal): its value
+//! is its conditional mean given the columns so far, which leaves out at most `tau sigma^2`
+//! of its variance (a standard deviation of `1e-3 sigma` at the default). This is an
+//! incomplete Cholesky factorisation in path order; like the dissertation's KL expansion at
+//! 95 % energy it keeps a low-rank part of the covariance, but it keeps at least `1 - tau`
+//! of every point's variance and, unlike a KL basis, it does not change when points are
+//! appended. `tau = 0` (e.g. [`PathMmr::with_truncation`]) is the full factor with a nugget
+//! of `1e-8` (white noise of `1e-4 sigma`); a truncated factor's nugget is `1e-10`, small
+//! against `tau`. `tau = 0.05` keeps 95 % of every point's variance.
 //! *Extension.* The factor is built row by row (Cholesky-Banachiewicz), so appending points
 //! adds rows and leaves the old ones as they were; the normals of the `q`-th point of a
 //! field come from their own stream (domain [`domains::MMR_PATH`], keyed by the field and
@@ -50,7 +60,7 @@ mod eq342;
 mod fields;
 pub mod silk;
 pub use eq342::Eq342;
-pub use fields::{FieldInfo, FieldPoint, PathFields};
+pub use fields::{DEFAULT_TRUNCATION, FieldInfo, FieldPoint, PathFields};
 pub use silk::{KrigingModel, SilkIteration, SilkOptions, SilkResult, silk};
 
 /// Nugget added to the diagonal of every field's correlation matrix (module docs).
@@ -102,6 +112,18 @@ impl PathMmr {
     /// An empty path on `table`'s fields, failure below speed `threshold` (m/s, the `e` of
     /// Eq. 3.9), `n` samples from `seed`.
     pub fn new(table: &StatsTable, threshold: f64, n: usize, seed: u64) -> Result<Self> {
+        Self::with_truncation(table, threshold, n, seed, fields::DEFAULT_TRUNCATION)
+    }
+
+    /// [`PathMmr::new`] with the fields' factor truncated at `truncation`
+    /// ([`PathFields::with_truncation`]).
+    pub fn with_truncation(
+        table: &StatsTable,
+        threshold: f64,
+        n: usize,
+        seed: u64,
+        truncation: f64,
+    ) -> Result<Self> {
         if !threshold.is_finite() {
             return Err(ReliabilityError::invalid(
                 "threshold",
@@ -110,7 +132,7 @@ impl PathMmr {
             ));
         }
         Ok(PathMmr {
-            fields: PathFields::new(table, n, seed)?,
+            fields: PathFields::with_truncation(table, n, seed, truncation)?,
             threshold,
             first_failure: vec![ALIVE; n],
             passes: Vec::new(),

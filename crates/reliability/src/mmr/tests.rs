@@ -157,15 +157,7 @@ fn independent_points_multiply_their_smrs() {
 fn realizations_have_the_kernel_mean_variance_and_correlation() {
     let n = 40_000;
     let streams = Streams::new(4).domain(domains::MMR_PATH);
-    let mut f = Field {
-        key: 1,
-        mean: 2.0,
-        std: 0.5,
-        lengths: (4.0, 2.0),
-        xy: Vec::new(),
-        l: Vec::new(),
-        z: Vec::new(),
-    };
+    let mut f = Field::new(1, 2.0, 0.5, (4.0, 2.0), 0.0);
     let pts = [[0.0, 0.0], [3.0, 0.0], [0.0, 1.0], [1.0, 1.0]];
     let ys: Vec<Vec<f64>> = pts.iter().map(|p| f.push(*p, n, &streams)).collect();
     let mean = |y: &[f64]| y.iter().sum::<f64>() / n as f64;
@@ -272,4 +264,62 @@ fn same_seed_same_result_whatever_the_thread_count() {
     let one = run(1);
     assert_eq!(one, run(3));
     assert!(one.0.mmr < 1.0 && one.0.mmr > 0.0, "{:?}", one.0);
+}
+
+#[test]
+fn a_truncated_factor_keeps_the_kernel_with_few_columns() {
+    // 60 points 1.5 apart on a field of length 40: most points are within 1e-6 of their
+    // conditional mean given the earlier ones.
+    let n = 40_000;
+    let streams = Streams::new(5).domain(domains::MMR_PATH);
+    let mut f = Field::new(1, 0.0, 1.0, (40.0, 40.0), super::DEFAULT_TRUNCATION);
+    let pts: Vec<[f64; 2]> = (0..60).map(|k| [1.5 * k as f64, 0.3 * k as f64]).collect();
+    let ys: Vec<Vec<f64>> = pts.iter().map(|p| f.push(*p, n, &streams)).collect();
+    println!("{} columns for {} points", f.pivots.len(), pts.len());
+    assert!(f.pivots.len() < pts.len() / 2, "{} columns", f.pivots.len());
+    // Variance 1 and the kernel's correlation at a few pairs, within Monte Carlo error.
+    let pairs = (0..60)
+        .map(|i| (i, i))
+        .chain([(0, 59), (10, 40), (30, 31), (5, 12)]);
+    for (i, j) in pairs {
+        let c = ys[i].iter().zip(&ys[j]).map(|(a, b)| a * b).sum::<f64>() / n as f64;
+        let (dx, dy) = (
+            (pts[i][0] - pts[j][0]) / 40.0,
+            (pts[i][1] - pts[j][1]) / 40.0,
+        );
+        let rho = (-(dx * dx) - dy * dy).exp();
+        // The standard error of a product moment of unit normals is sqrt(1 + rho^2) / sqrt(n).
+        let se = ((1.0 + rho * rho) / n as f64).sqrt();
+        assert!((c - rho).abs() < 4.0 * se, "cov({i}, {j}) {c} vs {rho}");
+    }
+}
+
+#[test]
+fn truncated_and_full_factors_give_the_same_mmr() {
+    let table = table_3_1();
+    let path = mixed_path(80);
+    let n = 20_000;
+    let mut full = PathMmr::with_truncation(&table, 2.01, n, 11, 0.0).expect("full");
+    full.extend(&Eq342, &path).expect("full");
+    let mut cut = PathMmr::new(&table, 2.01, n, 11).expect("cut");
+    cut.extend(&Eq342, &path).expect("cut");
+    let columns = |m: &PathMmr| {
+        (0..m.fields().field_count())
+            .map(|f| m.fields().columns(f))
+            .sum::<usize>()
+    };
+    assert!(
+        columns(&cut) < columns(&full),
+        "{} vs {}",
+        columns(&cut),
+        columns(&full)
+    );
+    let (a, b) = (full.estimate().failure.pf, cut.estimate().failure.pf);
+    let se = (a * (1.0 - a) / n as f64).sqrt();
+    // Independent estimates (different normals): their difference has sd sqrt(2) se.
+    assert!(
+        (a - b).abs() < 4.0 * std::f64::consts::SQRT_2 * se,
+        "{a} vs {b}"
+    );
+    assert!(a > 0.02, "a mid-range Pf: {a}");
 }
