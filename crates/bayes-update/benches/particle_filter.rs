@@ -48,5 +48,66 @@ fn bench(c: &mut Criterion) {
     });
 }
 
-criterion_group!(benches, bench);
+criterion_group!(benches, bench, bench_path);
 criterion_main!(benches);
+
+/// The path filter on a 400-point path over Table 3.1's IDs (40-point runs) with 2000
+/// particles: one step at point 230 (31 points into a run of one soil ID, so a move
+/// revisits 31 observations) with and without the resample-move remedy, and a forecast of
+/// the 170 unfinished points.
+fn bench_path(c: &mut Criterion) {
+    use bayes_update::{PathFilter, PathFilterOptions, PointObservation};
+    use reliability::mmr::{Eq342, PathPoint};
+    let table = terrain_field::tables::builtin::table_3_1();
+    let path: Vec<PathPoint> = (0..400i32)
+        .map(|k| {
+            let t = f64::from(k) / 399.0;
+            PathPoint {
+                x: 250.0 + 650.0 * t,
+                y: 150.0 + 300.0 * t,
+                slope_id: Some(1 + (k / 40) % 9),
+                soil_id: 1 + (k / 40 + 4) % 9,
+            }
+        })
+        .collect();
+    let obs = |k: usize| PointObservation {
+        speeds: vec![3.0 + 0.001 * k as f64],
+        inputs: vec![1.0 + 3.0 * (k / 40 % 9) as f64],
+    };
+    let build = |threshold: f64| {
+        let options = PathFilterOptions {
+            particles: 2000,
+            ess_threshold: threshold,
+            seed: 1,
+            ..PathFilterOptions::default()
+        };
+        let mut pf = PathFilter::new(&table, &path, &Eq342, 2.0, options).expect("filter");
+        for k in 0..230 {
+            pf.step(&obs(k)).expect("step");
+        }
+        pf
+    };
+    let mut g = c.benchmark_group("path_filter");
+    g.sample_size(10);
+    for (name, threshold) in [
+        ("step_2000_at_230_no_resampling", 0.0),
+        ("step_2000_at_230_resample_move", 1.0),
+    ] {
+        let pf = build(threshold);
+        g.bench_function(name, |b| {
+            b.iter_batched(
+                || pf.clone(),
+                |mut pf| {
+                    black_box(pf.step(&obs(230)).expect("step"));
+                    pf
+                },
+                BatchSize::LargeInput,
+            )
+        });
+    }
+    let pf = build(0.5);
+    g.bench_function("forecast_2000_170_unfinished", |b| {
+        b.iter(|| black_box(pf.forecast().expect("forecast")))
+    });
+    g.finish();
+}

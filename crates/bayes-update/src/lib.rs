@@ -53,6 +53,9 @@ pub enum UpdateError {
         /// The first particle's log-likelihood.
         first: f64,
     },
+    /// From the common base (e.g. the memory budget).
+    #[error(transparent)]
+    Core(#[from] ormp_core::CoreError),
     /// A model evaluation (the speed model or the path's fields) failed.
     #[error("model: {message}")]
     Model {

@@ -24,9 +24,11 @@
 //! 5. When the effective sample size falls below a fraction of `N`: systematic resampling
 //!    of whole particles (histories and their log-likelihoods), then the degeneracy remedy,
 //!    a *resample-move* step (Gilks and Berzuini 2001): a few preconditioned Crank-Nicolson
-//!    moves of each particle's whitened history of the unobserved fields,
+//!    moves of each particle's whitened history of the current point's unobserved fields
+//!    (a block of a Metropolis-within-Gibbs kernel: the other fields are held fixed, so
+//!    only the observations at the moved fields' points enter the ratio),
 //!    `z' = sqrt(1 - beta^2) z + beta xi` with `xi ~ N(0, I)`, accepted with probability
-//!    `min(1, L(v_{1:c} | z') / L(v_{1:c} | z))`. The proposal keeps the prior `N(0, I)` of
+//!    `min(1, L(v | z') / L(v | z))` over those observations. The proposal keeps the prior `N(0, I)` of
 //!    `z`, so the move leaves the posterior invariant; `beta` adapts between moves to an
 //!    acceptance rate between 0.2 and 0.5. A move changes a particle's field values at every
 //!    finished point consistently. (A Liu-West kernel on the current point's values alone,
@@ -147,7 +149,12 @@ pub struct PathFilter<'m, M: SpeedModel + ?Sized> {
     /// Log weights.
     log_w: Vec<f64>,
     /// Per particle, the log-likelihood of every observation so far under its history.
-    total_ll: Vec<f64>,
+    /// Per finished point `k`, every particle's inputs there: `x_hist[(k N + j) d + col]`.
+    x_hist: Vec<f64>,
+    /// Per finished point `k`, every particle's log-likelihood of its observation there.
+    ll_hist: Vec<f64>,
+    /// The path points of each field, in the field's order.
+    field_points: Vec<Vec<usize>>,
     /// The observed speeds of the finished points.
     seen: Vec<Vec<f64>>,
     /// Current pCN step.
@@ -217,7 +224,25 @@ impl<'m, M: SpeedModel + ?Sized> PathFilter<'m, M> {
                 ));
             }
         }
+        // Histories: inputs, whitened values and log-likelihoods per point and particle.
+        let dim = fields.dim();
+        let bytes = ormp_core::budget::bytes_for::<f64>(&[path.len(), n, 2 * dim + 1]);
+        ormp_core::budget::check(
+            format!(
+                "the filter's histories of {n} particles over {} points",
+                path.len()
+            ),
+            bytes,
+        )?;
         let zp = (0..fields.field_count()).map(|_| Vec::new()).collect();
+        let mut field_points = vec![Vec::new(); fields.field_count()];
+        for k in 0..path.len() {
+            for fp in fields.point_sources(k) {
+                if field_points[fp.field].len() == fp.q {
+                    field_points[fp.field].push(k);
+                }
+            }
+        }
         Ok(PathFilter {
             model,
             threshold,
@@ -227,7 +252,9 @@ impl<'m, M: SpeedModel + ?Sized> PathFilter<'m, M> {
             fields,
             zp,
             log_w: vec![0.0; n],
-            total_ll: vec![0.0; n],
+            x_hist: Vec::with_capacity(path.len() * n * dim),
+            ll_hist: Vec::with_capacity(path.len() * n),
+            field_points,
             seen: Vec::new(),
             finished: 0,
         })
@@ -250,18 +277,8 @@ impl<'m, M: SpeedModel + ?Sized> PathFilter<'m, M> {
 
     /// Particle `j`'s inputs at finished point `k`.
     pub fn inputs_at(&self, j: usize, k: usize) -> Vec<f64> {
-        self.fields
-            .point_sources(k)
-            .iter()
-            .map(|fp| {
-                let info = self.fields.field_info(fp.field);
-                let row = self.fields.factor_row(fp.field, fp.q);
-                let zp = &self.zp[fp.field];
-                let n = self.options.particles;
-                let s: f64 = row.iter().enumerate().map(|(k, l)| l * zp[k * n + j]).sum();
-                info.mean + info.std * s
-            })
-            .collect()
+        let (n, d) = (self.options.particles, self.fields.dim());
+        self.x_hist[(k * n + j) * d..(k * n + j + 1) * d].to_vec()
     }
 
     /// Updates on the observation at the next point (module docs, steps 1-4).
@@ -301,11 +318,10 @@ impl<'m, M: SpeedModel + ?Sized> PathFilter<'m, M> {
             return Err(UpdateError::Degenerate { first: ll[0] });
         }
         self.log_w = new;
-        for (t, l) in self.total_ll.iter_mut().zip(&ll) {
-            *t += l;
-        }
         // 4. The point joins the history.
         self.record(c, &x);
+        self.x_hist.extend_from_slice(&x);
+        self.ll_hist.extend_from_slice(&ll);
         self.seen.push(obs.speeds.clone());
         self.finished += 1;
         let w = self.weights();
@@ -316,21 +332,17 @@ impl<'m, M: SpeedModel + ?Sized> PathFilter<'m, M> {
             let u0: f64 = self.streams.stream((c as u64) << 20).random();
             let idx = systematic_indices(&w, u0);
             for zp in &mut self.zp {
-                let old = zp.clone();
-                for (q, col) in zp.chunks_mut(n).enumerate() {
-                    for (j, v) in col.iter_mut().enumerate() {
-                        *v = old[q * n + idx[j]];
-                    }
-                }
+                *zp = permuted(zp, &idx, 1);
             }
-            self.total_ll = idx.iter().map(|&j| self.total_ll[j]).collect();
+            self.x_hist = permuted(&self.x_hist, &idx, d);
+            self.ll_hist = permuted(&self.ll_hist, &idx, 1);
             self.log_w = vec![0.0; n];
             for m in 0..self.options.moves {
                 self.pcn_move(c, m)?;
             }
         }
         let w = self.weights();
-        let x: Vec<f64> = (0..n).flat_map(|j| self.inputs_at(j, c)).collect();
+        let x = &self.x_hist[c * n * d..(c + 1) * n * d];
         Ok(PointPosterior {
             point: c,
             ess,
@@ -338,104 +350,117 @@ impl<'m, M: SpeedModel + ?Sized> PathFilter<'m, M> {
             mean: (0..d)
                 .map(|k| x.chunks(d).zip(&w).map(|(r, wj)| wj * r[k]).sum())
                 .collect(),
-            ci95: (0..d).map(|k| weighted_ci95(&x, d, k, &w)).collect(),
+            ci95: (0..d).map(|k| weighted_ci95(x, d, k, &w)).collect(),
         })
     }
 
-    /// Fields that are not observed directly (their histories differ between particles).
-    fn free_fields(&self) -> Vec<bool> {
-        let mut free = vec![true; self.fields.field_count()];
-        for k in 0..self.finished {
-            for (col, fp) in self.fields.point_sources(k).iter().enumerate() {
-                if self.options.observed.contains(&col) {
-                    free[fp.field] = false;
+    /// The fields a move at point `c` acts on: those of its inputs that are not observed.
+    fn moved_fields(&self, c: usize) -> Vec<(usize, usize)> {
+        self.fields
+            .point_sources(c)
+            .iter()
+            .enumerate()
+            .filter(|(col, _)| !self.options.observed.contains(col))
+            .map(|(col, fp)| (fp.field, col))
+            .collect()
+    }
+
+    /// One pCN move of every particle's whitened histories of the fields of point `c`'s
+    /// unobserved inputs (module docs, step 5). The other fields are held fixed, a block
+    /// of a Metropolis-within-Gibbs kernel, so the acceptance ratio needs the observations
+    /// at the moved fields' points only.
+    fn pcn_move(&mut self, c: usize, m: usize) -> Result<()> {
+        let (n, d) = (self.options.particles, self.fields.dim());
+        let moved = self.moved_fields(c);
+        if moved.is_empty() {
+            return Ok(());
+        }
+        let (beta, rho) = (self.beta, (1.0 - self.beta * self.beta).sqrt());
+        // Proposals and their realizations at the moved fields' finished points.
+        let mut proposals: Vec<Vec<f64>> = Vec::with_capacity(moved.len());
+        let mut values: Vec<Vec<f64>> = Vec::with_capacity(moved.len());
+        for (i, &(f, _)) in moved.iter().enumerate() {
+            let key = ((c as u64) << 20) | (1 + 2 * (m as u64 * d as u64 + i as u64));
+            let mut rng = self.streams.stream(key);
+            let z: Vec<f64> = self.zp[f]
+                .iter()
+                .map(|v| {
+                    let xi: f64 = rand_distr::StandardNormal.sample(&mut rng);
+                    rho * v + beta * xi
+                })
+                .collect();
+            let q1 = z.len() / n;
+            let mut y = vec![0.0; q1 * n];
+            self.fields
+                .realize_with(f, &z, n, (0, q1), &mut y)
+                .map_err(upstream)?;
+            proposals.push(z);
+            values.push(y);
+        }
+        // The finished points any moved field reaches, with the proposal's inputs there.
+        let mut affected: Vec<usize> = moved
+            .iter()
+            .flat_map(|&(f, _)| self.field_points[f].iter().copied())
+            .filter(|&k| k < self.finished)
+            .collect();
+        affected.sort_unstable();
+        affected.dedup();
+        let mut x = Vec::with_capacity(affected.len() * n * d);
+        for &k in &affected {
+            x.extend_from_slice(&self.x_hist[k * n * d..(k + 1) * n * d]);
+        }
+        for (a, &k) in affected.iter().enumerate() {
+            for (i, &(f, col)) in moved.iter().enumerate() {
+                let Some(q) = self.field_points[f].iter().position(|&p| p == k) else {
+                    continue;
+                };
+                for j in 0..n {
+                    x[(a * n + j) * d + col] = values[i][q * n + j];
                 }
             }
         }
-        free
-    }
-
-    /// Log-likelihood of every finished observation for every particle under the whitened
-    /// histories `zp` (per field, point-major).
-    fn history_log_likelihood(&self, zp: &[Vec<f64>]) -> Result<Vec<f64>> {
-        let (n, d) = (self.options.particles, self.fields.dim());
-        let mut ys: Vec<Vec<f64>> = Vec::with_capacity(zp.len());
-        for (f, z) in zp.iter().enumerate() {
-            let q1 = z.len() / n;
-            let mut out = vec![0.0; q1 * n];
-            if q1 > 0 {
-                self.fields
-                    .realize_with(f, z, n, (0, q1), &mut out)
-                    .map_err(upstream)?;
-            }
-            ys.push(out);
-        }
-        let eps = self.options.noise_std;
-        let parts: Vec<Vec<f64>> = (0..n.div_ceil(BATCH))
+        // Log-likelihoods at the affected points, batches of particles in parallel.
+        let ll_new: Vec<Vec<f64>> = (0..n.div_ceil(BATCH))
             .into_par_iter()
             .map(|b| {
                 let (j0, len) = (b * BATCH, BATCH.min(n - b * BATCH));
-                let mut total = vec![0.0; len];
-                let (mut rows, mut mu, mut sd) =
-                    (vec![0.0; len * d], vec![0.0; len], vec![0.0; len]);
-                for (k, speeds) in self.seen.iter().enumerate() {
-                    for (col, fp) in self.fields.point_sources(k).iter().enumerate() {
-                        let y = &ys[fp.field][fp.q * n + j0..fp.q * n + j0 + len];
-                        for (s, v) in y.iter().enumerate() {
-                            rows[s * d + col] = *v;
-                        }
-                    }
-                    self.model
-                        .predict(&rows, &mut mu, Some(&mut sd))
-                        .map_err(upstream)?;
-                    for s in 0..len {
-                        total[s] += if mu[s].is_finite() && (eps > 0.0 || sd[s] > 0.0) {
-                            gaussian_log_likelihood(speeds, mu[s], sd[s], eps)
-                        } else {
-                            f64::NEG_INFINITY
-                        };
-                    }
+                let mut out = Vec::with_capacity(affected.len() * len);
+                for (a, &k) in affected.iter().enumerate() {
+                    let rows = &x[(a * n + j0) * d..(a * n + j0 + len) * d];
+                    out.extend(self.log_likelihoods_seq(rows, &self.seen[k])?);
                 }
-                Ok(total)
+                Ok(out)
             })
             .collect::<Result<_>>()?;
-        Ok(parts.into_iter().flatten().collect())
-    }
-
-    /// One pCN move of every particle's free histories (module docs, step 5).
-    fn pcn_move(&mut self, c: usize, m: usize) -> Result<()> {
-        let n = self.options.particles;
-        let free = self.free_fields();
-        let nf = free.len() as u64;
-        let (beta, rho) = (self.beta, (1.0 - self.beta * self.beta).sqrt());
-        let mut proposal = self.zp.clone();
-        for (f, z) in proposal.iter_mut().enumerate() {
-            if !free[f] {
-                continue;
-            }
-            let key = ((c as u64) << 20) | (1 + 2 * (m as u64 * nf + f as u64));
-            let mut rng = self.streams.stream(key);
-            for v in z.iter_mut() {
-                let xi: f64 = rand_distr::StandardNormal.sample(&mut rng);
-                *v = rho * *v + beta * xi;
+        let mut delta = vec![0.0; n];
+        for (b, ll) in ll_new.iter().enumerate() {
+            let (j0, len) = (b * BATCH, BATCH.min(n - b * BATCH));
+            for (a, &k) in affected.iter().enumerate() {
+                for s in 0..len {
+                    delta[j0 + s] += ll[a * len + s] - self.ll_hist[k * n + j0 + s];
+                }
             }
         }
-        let ll = self.history_log_likelihood(&proposal)?;
-        let key = ((c as u64) << 20) | (2 + 2 * (m as u64 * nf + (nf - 1)));
+        let key = ((c as u64) << 20) | (2 + 2 * (m as u64 * d as u64));
         let mut rng = self.streams.stream(key);
         let mut accepted = 0usize;
         for j in 0..n {
             let u: f64 = rng.random();
-            if ll[j].is_finite() && u.ln() < ll[j] - self.total_ll[j] {
-                accepted += 1;
-                self.total_ll[j] = ll[j];
-                for (f, z) in self.zp.iter_mut().enumerate() {
-                    if free[f] {
-                        for q in 0..z.len() / n {
-                            z[q * n + j] = proposal[f][q * n + j];
-                        }
-                    }
+            if !(delta[j].is_finite() && u.ln() < delta[j]) {
+                continue;
+            }
+            accepted += 1;
+            for (i, &(f, _)) in moved.iter().enumerate() {
+                for q in 0..proposals[i].len() / n {
+                    self.zp[f][q * n + j] = proposals[i][q * n + j];
                 }
+            }
+            for (a, &k) in affected.iter().enumerate() {
+                let at = (k * n + j) * d;
+                self.x_hist[at..at + d].copy_from_slice(&x[(a * n + j) * d..(a * n + j + 1) * d]);
+                let (b, s) = (j / BATCH, j % BATCH);
+                let len = BATCH.min(n - b * BATCH);
+                self.ll_hist[k * n + j] = ll_new[b][a * len + s];
             }
         }
         let rate = accepted as f64 / n as f64;
@@ -493,29 +518,34 @@ impl<'m, M: SpeedModel + ?Sized> PathFilter<'m, M> {
         }
     }
 
-    fn log_likelihoods(&self, x: &[f64], speeds: &[f64]) -> Result<Vec<f64>> {
+    /// Eq. 3.32 in logs at the rows `x` (one batch, sequentially).
+    fn log_likelihoods_seq(&self, x: &[f64], speeds: &[f64]) -> Result<Vec<f64>> {
         let d = self.fields.dim();
         let eps = self.options.noise_std;
+        let m = x.len() / d;
+        let (mut mu, mut sd) = (vec![0.0; m], vec![0.0; m]);
+        self.model
+            .predict(x, &mut mu, Some(&mut sd))
+            .map_err(upstream)?;
+        Ok(mu
+            .iter()
+            .zip(&sd)
+            .map(|(&mu, &sd)| {
+                if mu.is_finite() && (eps > 0.0 || sd > 0.0) {
+                    gaussian_log_likelihood(speeds, mu, sd, eps)
+                } else {
+                    f64::NEG_INFINITY
+                }
+            })
+            .collect())
+    }
+
+    /// Eq. 3.32 in logs at the rows `x`, batches of particles in parallel.
+    fn log_likelihoods(&self, x: &[f64], speeds: &[f64]) -> Result<Vec<f64>> {
+        let d = self.fields.dim();
         let parts: Vec<Vec<f64>> = x
             .par_chunks(BATCH * d)
-            .map(|rows| {
-                let m = rows.len() / d;
-                let (mut mu, mut sd) = (vec![0.0; m], vec![0.0; m]);
-                self.model
-                    .predict(rows, &mut mu, Some(&mut sd))
-                    .map_err(upstream)?;
-                Ok(mu
-                    .iter()
-                    .zip(&sd)
-                    .map(|(&mu, &sd)| {
-                        if mu.is_finite() && (eps > 0.0 || sd > 0.0) {
-                            gaussian_log_likelihood(speeds, mu, sd, eps)
-                        } else {
-                            f64::NEG_INFINITY
-                        }
-                    })
-                    .collect())
-            })
+            .map(|rows| self.log_likelihoods_seq(rows, speeds))
             .collect::<Result<_>>()?;
         Ok(parts.into_iter().flatten().collect())
     }
@@ -595,6 +625,21 @@ fn upstream(e: reliability::ReliabilityError) -> UpdateError {
     UpdateError::Model {
         message: e.to_string(),
     }
+}
+
+/// Per block of `idx.len()` particles of `width` values each (point-major histories), the
+/// particles in the order of `idx` (resampling's ancestors), blocks in parallel.
+fn permuted(src: &[f64], idx: &[usize], width: usize) -> Vec<f64> {
+    let block = idx.len() * width;
+    let mut out = vec![0.0; src.len()];
+    out.par_chunks_mut(block)
+        .zip(src.par_chunks(block))
+        .for_each(|(dst, old)| {
+            for (d, &j) in dst.chunks_mut(width).zip(idx) {
+                d.copy_from_slice(&old[j * width..(j + 1) * width]);
+            }
+        });
+    out
 }
 
 fn normalise(log_w: &[f64]) -> Vec<f64> {
