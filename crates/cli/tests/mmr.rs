@@ -135,3 +135,119 @@ fn mmr_of_a_path_equals_the_library_on_the_same_points() {
         r.failure.pf
     );
 }
+
+#[test]
+fn mmr_with_a_surrogate_file_equals_the_library() {
+    let dir = tempfile::tempdir().expect("tmp");
+    let (slope, soil) = maps(dir.path());
+    let xy: Vec<(f64, f64)> = (0..20).map(|k| (5.0 + 10.0 * k as f64, 103.0)).collect();
+    let path = path_file(dir.path(), "path.csv", &xy);
+    // Eq. 3.42 on a grid over slope IDs 3 and 5 and soil IDs 1 and 3 (+/- 3 sd), with the
+    // table's parameter names as columns.
+    let mut t = String::from("slope,cohesive_strength,friction_coefficient,bulk_density,speed\n");
+    for i in 0..120 {
+        let u = |k: usize| ((i * (2 * k + 3) + k * 7) % 120) as f64 / 119.0;
+        let y = [
+            10.5 + 7.0 * u(0),
+            0.1 + 6.3 * u(1),
+            0.0 + 0.8 * u(2),
+            0.0 + 2.5 * u(3),
+        ];
+        let v = Eq342::speed(&y);
+        t.push_str(&format!("{},{},{},{},{v}\n", y[0], y[1], y[2], y[3]));
+    }
+    let train = dir.path().join("train.csv");
+    std::fs::write(&train, t).expect("train");
+    let model = dir.path().join("m.ron");
+    let (train_s, model_s) = (train.display().to_string(), model.display().to_string());
+    ormp(&[
+        "gp", "fit", "--train", &train_s, "--target", "speed", "--seed", "1", "--out", &model_s,
+    ]);
+    let args = [
+        "mmr",
+        "--slope-ids",
+        &slope,
+        "--soil-ids",
+        &soil,
+        "--path",
+        &path,
+        "--threshold",
+        "2.01",
+        "--samples",
+        "2000",
+        "--seed",
+        "4",
+        "--model",
+        &model_s,
+    ];
+    let v = json(&ormp(&args));
+    let points: Vec<PathPoint> = xy
+        .iter()
+        .map(|&(x, y)| {
+            let c = (x / 10.0).floor() as usize;
+            PathPoint {
+                x: x / 10.0,
+                y: y / 10.0,
+                slope_id: Some(if c < 20 { 3 } else { 5 }),
+                soil_id: if c < 25 { 1 } else { 3 },
+            }
+        })
+        .collect();
+    let table = terrain_field::tables::builtin::table_3_1();
+    let names: Vec<String> = [
+        "slope",
+        "cohesive_strength",
+        "friction_coefficient",
+        "bulk_density",
+    ]
+    .iter()
+    .map(|s| s.to_string())
+    .collect();
+    let gp = reliability::smr::GpSpeedModel::for_inputs(
+        surrogate_gp::Surrogate::load(&model).expect("load"),
+        &names,
+    )
+    .expect("model");
+    let mut m = PathMmr::new(&table, 2.01, 2000, 4).expect("mmr");
+    m.extend(&gp, &points).expect("extend");
+    assert_eq!(v["mmr"].as_f64(), Some(m.estimate().mmr));
+    // The surrogate is close to the model it was fitted to (the comparison can fail).
+    let mut exact = PathMmr::new(&table, 2.01, 2000, 4).expect("mmr");
+    exact.extend(&Eq342, &points).expect("extend");
+    let (a, b) = (m.estimate().mmr, exact.estimate().mmr);
+    assert!((a - b).abs() < 0.05, "surrogate {a} vs Eq. 3.42 {b}");
+
+    // A surrogate of other inputs is refused, naming both lists.
+    let renamed = std::fs::read_to_string(&train).expect("train").replacen(
+        "slope,cohesive_strength",
+        "grade,cohesion",
+        1,
+    );
+    let other = dir.path().join("other.csv");
+    std::fs::write(&other, renamed).expect("other");
+    let other_model = dir.path().join("other.ron").display().to_string();
+    let other_s = other.display().to_string();
+    ormp(&[
+        "gp",
+        "fit",
+        "--train",
+        &other_s,
+        "--target",
+        "speed",
+        "--seed",
+        "1",
+        "--out",
+        &other_model,
+    ]);
+    let mut bad = args.to_vec();
+    *bad.last_mut().expect("args") = &other_model;
+    let out = ormp(&bad);
+    assert_eq!(out.status.code(), Some(1));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("speed surrogate")
+            && err.contains("cohesive_strength")
+            && err.contains("grade"),
+        "{err}"
+    );
+}

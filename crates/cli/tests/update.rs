@@ -138,7 +138,7 @@ fn update_equals_the_library_and_writes_its_files() {
 
     // A SILK surrogate in place of the model.
     let mut silk_args = args.to_vec();
-    silk_args.extend(["--model", "silk", "--samples", "2000"]);
+    silk_args.extend(["--likelihood", "silk", "--samples", "2000"]);
     let s = json(&ormp(&silk_args));
     assert!(
         s["model"].as_str().is_some_and(|m| m.starts_with("silk (")),

@@ -167,6 +167,30 @@ fn bench_mmr(c: &mut Criterion) {
             criterion::BatchSize::LargeInput,
         )
     });
+    // A Kriging surrogate of Eq. 3.42 on 40 training points (SILK's initial design on this
+    // path, so a fixed size).
+    let mut fields = reliability::mmr::PathFields::new(&table, 10_000, 3).expect("fields");
+    fields.push(&path).expect("push");
+    let sr = reliability::mmr::silk(
+        &fields,
+        2.6,
+        &Eq342,
+        &reliability::mmr::SilkOptions {
+            initial: 40,
+            max_calls: 40,
+            ..Default::default()
+        },
+    )
+    .expect("silk");
+    let gp = sr.model();
+    g.bench_function("path_400_points_1e4_gp", |b| {
+        b.iter(|| {
+            let mut m = PathMmr::new(&table, 2.6, 10_000, 3).expect("mmr");
+            m.extend(&gp, &path).expect("extend");
+            black_box(m.estimate())
+        })
+    });
+    println!("(the GP has {} training points)", sr.calls);
     g.finish();
 }
 

@@ -8,6 +8,8 @@ use clap::{Args, ValueEnum};
 use mission::mmr::{path_points, run_mmr, run_mmr_silk};
 use ormp_core::table::NumTable;
 use reliability::mmr::{Eq342, PathPoint, SilkOptions};
+use reliability::smr::{GpSpeedModel, SpeedModel};
+use surrogate_gp::Surrogate;
 use terrain_field::asc::read_id_map;
 use terrain_field::tables::StatsTable;
 
@@ -50,9 +52,13 @@ pub struct MmrArgs {
     /// Slope/soil statistics table (RON; default: the built-in Table 3.1).
     #[arg(long, value_name = "T.ron")]
     table: Option<PathBuf>,
-    /// Built-in speed model.
+    /// Built-in speed model (when no --model is given).
     #[arg(long, value_enum, default_value = "ch3")]
     model_builtin: BuiltinModel,
+    /// A speed surrogate file (`ormp gp fit`) whose inputs are the table's parameters in
+    /// order (slope parameters, then soil parameters), in place of the built-in model.
+    #[arg(long, value_name = "M.ron")]
+    model: Option<PathBuf>,
     /// The path: CSV with columns x,y in map units.
     #[arg(long, value_name = "P.csv")]
     path: PathBuf,
@@ -103,6 +109,25 @@ pub(crate) fn load_path(
     Ok((table, points))
 }
 
+/// The speed model: a surrogate file checked against the table's input names, or the
+/// built-in model.
+pub(crate) fn speed_model(
+    file: Option<&Path>,
+    builtin: BuiltinModel,
+    table: &StatsTable,
+) -> anyhow::Result<Box<dyn SpeedModel>> {
+    let Some(file) = file else {
+        return Ok(match builtin {
+            BuiltinModel::Ch3 => Box::new(Eq342),
+        });
+    };
+    let names = reliability::mmr::PathFields::new(table, 1, 0)?.input_names();
+    let surrogate = Surrogate::load(file)?;
+    let model = GpSpeedModel::for_inputs(surrogate, &names)
+        .with_context(|| format!("speed model {}", file.display()))?;
+    Ok(Box::new(model))
+}
+
 /// Runs `ormp mmr`.
 pub fn run(a: MmrArgs) -> anyhow::Result<()> {
     let (table, points) = load_path(
@@ -111,11 +136,10 @@ pub fn run(a: MmrArgs) -> anyhow::Result<()> {
         &a.soil_ids,
         &a.path,
     )?;
-    let model = match a.model_builtin {
-        BuiltinModel::Ch3 => Eq342,
-    };
+    let model = speed_model(a.model.as_deref(), a.model_builtin, &table)?;
+    let model = model.as_ref();
     let report = match a.method {
-        Method::Mcs => run_mmr(&model, &table, &points, a.threshold, a.samples, a.seed)?,
+        Method::Mcs => run_mmr(model, &table, &points, a.threshold, a.samples, a.seed)?,
         Method::Silk => {
             let options = SilkOptions {
                 initial: a.initial,
@@ -124,7 +148,7 @@ pub fn run(a: MmrArgs) -> anyhow::Result<()> {
                 ..SilkOptions::default()
             };
             let (t, s, seed) = (a.threshold, a.samples, a.seed);
-            run_mmr_silk(&model, &table, &points, t, s, seed, &options)?
+            run_mmr_silk(model, &table, &points, t, s, seed, &options)?
         }
     };
     emit_json(&serde_json::to_value(report)?, a.out.as_deref())

@@ -7,10 +7,10 @@ use anyhow::Context as _;
 use bayes_update::PathFilterOptions;
 use clap::{Args, ValueEnum};
 use mission::update::{UpdateOptions, read_observations, run_update, write_update};
-use reliability::mmr::{Eq342, PathFields, SilkOptions, silk};
+use reliability::mmr::{PathFields, SilkOptions, silk};
 use reliability::smr::SpeedModel;
 
-use super::mmr::{BuiltinModel, load_path};
+use super::mmr::{BuiltinModel, load_path, speed_model};
 use crate::output::emit_json;
 
 const UPDATE_HELP: &str = "The observation file has a column `point` (the path's data row, from \
@@ -22,11 +22,11 @@ posterior.csv (mean and 95 % interval of every input at each visited point); pri
 {\"observed_points\", \"prior_pf\", \"pf\", \"ess_min\", \"resampled\", \"model\", \"files\"}.";
 
 #[derive(Debug, Clone, Copy, ValueEnum)]
-enum ModelKind {
-    /// The built-in model itself (no model uncertainty: sigma_V = 0 in Eq. 3.32).
-    Exact,
+enum Likelihood {
+    /// The speed model itself (a deterministic model has sigma_V = 0 in Eq. 3.32).
+    Model,
     /// A SILK Kriging surrogate of it, learned first on --samples planning realizations
-    /// (mean and standard deviation in Eq. 3.32, as in the dissertation).
+    /// (its mean and standard deviation in Eq. 3.32, as in the dissertation).
     Silk,
 }
 
@@ -42,12 +42,16 @@ pub struct UpdateArgs {
     /// Slope/soil statistics table (RON; default: the built-in Table 3.1).
     #[arg(long, value_name = "T.ron")]
     table: Option<PathBuf>,
-    /// Built-in speed model.
+    /// Built-in speed model (when no --model is given).
     #[arg(long, value_enum, default_value = "ch3")]
     model_builtin: BuiltinModel,
-    /// Filter on the model itself or on a SILK surrogate of it.
-    #[arg(long, value_enum, default_value = "exact")]
-    model: ModelKind,
+    /// A speed surrogate file whose inputs are the table's parameters, in place of the
+    /// built-in model.
+    #[arg(long, value_name = "M.ron")]
+    model: Option<PathBuf>,
+    /// The mu_V and sigma_V of Eq. 3.32: from the speed model or from a SILK surrogate of it.
+    #[arg(long, value_enum, default_value = "model")]
+    likelihood: Likelihood,
     /// The path: CSV with columns x,y in map units.
     #[arg(long, value_name = "P.csv")]
     path: PathBuf,
@@ -85,9 +89,8 @@ pub fn run(a: UpdateArgs) -> anyhow::Result<()> {
         &a.soil_ids,
         &a.path,
     )?;
-    let exact = match a.model_builtin {
-        BuiltinModel::Ch3 => Eq342,
-    };
+    let exact = speed_model(a.model.as_deref(), a.model_builtin, &table)?;
+    let exact = exact.as_ref();
     // Input names as the fields order them (slope parameters, then soil parameters).
     let mut probe = PathFields::new(&table, 1, a.seed)?;
     probe.push(&points)?;
@@ -102,16 +105,16 @@ pub fn run(a: UpdateArgs) -> anyhow::Result<()> {
         forecast_every: a.forecast_every,
     };
     let surrogate;
-    let (model, model_name): (&dyn SpeedModel, String) = match a.model {
-        ModelKind::Exact => (&exact, "exact".into()),
-        ModelKind::Silk => {
+    let (model, model_name): (&dyn SpeedModel, String) = match a.likelihood {
+        Likelihood::Model => (exact, "model".into()),
+        Likelihood::Silk => {
             let mut fields = PathFields::new(&table, a.samples, a.seed)?;
             fields.push(&points)?;
             let silk_options = SilkOptions {
                 seed: a.seed,
                 ..SilkOptions::default()
             };
-            let r = silk(&fields, a.threshold, &exact, &silk_options)?;
+            let r = silk(&fields, a.threshold, exact, &silk_options)?;
             surrogate = r.model();
             (&surrogate, format!("silk ({} calls)", r.calls))
         }

@@ -39,7 +39,14 @@ impl GpSpeedModel {
     /// A model of `surrogate`, refused unless its inputs are `schema`'s, in order, and its
     /// target is a speed (unit `m/s`, or no unit recorded).
     pub fn new(surrogate: Surrogate, schema: &InputSchema) -> Result<Self> {
-        surrogate.expect_inputs("speed surrogate", &schema.names())?;
+        Self::for_inputs(surrogate, &schema.names())
+    }
+
+    /// A model of `surrogate` for input rows named `names` (e.g. a statistics table's
+    /// parameters for an MMR), refused unless its inputs are those, in order, and its
+    /// target is a speed.
+    pub fn for_inputs(surrogate: Surrogate, names: &[String]) -> Result<Self> {
+        surrogate.expect_inputs("speed surrogate", names)?;
         let unit = &surrogate.target().unit;
         if !unit.is_empty() && unit != mobility_sim::inputs::MAX_SPEED_UNIT {
             return Err(ReliabilityError::invalid(
