@@ -58,9 +58,11 @@ use crate::smr::model::SpeedModel;
 
 mod eq342;
 mod fields;
+pub mod response;
 pub mod silk;
 pub use eq342::Eq342;
 pub use fields::{DEFAULT_TRUNCATION, FieldInfo, FieldPoint, PathFields};
+pub use response::{PathMmrA, PathResponse};
 pub use silk::{KrigingModel, SilkIteration, SilkOptions, SilkResult, silk};
 
 /// Nugget added to the diagonal of every field's correlation matrix (module docs).
