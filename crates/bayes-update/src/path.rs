@@ -157,6 +157,8 @@ pub struct PathFilter<'m, M: SpeedModel + ?Sized> {
     field_points: Vec<Vec<usize>>,
     /// The observed speeds of the finished points.
     seen: Vec<Vec<f64>>,
+    /// Reused buffer of the resampling.
+    scratch: Vec<f64>,
     /// Current pCN step.
     beta: f64,
     finished: usize,
@@ -256,6 +258,7 @@ impl<'m, M: SpeedModel + ?Sized> PathFilter<'m, M> {
             ll_hist: Vec::with_capacity(path.len() * n),
             field_points,
             seen: Vec::new(),
+            scratch: Vec::new(),
             finished: 0,
         })
     }
@@ -331,11 +334,17 @@ impl<'m, M: SpeedModel + ?Sized> PathFilter<'m, M> {
         if resampled {
             let u0: f64 = self.streams.stream((c as u64) << 20).random();
             let idx = systematic_indices(&w, u0);
-            for zp in &mut self.zp {
-                *zp = permuted(zp, &idx, 1);
+            // Observed fields are the same in every particle: nothing to reorder there.
+            let observed = self.observed_fields();
+            let mut scratch = std::mem::take(&mut self.scratch);
+            for (f, zp) in self.zp.iter_mut().enumerate() {
+                if !observed[f] {
+                    permute(zp, &mut scratch, &idx, 1);
+                }
             }
-            self.x_hist = permuted(&self.x_hist, &idx, d);
-            self.ll_hist = permuted(&self.ll_hist, &idx, 1);
+            permute(&mut self.x_hist, &mut scratch, &idx, d);
+            permute(&mut self.ll_hist, &mut scratch, &idx, 1);
+            self.scratch = scratch;
             self.log_w = vec![0.0; n];
             for m in 0..self.options.moves {
                 self.pcn_move(c, m)?;
@@ -352,6 +361,19 @@ impl<'m, M: SpeedModel + ?Sized> PathFilter<'m, M> {
                 .collect(),
             ci95: (0..d).map(|k| weighted_ci95(x, d, k, &w)).collect(),
         })
+    }
+
+    /// Fields whose values are observed directly (the same in every particle).
+    fn observed_fields(&self) -> Vec<bool> {
+        let mut out = vec![false; self.fields.field_count()];
+        for k in 0..self.fields.points().len() {
+            for (col, fp) in self.fields.point_sources(k).iter().enumerate() {
+                if self.options.observed.contains(&col) {
+                    out[fp.field] = true;
+                }
+            }
+        }
+        out
     }
 
     /// The fields a move at point `c` acts on: those of its inputs that are not observed.
@@ -377,26 +399,29 @@ impl<'m, M: SpeedModel + ?Sized> PathFilter<'m, M> {
         }
         let (beta, rho) = (self.beta, (1.0 - self.beta * self.beta).sqrt());
         // Proposals and their realizations at the moved fields' finished points.
-        let mut proposals: Vec<Vec<f64>> = Vec::with_capacity(moved.len());
-        let mut values: Vec<Vec<f64>> = Vec::with_capacity(moved.len());
-        for (i, &(f, _)) in moved.iter().enumerate() {
-            let key = ((c as u64) << 20) | (1 + 2 * (m as u64 * d as u64 + i as u64));
-            let mut rng = self.streams.stream(key);
-            let z: Vec<f64> = self.zp[f]
-                .iter()
-                .map(|v| {
-                    let xi: f64 = rand_distr::StandardNormal.sample(&mut rng);
-                    rho * v + beta * xi
-                })
-                .collect();
-            let q1 = z.len() / n;
-            let mut y = vec![0.0; q1 * n];
-            self.fields
-                .realize_with(f, &z, n, (0, q1), &mut y)
-                .map_err(upstream)?;
-            proposals.push(z);
-            values.push(y);
-        }
+        let (proposals, values): (Vec<Vec<f64>>, Vec<Vec<f64>>) = moved
+            .par_iter()
+            .enumerate()
+            .map(|(i, &(f, _))| {
+                let key = ((c as u64) << 20) | (1 + 2 * (m as u64 * d as u64 + i as u64));
+                let mut rng = self.streams.stream(key);
+                let z: Vec<f64> = self.zp[f]
+                    .iter()
+                    .map(|v| {
+                        let xi: f64 = rand_distr::StandardNormal.sample(&mut rng);
+                        rho * v + beta * xi
+                    })
+                    .collect();
+                let q1 = z.len() / n;
+                let mut y = vec![0.0; q1 * n];
+                self.fields
+                    .realize_with(f, &z, n, (0, q1), &mut y)
+                    .map_err(upstream)?;
+                Ok((z, y))
+            })
+            .collect::<Result<Vec<_>>>()?
+            .into_iter()
+            .unzip();
         // The finished points any moved field reaches, with the proposal's inputs there.
         let mut affected: Vec<usize> = moved
             .iter()
@@ -627,19 +652,20 @@ fn upstream(e: reliability::ReliabilityError) -> UpdateError {
     }
 }
 
-/// Per block of `idx.len()` particles of `width` values each (point-major histories), the
-/// particles in the order of `idx` (resampling's ancestors), blocks in parallel.
-fn permuted(src: &[f64], idx: &[usize], width: usize) -> Vec<f64> {
+/// Reorders `data`, blocks of `idx.len()` particles of `width` values each (point-major
+/// histories), into the order of `idx` (resampling's ancestors), through `scratch` (kept
+/// between calls, so no memory is allocated once it has grown); blocks in parallel.
+fn permute(data: &mut [f64], scratch: &mut Vec<f64>, idx: &[usize], width: usize) {
     let block = idx.len() * width;
-    let mut out = vec![0.0; src.len()];
-    out.par_chunks_mut(block)
-        .zip(src.par_chunks(block))
+    scratch.clear();
+    scratch.extend_from_slice(data);
+    data.par_chunks_mut(block)
+        .zip(scratch.par_chunks(block))
         .for_each(|(dst, old)| {
             for (d, &j) in dst.chunks_mut(width).zip(idx) {
                 d.copy_from_slice(&old[j * width..(j + 1) * width]);
             }
         });
-    out
 }
 
 fn normalise(log_w: &[f64]) -> Vec<f64> {
