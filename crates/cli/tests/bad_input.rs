@@ -376,6 +376,8 @@ const CASES: &[Case] = &[
     c("an MMR path with NaN", "mmr --slope-ids {dir}/ids.asc --soil-ids {dir}/ids.asc --path {dir}/nan.csv", &[IDS, NAN_PATH], 1, &["nan.csv:3", "not a finite number"]),
     c("10^9 MMR samples", "mmr --slope-ids {dir}/ids.asc --soil-ids {dir}/ids.asc --path {dir}/on.csv --samples 1e9", &[IDS, ON_IDS], 1, &["the MMR of a 2-point path with 1000000000 samples of 4 inputs would need"]),
     c("0 MMR samples", "mmr --slope-ids {dir}/ids.asc --soil-ids {dir}/ids.asc --path {dir}/on.csv --samples 0", &[IDS, ON_IDS], 2, &["must be at least 1"]),
+    c("a KL energy above 1", "mmr --slope-ids {dir}/ids.asc --soil-ids {dir}/ids.asc --path {dir}/on.csv --kl-energy 1.5", &[IDS, ON_IDS], 1, &["KL energy = 1.5", "(0, 1]"]),
+    c("a negative truncation", "mmr --slope-ids {dir}/ids.asc --soil-ids {dir}/ids.asc --path {dir}/on.csv --truncation -0.1", &[IDS, ON_IDS], 1, &["truncation = -0.1", "[0, 1)"]),
     // update.
     c("observations without a speed column", "update --slope-ids {dir}/ids.asc --soil-ids {dir}/ids.asc --path {dir}/on.csv --observations {dir}/nospeed.csv --out {dir}/u", &[IDS, ON_IDS, OBS_NO_SPEED], 1, &["nospeed.csv", "no column `speed`"]),
     c("a NaN observed speed", "update --slope-ids {dir}/ids.asc --soil-ids {dir}/ids.asc --path {dir}/on.csv --observations {dir}/obsnan.csv --out {dir}/u", &[IDS, ON_IDS, OBS_NAN], 1, &["obsnan.csv:3", "not a finite number"]),

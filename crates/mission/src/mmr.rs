@@ -130,14 +130,50 @@ pub fn path_points(
     Ok(out)
 }
 
-/// MMR of `points` by Monte Carlo with `samples` samples from `seed`.
+/// How the per-ID fields are sampled at the path's points.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub enum FieldBasis {
+    /// The Cholesky factor in path order, truncated at `truncation` (0: the full factor;
+    /// [`reliability::mmr::DEFAULT_TRUNCATION`] by default).
+    Cholesky {
+        /// Largest conditional variance (of `sigma^2`) of a point that adds no column.
+        truncation: f64,
+    },
+    /// A KL expansion of each field's path points at `energy` (the dissertation's 95 %).
+    Kl {
+        /// Retained energy fraction in `(0, 1]`.
+        energy: f64,
+    },
+}
+
+impl Default for FieldBasis {
+    fn default() -> Self {
+        FieldBasis::Cholesky {
+            truncation: reliability::mmr::DEFAULT_TRUNCATION,
+        }
+    }
+}
+
+impl FieldBasis {
+    /// The fields of `table` with `samples` samples from `seed` on this basis.
+    pub fn fields(self, table: &StatsTable, samples: usize, seed: u64) -> Result<PathFields> {
+        Ok(match self {
+            FieldBasis::Cholesky { truncation } => {
+                PathFields::with_truncation(table, samples, seed, truncation)?
+            }
+            FieldBasis::Kl { energy } => PathFields::with_kl(table, samples, seed, energy)?,
+        })
+    }
+}
+
+/// MMR of `points` by Monte Carlo with `samples` samples from `seed` on `basis`.
 pub fn run_mmr<M: SpeedModel + ?Sized>(
     model: &M,
     table: &StatsTable,
     points: &[PathPoint],
     threshold: f64,
-    samples: usize,
-    seed: u64,
+    (samples, seed): (usize, u64),
+    basis: FieldBasis,
 ) -> Result<MmrReport> {
     if points.is_empty() {
         return Err(MissionError::invalid(
@@ -146,7 +182,12 @@ pub fn run_mmr<M: SpeedModel + ?Sized>(
             "needs at least one point",
         ));
     }
-    let mut m = PathMmr::new(table, threshold, samples, seed)?;
+    let mut m = match basis {
+        FieldBasis::Cholesky { truncation } => {
+            PathMmr::with_truncation(table, threshold, samples, seed, truncation)?
+        }
+        FieldBasis::Kl { energy } => PathMmr::with_kl(table, threshold, samples, seed, energy)?,
+    };
     m.extend(model, points)?;
     let e = m.estimate();
     Ok(MmrReport {
@@ -171,8 +212,8 @@ pub fn run_mmr_silk<M: SpeedModel + ?Sized>(
     table: &StatsTable,
     points: &[PathPoint],
     threshold: f64,
-    samples: usize,
-    seed: u64,
+    (samples, seed): (usize, u64),
+    basis: FieldBasis,
     options: &SilkOptions,
 ) -> Result<MmrReport> {
     if points.is_empty() {
@@ -182,7 +223,7 @@ pub fn run_mmr_silk<M: SpeedModel + ?Sized>(
             "needs at least one point",
         ));
     }
-    let mut fields = PathFields::new(table, samples, seed)?;
+    let mut fields = basis.fields(table, samples, seed)?;
     fields.push(points)?;
     let r = silk(&fields, threshold, model, options)?;
     Ok(MmrReport {

@@ -5,7 +5,7 @@ use std::path::{Path, PathBuf};
 
 use anyhow::Context as _;
 use clap::{Args, ValueEnum};
-use mission::mmr::{path_points, run_mmr, run_mmr_silk};
+use mission::mmr::{FieldBasis, path_points, run_mmr, run_mmr_silk};
 use ormp_core::table::NumTable;
 use reliability::mmr::{Eq342, PathPoint, SilkOptions};
 use reliability::smr::{GpSpeedModel, SpeedModel};
@@ -77,6 +77,15 @@ pub struct MmrArgs {
     /// SILK: largest number of model calls, initial points included.
     #[arg(long, default_value_t = 200, value_parser = super::args::positive_count)]
     max_calls: usize,
+    /// Fields by the Cholesky factor of the path's points, truncated: a point whose
+    /// conditional variance given the earlier points is at most this share of sigma^2 adds
+    /// no normal (0: the full factor).
+    #[arg(long, default_value_t = reliability::mmr::DEFAULT_TRUNCATION, allow_negative_numbers = true)]
+    truncation: f64,
+    /// Fields by a KL expansion of each field's path points keeping this energy share
+    /// (the dissertation's option: 0.95), in place of the Cholesky factor.
+    #[arg(long, value_name = "E", allow_negative_numbers = true)]
+    kl_energy: Option<f64>,
     /// Seed of the samples, 0 to 2^64 - 1.
     #[arg(long, default_value_t = 0, allow_negative_numbers = true, value_parser = super::args::seed)]
     seed: u64,
@@ -138,8 +147,15 @@ pub fn run(a: MmrArgs) -> anyhow::Result<()> {
     )?;
     let model = speed_model(a.model.as_deref(), a.model_builtin, &table)?;
     let model = model.as_ref();
+    let basis = match a.kl_energy {
+        Some(energy) => FieldBasis::Kl { energy },
+        None => FieldBasis::Cholesky {
+            truncation: a.truncation,
+        },
+    };
+    let ns = (a.samples, a.seed);
     let report = match a.method {
-        Method::Mcs => run_mmr(model, &table, &points, a.threshold, a.samples, a.seed)?,
+        Method::Mcs => run_mmr(model, &table, &points, a.threshold, ns, basis)?,
         Method::Silk => {
             let options = SilkOptions {
                 initial: a.initial,
@@ -147,8 +163,7 @@ pub fn run(a: MmrArgs) -> anyhow::Result<()> {
                 seed: a.seed,
                 ..SilkOptions::default()
             };
-            let (t, s, seed) = (a.threshold, a.samples, a.seed);
-            run_mmr_silk(model, &table, &points, t, s, seed, &options)?
+            run_mmr_silk(model, &table, &points, a.threshold, ns, basis, &options)?
         }
     };
     emit_json(&serde_json::to_value(report)?, a.out.as_deref())

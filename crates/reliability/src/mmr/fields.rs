@@ -131,6 +131,60 @@ impl Field {
         q
     }
 
+    /// Appends a point of a KL field: its coordinates only (the basis is rebuilt for all
+    /// points by [`Field::rebuild_kl`]).
+    pub(crate) fn add_kl_point(&mut self, xy: [f64; 2]) -> usize {
+        self.xy.push(xy);
+        self.xy.len() - 1
+    }
+
+    /// The KL expansion of the field's points at energy `energy` (Eqs. 3.13-3.16): row `q`
+    /// is `sqrt(lambda_j) eta_j(q)` over the retained modes `j`, and mode `j`'s normals come
+    /// from the stream of (field, `j`) (the same for every length of the path).
+    pub(crate) fn rebuild_kl(
+        &mut self,
+        energy: f64,
+        n: usize,
+        streams: &DomainStreams,
+    ) -> Result<()> {
+        let kernel = terrain_field::kernel::Kernel::SquaredExponential {
+            lx: self.lengths.0,
+            ly: self.lengths.1,
+        };
+        let kl = terrain_field::kl::KlExpansion::new(
+            &self.xy,
+            &kernel,
+            &terrain_field::kl::KlOptions::with_energy(energy),
+        )?;
+        let p = kl.n_terms();
+        let vectors: Vec<Vec<f64>> = (0..p)
+            .map(|j| kl.eigenvector(j).unwrap_or_default())
+            .collect();
+        let scale: Vec<f64> = kl.eigenvalues().iter().map(|l| l.max(0.0).sqrt()).collect();
+        self.rows.clear();
+        self.row_at.clear();
+        for q in 0..self.xy.len() {
+            self.row_at.push((self.rows.len(), p));
+            let row = vectors.iter().zip(&scale).map(|(v, s)| s * v[q]);
+            self.rows.extend(row);
+        }
+        let have = self.z.len();
+        for j in have..p {
+            let mut z = vec![0.0; n].into_boxed_slice();
+            let key = self.key;
+            z.par_chunks_mut(CHUNK).enumerate().for_each(|(c, zs)| {
+                let mut rng = streams.stream((key << 39) | ((j as u64) << 19) | c as u64);
+                for z in zs {
+                    *z = StandardNormal.sample(&mut rng);
+                }
+            });
+            self.z.push(z);
+        }
+        self.z.truncate(p);
+        self.pivots = (0..p).collect();
+        Ok(())
+    }
+
     /// Row `q` of the factor (one entry per column up to its own, if it has one).
     pub(crate) fn row(&self, q: usize) -> &[f64] {
         let (at, len) = self.row_at[q];
@@ -213,6 +267,7 @@ pub struct PathFields {
     water_id: Option<i32>,
     n: usize,
     truncation: f64,
+    kl_energy: Option<f64>,
     streams: DomainStreams,
     fields: Vec<Field>,
     /// `(group, parameter, id)` of each field, for lookup.
@@ -266,12 +321,35 @@ impl PathFields {
             water_id: table.water_id,
             n,
             truncation,
+            kl_energy: None,
             streams: Streams::new(seed).domain(domains::MMR_PATH),
             fields: Vec::new(),
             field_keys: Vec::new(),
             points: Vec::new(),
             cols: Vec::new(),
         })
+    }
+
+    /// [`PathFields::new`] with every field a KL expansion of its path points at `energy`
+    /// in `(0, 1]` (the dissertation's option, Eqs. 3.13-3.16, 95 % in Ch. 3). The basis is
+    /// that of all the path's points, so appending points changes the realizations of the
+    /// earlier ones: [`super::PathMmr::extend`] then re-evaluates the whole path.
+    pub fn with_kl(table: &StatsTable, n: usize, seed: u64, energy: f64) -> Result<Self> {
+        if !(energy > 0.0 && energy <= 1.0) {
+            return Err(ReliabilityError::invalid(
+                "KL energy",
+                energy,
+                "must lie in (0, 1]",
+            ));
+        }
+        let mut f = Self::with_truncation(table, n, seed, 0.0)?;
+        f.kl_energy = Some(energy);
+        Ok(f)
+    }
+
+    /// Whether the fields are KL expansions (their earlier points change with the path).
+    pub fn is_kl(&self) -> bool {
+        self.kl_energy.is_some()
     }
 
     /// Input row length: the slope parameters, then the soil parameters.
@@ -409,6 +487,7 @@ impl PathFields {
             kept,
         )?;
         let n = self.n;
+        let mut touched = Vec::new();
         for p in segment {
             let groups: [(u8, Option<i32>); 2] = [(0, p.slope_id), (1, Some(p.soil_id))];
             for (g, id) in groups {
@@ -420,9 +499,21 @@ impl PathFields {
                 let Some(id) = id else { continue };
                 for param in 0..count {
                     let f = self.field(g, param, id)?;
-                    let q = self.fields[f].add_point([p.x, p.y], n, &self.streams);
+                    let q = if self.kl_energy.is_some() {
+                        touched.push(f);
+                        self.fields[f].add_kl_point([p.x, p.y])
+                    } else {
+                        self.fields[f].add_point([p.x, p.y], n, &self.streams)
+                    };
                     self.cols.push(FieldPoint { field: f, q });
                 }
+            }
+        }
+        if let Some(energy) = self.kl_energy {
+            touched.sort_unstable();
+            touched.dedup();
+            for f in touched {
+                self.fields[f].rebuild_kl(energy, n, &self.streams)?;
             }
         }
         self.points.extend_from_slice(segment);

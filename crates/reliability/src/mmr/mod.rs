@@ -25,6 +25,11 @@
 //! appended. `tau = 0` (e.g. [`PathMmr::with_truncation`]) is the full factor with a nugget
 //! of `1e-8` (white noise of `1e-4 sigma`); a truncated factor's nugget is `1e-10`, small
 //! against `tau`. `tau = 0.05` keeps 95 % of every point's variance.
+//!
+//! *KL option.* [`PathMmr::with_kl`] (and [`PathFields::with_kl`]) samples each field by the
+//! KL expansion of its path points at a retained energy (the dissertation's 95 %, Eqs.
+//! 3.13-3.16): row `q` is `sqrt(lambda_j) eta_j(q)` over the retained modes. Its basis is
+//! that of all the points, so an extension recomputes the whole path.
 //! *Extension.* The factor is built row by row (Cholesky-Banachiewicz), so appending points
 //! adds rows and leaves the old ones as they were; the normals of the `q`-th point of a
 //! field come from their own stream (domain [`domains::MMR_PATH`], keyed by the field and
@@ -117,6 +122,19 @@ impl PathMmr {
         Self::with_truncation(table, threshold, n, seed, fields::DEFAULT_TRUNCATION)
     }
 
+    /// [`PathMmr::new`] on KL fields at `energy` ([`PathFields::with_kl`]).
+    pub fn with_kl(
+        table: &StatsTable,
+        threshold: f64,
+        n: usize,
+        seed: u64,
+        energy: f64,
+    ) -> Result<Self> {
+        let mut m = Self::with_truncation(table, threshold, n, seed, 0.0)?;
+        m.fields = PathFields::with_kl(table, n, seed, energy)?;
+        Ok(m)
+    }
+
     /// [`PathMmr::new`] with the fields' factor truncated at `truncation`
     /// ([`PathFields::with_truncation`]).
     pub fn with_truncation(
@@ -165,17 +183,23 @@ impl PathMmr {
                 got: model.dim(),
             });
         }
-        let start = self.fields.points().len();
+        let mut start = self.fields.points().len();
         self.fields.push(segment)?;
         let n = self.fields.samples();
-        let span = (start, start + segment.len());
+        if self.fields.is_kl() {
+            // The KL basis changed with the new points: the whole path again.
+            start = 0;
+            self.first_failure.fill(ALIVE);
+            self.passes.clear();
+        }
+        let span = (start, self.fields.points().len());
         // Tiles of samples in parallel: realizations, the model at every point, and each
         // sample's first failure in the segment.
         let tiles: Vec<(Vec<u32>, Vec<u32>)> = (0..n.div_ceil(TILE))
             .into_par_iter()
             .map(|t| self.segment_tile(model, span, t))
             .collect::<Result<_>>()?;
-        let mut passes = vec![0u32; segment.len()];
+        let mut passes = vec![0u32; span.1 - span.0];
         for (t, (pass, first)) in tiles.iter().enumerate() {
             for (a, b) in passes.iter_mut().zip(pass) {
                 *a += b;

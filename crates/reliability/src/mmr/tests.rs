@@ -323,3 +323,62 @@ fn truncated_and_full_factors_give_the_same_mmr() {
     );
     assert!(a > 0.02, "a mid-range Pf: {a}");
 }
+
+#[test]
+fn kl_fields_have_the_truncated_kl_covariance_and_extend_by_recomputing() {
+    let table = table_3_1();
+    let path = mixed_path(60);
+    let n = 20_000;
+    // At energy 1 every mode is kept: the MMR agrees with the Cholesky fields' within
+    // Monte Carlo error (independent normals).
+    let mut chol = PathMmr::with_truncation(&table, 2.01, n, 13, 0.0).expect("chol");
+    chol.extend(&Eq342, &path).expect("chol");
+    let mut kl = PathMmr::with_kl(&table, 2.01, n, 13, 1.0).expect("kl");
+    kl.extend(&Eq342, &path).expect("kl");
+    let (a, b) = (chol.estimate().failure.pf, kl.estimate().failure.pf);
+    let se = (a * (1.0 - a) / n as f64).sqrt();
+    assert!(
+        (a - b).abs() < 4.0 * std::f64::consts::SQRT_2 * se,
+        "{a} vs {b}"
+    );
+    // At 95 % a point's variance is its retained share: below 1, and the sample variance
+    // matches sum_j lambda_j eta_j(q)^2, the squared norm of its row.
+    let kl95 = {
+        let mut m = PathMmr::with_kl(&table, 2.01, n, 13, 0.95).expect("kl");
+        m.extend(&Eq342, &path).expect("kl");
+        m
+    };
+    let fields = kl95.fields();
+    for f in 0..fields.field_count() {
+        let info = fields.field_info(f);
+        if info.points < 5 {
+            continue;
+        }
+        let q = info.points / 2;
+        let retained: f64 = fields.factor_row(f, q).iter().map(|v| v * v).sum();
+        assert!(
+            retained < 1.0 + 1e-9 && retained > 0.5,
+            "field {f}: {retained}"
+        );
+        let z: Vec<f64> = (0..n)
+            .map(|s| {
+                let row = fields.factor_row(f, q);
+                row.iter()
+                    .enumerate()
+                    .map(|(j, l)| l * fields.normals(f, j)[s])
+                    .sum()
+            })
+            .collect();
+        let var = z.iter().map(|v| v * v).sum::<f64>() / n as f64;
+        assert!(
+            (var / retained - 1.0).abs() < 4.0 * (2.0 / n as f64).sqrt(),
+            "field {f}: variance {var} vs {retained}"
+        );
+    }
+    // Extending re-evaluates the whole path: the same as computing it at once.
+    let mut parts = PathMmr::with_kl(&table, 2.01, n, 13, 0.95).expect("kl");
+    parts.extend(&Eq342, &path[..30]).expect("a");
+    parts.extend(&Eq342, &path[30..]).expect("b");
+    assert_eq!(parts.estimate(), kl95.estimate());
+    assert!(PathMmr::with_kl(&table, 2.0, 10, 1, 0.0).is_err());
+}
