@@ -32,7 +32,7 @@
 //! that of all the points, so an extension recomputes the whole path.
 //! *Extension.* The factor is built row by row (Cholesky-Banachiewicz), so appending points
 //! adds rows and leaves the old ones as they were; the normals of the `q`-th point of a
-//! field come from their own stream (domain [`domains::MMR_PATH`], keyed by the field and
+//! field come from their own stream (domain [`ormp_core::streams::domains::MMR_PATH`], keyed by the field and
 //! `q`). A path extended by a segment therefore has, sample by sample, exactly the
 //! realizations of the longer path computed afresh, and since each sample keeps its survival
 //! (the index of its first failing point), the MMR of the extension costs the segment alone
