@@ -149,8 +149,6 @@ pub struct PathFilter<'m, M: SpeedModel + ?Sized> {
     /// Log weights.
     log_w: Vec<f64>,
     /// Per particle, the log-likelihood of every observation so far under its history.
-    /// Per finished point `k`, every particle's inputs there: `x_hist[(k N + j) d + col]`.
-    x_hist: Vec<f64>,
     /// Per finished point `k`, every particle's log-likelihood of its observation there.
     ll_hist: Vec<f64>,
     /// The path points of each field, in the field's order.
@@ -159,6 +157,8 @@ pub struct PathFilter<'m, M: SpeedModel + ?Sized> {
     seen: Vec<Vec<f64>>,
     /// Reused buffer of the resampling.
     scratch: Vec<f64>,
+    /// Fields whose histories were dropped (every point finished).
+    closed: Vec<bool>,
     /// Current pCN step.
     beta: f64,
     finished: usize,
@@ -226,9 +226,9 @@ impl<'m, M: SpeedModel + ?Sized> PathFilter<'m, M> {
                 ));
             }
         }
-        // Histories: inputs, whitened values and log-likelihoods per point and particle.
+        // Histories: whitened values and log-likelihoods per point and particle.
         let dim = fields.dim();
-        let bytes = ormp_core::budget::bytes_for::<f64>(&[path.len(), n, 2 * dim + 1]);
+        let bytes = ormp_core::budget::bytes_for::<f64>(&[path.len(), n, dim + 1]);
         ormp_core::budget::check(
             format!(
                 "the filter's histories of {n} particles over {} points",
@@ -236,7 +236,8 @@ impl<'m, M: SpeedModel + ?Sized> PathFilter<'m, M> {
             ),
             bytes,
         )?;
-        let zp = (0..fields.field_count()).map(|_| Vec::new()).collect();
+        let n_fields = fields.field_count();
+        let zp = (0..n_fields).map(|_| Vec::new()).collect();
         let mut field_points = vec![Vec::new(); fields.field_count()];
         for k in 0..path.len() {
             for fp in fields.point_sources(k) {
@@ -254,11 +255,11 @@ impl<'m, M: SpeedModel + ?Sized> PathFilter<'m, M> {
             fields,
             zp,
             log_w: vec![0.0; n],
-            x_hist: Vec::with_capacity(path.len() * n * dim),
             ll_hist: Vec::with_capacity(path.len() * n),
             field_points,
             seen: Vec::new(),
             scratch: Vec::new(),
+            closed: vec![false; n_fields],
             finished: 0,
         })
     }
@@ -278,10 +279,51 @@ impl<'m, M: SpeedModel + ?Sized> PathFilter<'m, M> {
         normalise(&self.log_w)
     }
 
-    /// Particle `j`'s inputs at finished point `k`.
-    pub fn inputs_at(&self, j: usize, k: usize) -> Vec<f64> {
+    /// Particle `j`'s inputs at finished point `k`; an error once a field of the point has
+    /// no point ahead and a resampling has dropped its history.
+    pub fn inputs_at(&self, j: usize, k: usize) -> Result<Vec<f64>> {
+        let d = self.fields.dim();
+        if k >= self.finished {
+            return Err(invalid("point", k, "is not finished"));
+        }
+        if self
+            .fields
+            .point_sources(k)
+            .iter()
+            .any(|fp| self.closed[fp.field])
+        {
+            return Err(invalid(
+                "point",
+                k,
+                "lies in a field whose history was dropped (no point of it is ahead)",
+            ));
+        }
+        Ok(self.inputs_block(k, &[])?[j * d..(j + 1) * d].to_vec())
+    }
+
+    /// Every particle's inputs at finished point `k` (row-major, `N x d`) from the
+    /// whitened histories, the fields in `replace` (field, its values at each of its
+    /// finished points, point-major) taken from there instead.
+    fn inputs_block(&self, k: usize, replace: &[(usize, &[f64])]) -> Result<Vec<f64>> {
         let (n, d) = (self.options.particles, self.fields.dim());
-        self.x_hist[(k * n + j) * d..(k * n + j + 1) * d].to_vec()
+        let mut x = vec![0.0; n * d];
+        let mut y = vec![0.0; n];
+        for (col, fp) in self.fields.point_sources(k).iter().enumerate() {
+            let q = fp.q;
+            let values = match replace.iter().find(|(f, _)| *f == fp.field) {
+                Some((_, v)) => &v[q * n..(q + 1) * n],
+                None => {
+                    self.fields
+                        .realize_with(fp.field, &self.zp[fp.field], n, (q, q + 1), &mut y)
+                        .map_err(upstream)?;
+                    &y[..]
+                }
+            };
+            for (row, v) in x.chunks_mut(d).zip(values) {
+                row[col] = *v;
+            }
+        }
+        Ok(x)
     }
 
     /// Updates on the observation at the next point (module docs, steps 1-4).
@@ -323,7 +365,6 @@ impl<'m, M: SpeedModel + ?Sized> PathFilter<'m, M> {
         self.log_w = new;
         // 4. The point joins the history.
         self.record(c, &x);
-        self.x_hist.extend_from_slice(&x);
         self.ll_hist.extend_from_slice(&ll);
         self.seen.push(obs.speeds.clone());
         self.finished += 1;
@@ -335,14 +376,20 @@ impl<'m, M: SpeedModel + ?Sized> PathFilter<'m, M> {
             let u0: f64 = self.streams.stream((c as u64) << 20).random();
             let idx = systematic_indices(&w, u0);
             // Observed fields are the same in every particle: nothing to reorder there.
+            // A field whose last point lies behind the current one is never read again (the prior,
+            // the moves and the forecast use the fields of unfinished points): its history
+            // is dropped rather than reordered.
             let observed = self.observed_fields();
             let mut scratch = std::mem::take(&mut self.scratch);
             for (f, zp) in self.zp.iter_mut().enumerate() {
-                if !observed[f] {
+                let closed = self.field_points[f].last().is_none_or(|&k| k < c);
+                if closed {
+                    self.closed[f] = true;
+                    *zp = Vec::new();
+                } else if !observed[f] {
                     permute(zp, &mut scratch, &idx, 1);
                 }
             }
-            permute(&mut self.x_hist, &mut scratch, &idx, d);
             permute(&mut self.ll_hist, &mut scratch, &idx, 1);
             self.scratch = scratch;
             self.log_w = vec![0.0; n];
@@ -351,7 +398,7 @@ impl<'m, M: SpeedModel + ?Sized> PathFilter<'m, M> {
             }
         }
         let w = self.weights();
-        let x = &self.x_hist[c * n * d..(c + 1) * n * d];
+        let x = &self.inputs_block(c, &[])?;
         Ok(PointPosterior {
             point: c,
             ess,
@@ -430,20 +477,16 @@ impl<'m, M: SpeedModel + ?Sized> PathFilter<'m, M> {
             .collect();
         affected.sort_unstable();
         affected.dedup();
-        let mut x = Vec::with_capacity(affected.len() * n * d);
-        for &k in &affected {
-            x.extend_from_slice(&self.x_hist[k * n * d..(k + 1) * n * d]);
-        }
-        for (a, &k) in affected.iter().enumerate() {
-            for (i, &(f, col)) in moved.iter().enumerate() {
-                let Some(q) = self.field_points[f].iter().position(|&p| p == k) else {
-                    continue;
-                };
-                for j in 0..n {
-                    x[(a * n + j) * d + col] = values[i][q * n + j];
-                }
-            }
-        }
+        let replace: Vec<(usize, &[f64])> = moved
+            .iter()
+            .zip(&values)
+            .map(|(&(f, _), v)| (f, v.as_slice()))
+            .collect();
+        let blocks: Vec<Vec<f64>> = affected
+            .par_iter()
+            .map(|&k| self.inputs_block(k, &replace))
+            .collect::<Result<_>>()?;
+        let x: Vec<f64> = blocks.concat();
         // Log-likelihoods at the affected points, batches of particles in parallel.
         let ll_new: Vec<Vec<f64>> = (0..n.div_ceil(BATCH))
             .into_par_iter()
@@ -481,8 +524,6 @@ impl<'m, M: SpeedModel + ?Sized> PathFilter<'m, M> {
                 }
             }
             for (a, &k) in affected.iter().enumerate() {
-                let at = (k * n + j) * d;
-                self.x_hist[at..at + d].copy_from_slice(&x[(a * n + j) * d..(a * n + j + 1) * d]);
                 let (b, s) = (j / BATCH, j % BATCH);
                 let len = BATCH.min(n - b * BATCH);
                 self.ll_hist[k * n + j] = ll_new[b][a * len + s];
@@ -584,7 +625,7 @@ impl<'m, M: SpeedModel + ?Sized> PathFilter<'m, M> {
         let mut ys: Vec<(usize, Vec<f64>)> = Vec::with_capacity(self.fields.field_count());
         for f in 0..self.fields.field_count() {
             let (q0, q1) = (self.zp[f].len() / n, self.fields.field_info(f).points);
-            if q0 == q1 {
+            if q0 == q1 || self.closed[f] {
                 ys.push((q0, Vec::new()));
                 continue;
             }

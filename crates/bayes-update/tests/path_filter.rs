@@ -222,7 +222,7 @@ fn histories_stay_consistent_and_runs_are_thread_count_independent() {
                 // Every particle's slope history is the observations.
                 for j in [0, 700, 1499] {
                     for k in 0..5 {
-                        let y = pf.inputs_at(j, k);
+                        let y = pf.inputs_at(j, k).expect("inputs");
                         assert!((y[0] - 12.2).abs() < 1e-9, "particle {j} point {k}: {y:?}");
                     }
                 }
