@@ -13,9 +13,11 @@ impl Eq342 {
     /// The speed at `y = [Y1, Y2, Y3, Y4]`.
     pub fn speed(y: &[f64; 4]) -> f64 {
         use std::f64::consts::PI;
+        // pi / 180 and pi / 45 as factors (a product is cheaper than a quotient).
+        const DEG: f64 = PI / 180.0;
+        const DEG4: f64 = PI / 45.0;
         let [y1, y2, y3, y4] = *y;
-        (0.013 * y2 * y2 + 0.8 * cos(PI * (0.5 * y1 - 1.5 * y3) / 180.0) + sin(PI * y4 / 45.0))
-            .exp()
+        (0.013 * y2 * y2 + 0.8 * cos(DEG * (0.5 * y1 - 1.5 * y3)) + sin(DEG4 * y4)).exp()
             + y3 * y4
             - 0.207
     }
