@@ -17,8 +17,7 @@ impl Eq342 {
         const DEG: f64 = PI / 180.0;
         const DEG4: f64 = PI / 45.0;
         let [y1, y2, y3, y4] = *y;
-        (0.013 * y2 * y2 + 0.8 * cos(DEG * (0.5 * y1 - 1.5 * y3)) + sin(DEG4 * y4)).exp()
-            + y3 * y4
+        (0.013 * y2 * y2 + 0.8 * cos(DEG * (0.5 * y1 - 1.5 * y3)) + sin(DEG4 * y4)).exp() + y3 * y4
             - 0.207
     }
 }
