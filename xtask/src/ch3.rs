@@ -204,12 +204,7 @@ pub fn run(cfg: &Ch3Config, dir: &Path) -> anyhow::Result<Ch3Summary> {
     // dissertation's share of the path (point 232 of 400), any failure or one at least
     // `patch_lead` points into a run of one soil ID.
     let want = dissertation::FAILURE_POINT * n / 400;
-    let lead = |k: usize| {
-        (0..k)
-            .rev()
-            .take_while(|&i| points[i].soil_id == points[k].soil_id)
-            .count()
-    };
+    let lead = |k: usize| patch_lead(&points, k);
     let pick = |min_lead: usize| {
         mcs.first_failures()
             .enumerate()
@@ -327,10 +322,7 @@ fn scenario(
             .map(|f| f.finished)
     };
     let k = h.fail_at;
-    let lead = (0..k)
-        .rev()
-        .take_while(|&i| points[i].soil_id == points[k].soil_id)
-        .count();
+    let lead = patch_lead(points, k);
     Ok(ScenarioSummary {
         name: name.into(),
         hidden_sample: h.sample,
@@ -355,6 +347,14 @@ fn write_observations(dir: &Path, obs: &Observations) -> anyhow::Result<()> {
     }
     ormp_core::fsio::write_atomic(dir.join("observations.csv"), t.as_bytes())?;
     Ok(())
+}
+
+/// How many points just before point `k` share its soil ID.
+fn patch_lead(points: &[reliability::mmr::PathPoint], k: usize) -> usize {
+    (0..k)
+        .rev()
+        .take_while(|&i| points[i].soil_id == points[k].soil_id)
+        .count()
 }
 
 /// Per sample, the smallest Eq. 3.42 speed along the path.

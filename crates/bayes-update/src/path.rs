@@ -159,6 +159,8 @@ pub struct PathFilter<'m, M: SpeedModel + ?Sized> {
     scratch: Vec<f64>,
     /// Fields whose histories were dropped (every point finished).
     closed: Vec<bool>,
+    /// Fields whose values are observed directly (the same in every particle).
+    observed_field: Vec<bool>,
     /// Current pCN step.
     beta: f64,
     finished: usize,
@@ -239,11 +241,13 @@ impl<'m, M: SpeedModel + ?Sized> PathFilter<'m, M> {
         let n_fields = fields.field_count();
         let zp = (0..n_fields).map(|_| Vec::new()).collect();
         let mut field_points = vec![Vec::new(); fields.field_count()];
+        let mut observed_field = vec![false; fields.field_count()];
         for k in 0..path.len() {
-            for fp in fields.point_sources(k) {
+            for (col, fp) in fields.point_sources(k).iter().enumerate() {
                 if field_points[fp.field].len() == fp.q {
                     field_points[fp.field].push(k);
                 }
+                observed_field[fp.field] |= options.observed.contains(&col);
             }
         }
         Ok(PathFilter {
@@ -260,6 +264,7 @@ impl<'m, M: SpeedModel + ?Sized> PathFilter<'m, M> {
             seen: Vec::new(),
             scratch: Vec::new(),
             closed: vec![false; n_fields],
+            observed_field,
             finished: 0,
         })
     }
@@ -379,14 +384,13 @@ impl<'m, M: SpeedModel + ?Sized> PathFilter<'m, M> {
             // A field whose last point lies behind the current one is never read again (the prior,
             // the moves and the forecast use the fields of unfinished points): its history
             // is dropped rather than reordered.
-            let observed = self.observed_fields();
             let mut scratch = std::mem::take(&mut self.scratch);
             for (f, zp) in self.zp.iter_mut().enumerate() {
                 let closed = self.field_points[f].last().is_none_or(|&k| k < c);
                 if closed {
                     self.closed[f] = true;
                     *zp = Vec::new();
-                } else if !observed[f] {
+                } else if !self.observed_field[f] {
                     permute(zp, &mut scratch, &idx, 1);
                 }
             }
@@ -408,19 +412,6 @@ impl<'m, M: SpeedModel + ?Sized> PathFilter<'m, M> {
                 .collect(),
             ci95: (0..d).map(|k| weighted_ci95(x, d, k, &w)).collect(),
         })
-    }
-
-    /// Fields whose values are observed directly (the same in every particle).
-    fn observed_fields(&self) -> Vec<bool> {
-        let mut out = vec![false; self.fields.field_count()];
-        for k in 0..self.fields.points().len() {
-            for (col, fp) in self.fields.point_sources(k).iter().enumerate() {
-                if self.options.observed.contains(&col) {
-                    out[fp.field] = true;
-                }
-            }
-        }
-        out
     }
 
     /// The fields a move at point `c` acts on: those of its inputs that are not observed.

@@ -166,6 +166,17 @@ impl FieldBasis {
     }
 }
 
+fn check_nonempty(points: &[PathPoint]) -> Result<()> {
+    if points.is_empty() {
+        return Err(MissionError::invalid(
+            "path",
+            "empty",
+            "needs at least one point",
+        ));
+    }
+    Ok(())
+}
+
 /// MMR of `points` by Monte Carlo with `samples` samples from `seed` on `basis`.
 pub fn run_mmr<M: SpeedModel + ?Sized>(
     model: &M,
@@ -175,19 +186,8 @@ pub fn run_mmr<M: SpeedModel + ?Sized>(
     (samples, seed): (usize, u64),
     basis: FieldBasis,
 ) -> Result<MmrReport> {
-    if points.is_empty() {
-        return Err(MissionError::invalid(
-            "path",
-            "empty",
-            "needs at least one point",
-        ));
-    }
-    let mut m = match basis {
-        FieldBasis::Cholesky { truncation } => {
-            PathMmr::with_truncation(table, threshold, samples, seed, truncation)?
-        }
-        FieldBasis::Kl { energy } => PathMmr::with_kl(table, threshold, samples, seed, energy)?,
-    };
+    check_nonempty(points)?;
+    let mut m = PathMmr::on_fields(basis.fields(table, samples, seed)?, threshold)?;
     m.extend(model, points)?;
     let e = m.estimate();
     Ok(MmrReport {
@@ -216,13 +216,7 @@ pub fn run_mmr_silk<M: SpeedModel + ?Sized>(
     basis: FieldBasis,
     options: &SilkOptions,
 ) -> Result<MmrReport> {
-    if points.is_empty() {
-        return Err(MissionError::invalid(
-            "path",
-            "empty",
-            "needs at least one point",
-        ));
-    }
+    check_nonempty(points)?;
     let mut fields = basis.fields(table, samples, seed)?;
     fields.push(points)?;
     let r = silk(&fields, threshold, model, options)?;

@@ -1,13 +1,13 @@
 //! `ormp mmr`: mission mobility reliability of a path (Eqs. 3.8, 3.28) over slope- and
 //! soil-ID maps, by Monte Carlo on the per-ID random fields at the path's points.
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 use anyhow::Context as _;
 use clap::{Args, ValueEnum};
 use mission::mmr::{FieldBasis, path_points, run_mmr, run_mmr_silk};
 use ormp_core::table::NumTable;
-use reliability::mmr::{Eq342, PathPoint, SilkOptions};
+use reliability::mmr::{Eq342, PathPoint, SilkOptions, input_names};
 use reliability::smr::{GpSpeedModel, SpeedModel};
 use surrogate_gp::Surrogate;
 use terrain_field::asc::read_id_map;
@@ -39,9 +39,10 @@ enum Method {
     Silk,
 }
 
+/// The maps, table, speed model and path of an MMR or update job (shared by `ormp mmr` and
+/// `ormp update`).
 #[derive(Debug, Args)]
-#[command(after_help = MMR_HELP)]
-pub struct MmrArgs {
+pub(crate) struct PathJobArgs {
     /// Slope-ID map (.asc, integer IDs of --table); needed when the table has slope
     /// statistics.
     #[arg(long, value_name = "S.asc")]
@@ -61,7 +62,49 @@ pub struct MmrArgs {
     model: Option<PathBuf>,
     /// The path: CSV with columns x,y in map units.
     #[arg(long, value_name = "P.csv")]
-    path: PathBuf,
+    pub(crate) path: PathBuf,
+}
+
+impl PathJobArgs {
+    /// The table (default Table 3.1) and the path's points with their IDs from the maps.
+    pub(crate) fn load(&self) -> anyhow::Result<(StatsTable, Vec<PathPoint>)> {
+        let table = match &self.table {
+            Some(p) => StatsTable::load(p)?,
+            None => terrain_field::tables::builtin::table_3_1(),
+        };
+        let soil = read_id_map(&self.soil_ids)?;
+        let slope = self.slope_ids.as_ref().map(read_id_map).transpose()?;
+        let t = NumTable::read(&self.path)?;
+        let xy: Vec<[f64; 2]> = t
+            .select(&["x", "y"])?
+            .chunks_exact(2)
+            .map(|c| [c[0], c[1]])
+            .collect();
+        let points = path_points(&xy, slope.as_ref(), &soil, &table)
+            .with_context(|| format!("path {}", self.path.display()))?;
+        Ok((table, points))
+    }
+
+    /// The speed model: the surrogate file checked against the table's input names, or the
+    /// built-in model.
+    pub(crate) fn speed_model(&self, table: &StatsTable) -> anyhow::Result<Box<dyn SpeedModel>> {
+        let Some(file) = &self.model else {
+            return Ok(match self.model_builtin {
+                BuiltinModel::Ch3 => Box::new(Eq342),
+            });
+        };
+        let surrogate = Surrogate::load(file)?;
+        let model = GpSpeedModel::for_inputs(surrogate, &input_names(table))
+            .with_context(|| format!("speed model {}", file.display()))?;
+        Ok(Box::new(model))
+    }
+}
+
+#[derive(Debug, Args)]
+#[command(after_help = MMR_HELP)]
+pub struct MmrArgs {
+    #[command(flatten)]
+    job: PathJobArgs,
     /// Mobility threshold e (m/s): a point fails when V < e.
     #[arg(long, default_value_t = 2.0, allow_negative_numbers = true)]
     threshold: f64,
@@ -94,58 +137,10 @@ pub struct MmrArgs {
     out: Option<PathBuf>,
 }
 
-/// The table (default Table 3.1) and the path's points with their IDs from the maps.
-pub(crate) fn load_path(
-    table: Option<&Path>,
-    slope_ids: Option<&Path>,
-    soil_ids: &Path,
-    path: &Path,
-) -> anyhow::Result<(StatsTable, Vec<PathPoint>)> {
-    let table = match table {
-        Some(p) => StatsTable::load(p)?,
-        None => terrain_field::tables::builtin::table_3_1(),
-    };
-    let soil = read_id_map(soil_ids)?;
-    let slope = slope_ids.map(read_id_map).transpose()?;
-    let t = NumTable::read(path)?;
-    let xy: Vec<[f64; 2]> = t
-        .select(&["x", "y"])?
-        .chunks_exact(2)
-        .map(|c| [c[0], c[1]])
-        .collect();
-    let points = path_points(&xy, slope.as_ref(), &soil, &table)
-        .with_context(|| format!("path {}", path.display()))?;
-    Ok((table, points))
-}
-
-/// The speed model: a surrogate file checked against the table's input names, or the
-/// built-in model.
-pub(crate) fn speed_model(
-    file: Option<&Path>,
-    builtin: BuiltinModel,
-    table: &StatsTable,
-) -> anyhow::Result<Box<dyn SpeedModel>> {
-    let Some(file) = file else {
-        return Ok(match builtin {
-            BuiltinModel::Ch3 => Box::new(Eq342),
-        });
-    };
-    let names = reliability::mmr::PathFields::new(table, 1, 0)?.input_names();
-    let surrogate = Surrogate::load(file)?;
-    let model = GpSpeedModel::for_inputs(surrogate, &names)
-        .with_context(|| format!("speed model {}", file.display()))?;
-    Ok(Box::new(model))
-}
-
 /// Runs `ormp mmr`.
 pub fn run(a: MmrArgs) -> anyhow::Result<()> {
-    let (table, points) = load_path(
-        a.table.as_deref(),
-        a.slope_ids.as_deref(),
-        &a.soil_ids,
-        &a.path,
-    )?;
-    let model = speed_model(a.model.as_deref(), a.model_builtin, &table)?;
+    let (table, points) = a.job.load()?;
+    let model = a.job.speed_model(&table)?;
     let model = model.as_ref();
     let basis = match a.kl_energy {
         Some(energy) => FieldBasis::Kl { energy },

@@ -7,10 +7,10 @@ use anyhow::Context as _;
 use bayes_update::PathFilterOptions;
 use clap::{Args, ValueEnum};
 use mission::update::{UpdateOptions, read_observations, run_update, write_update};
-use reliability::mmr::{PathFields, SilkOptions, silk};
+use reliability::mmr::{PathFields, SilkOptions, input_names, silk};
 use reliability::smr::SpeedModel;
 
-use super::mmr::{BuiltinModel, load_path, speed_model};
+use super::mmr::PathJobArgs;
 use crate::output::emit_json;
 
 const UPDATE_HELP: &str = "The observation file has a column `point` (the path's data row, from \
@@ -33,28 +33,11 @@ enum Likelihood {
 #[derive(Debug, Args)]
 #[command(after_help = UPDATE_HELP)]
 pub struct UpdateArgs {
-    /// Slope-ID map (.asc); needed when the table has slope statistics.
-    #[arg(long, value_name = "S.asc")]
-    slope_ids: Option<PathBuf>,
-    /// Soil-ID map (.asc).
-    #[arg(long, value_name = "G.asc")]
-    soil_ids: PathBuf,
-    /// Slope/soil statistics table (RON; default: the built-in Table 3.1).
-    #[arg(long, value_name = "T.ron")]
-    table: Option<PathBuf>,
-    /// Built-in speed model (when no --model is given).
-    #[arg(long, value_enum, default_value = "ch3")]
-    model_builtin: BuiltinModel,
-    /// A speed surrogate file whose inputs are the table's parameters, in place of the
-    /// built-in model.
-    #[arg(long, value_name = "M.ron")]
-    model: Option<PathBuf>,
+    #[command(flatten)]
+    job: PathJobArgs,
     /// The mu_V and sigma_V of Eq. 3.32: from the speed model or from a SILK surrogate of it.
     #[arg(long, value_enum, default_value = "model")]
     likelihood: Likelihood,
-    /// The path: CSV with columns x,y in map units.
-    #[arg(long, value_name = "P.csv")]
-    path: PathBuf,
     /// The observations (see below).
     #[arg(long, value_name = "O.csv")]
     observations: PathBuf,
@@ -83,18 +66,10 @@ pub struct UpdateArgs {
 
 /// Runs `ormp update`.
 pub fn run(a: UpdateArgs) -> anyhow::Result<()> {
-    let (table, points) = load_path(
-        a.table.as_deref(),
-        a.slope_ids.as_deref(),
-        &a.soil_ids,
-        &a.path,
-    )?;
-    let exact = speed_model(a.model.as_deref(), a.model_builtin, &table)?;
+    let (table, points) = a.job.load()?;
+    let exact = a.job.speed_model(&table)?;
     let exact = exact.as_ref();
-    // Input names as the fields order them (slope parameters, then soil parameters).
-    let mut probe = PathFields::new(&table, 1, a.seed)?;
-    probe.push(&points)?;
-    let obs = read_observations(&a.observations, &probe.input_names(), points.len())?;
+    let obs = read_observations(&a.observations, &input_names(&table), points.len())?;
     let options = UpdateOptions {
         filter: PathFilterOptions {
             particles: a.particles,

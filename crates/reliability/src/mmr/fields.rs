@@ -233,6 +233,20 @@ impl Field {
     }
 }
 
+/// The input columns of a path over `table`'s fields: its slope parameters, then its soil
+/// parameters (the rows every MMR speed model and observation file is written in).
+pub fn input_names(table: &StatsTable) -> Vec<String> {
+    group_input_names(table.slope.as_ref(), &table.soil)
+}
+
+fn group_input_names(slope: Option<&PropertyGroup>, soil: &PropertyGroup) -> Vec<String> {
+    let slope = slope.into_iter().flat_map(|g| g.parameters.iter());
+    slope
+        .chain(soil.parameters.iter())
+        .map(|p| p.name.clone())
+        .collect()
+}
+
 /// Where an input of a path point comes from: field `field`, its point `q`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct FieldPoint {
@@ -388,11 +402,7 @@ impl PathFields {
 
     /// The names of the input columns (slope parameters, then soil parameters).
     pub fn input_names(&self) -> Vec<String> {
-        let slope = self.slope.iter().flat_map(|g| g.parameters.iter());
-        slope
-            .chain(self.soil.parameters.iter())
-            .map(|p| p.name.clone())
-            .collect()
+        group_input_names(self.slope.as_ref(), &self.soil)
     }
 
     /// The sources of path point `k`'s input columns.

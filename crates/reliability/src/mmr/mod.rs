@@ -66,7 +66,7 @@ mod fields;
 pub mod response;
 pub mod silk;
 pub use eq342::Eq342;
-pub use fields::{DEFAULT_TRUNCATION, FieldInfo, FieldPoint, PathFields};
+pub use fields::{DEFAULT_TRUNCATION, FieldInfo, FieldPoint, PathFields, input_names};
 pub use response::{PathMmrA, PathResponse};
 pub use silk::{KrigingModel, SilkIteration, SilkOptions, SilkResult, silk};
 
@@ -130,9 +130,7 @@ impl PathMmr {
         seed: u64,
         energy: f64,
     ) -> Result<Self> {
-        let mut m = Self::with_truncation(table, threshold, n, seed, 0.0)?;
-        m.fields = PathFields::with_kl(table, n, seed, energy)?;
-        Ok(m)
+        Self::on_fields(PathFields::with_kl(table, n, seed, energy)?, threshold)
     }
 
     /// [`PathMmr::new`] with the fields' factor truncated at `truncation`
@@ -144,6 +142,14 @@ impl PathMmr {
         seed: u64,
         truncation: f64,
     ) -> Result<Self> {
+        Self::on_fields(
+            PathFields::with_truncation(table, n, seed, truncation)?,
+            threshold,
+        )
+    }
+
+    /// The MMR on `fields` (a path of no points yet, which `extend` fills).
+    pub fn on_fields(fields: PathFields, threshold: f64) -> Result<Self> {
         if !threshold.is_finite() {
             return Err(ReliabilityError::invalid(
                 "threshold",
@@ -151,8 +157,16 @@ impl PathMmr {
                 "must be finite",
             ));
         }
+        if !fields.points().is_empty() {
+            return Err(ReliabilityError::invalid(
+                "fields",
+                format!("{} points", fields.points().len()),
+                "must hold no points yet (extend adds them and evaluates them)",
+            ));
+        }
+        let n = fields.samples();
         Ok(PathMmr {
-            fields: PathFields::with_truncation(table, n, seed, truncation)?,
+            fields,
             threshold,
             first_failure: vec![ALIVE; n],
             passes: Vec::new(),
