@@ -9,8 +9,9 @@
 //! the path crosses other IDs than the dissertation's, and with its `e = 2 m/s` the path's
 //! failure probability is not the published 0.1022. So that the study has failures to find
 //! and a failing realization to hide, the threshold is calibrated: `e` is the 10.22 %
-//! quantile of the per-sample minimum speed along the path, which makes the Monte Carlo
-//! `Pf` 0.1022 on these maps. The failure probability at `e = 2` is reported beside it.
+//! quantile of the per-sample minimum speed along the path (midway between two samples, so
+//! that none lies on the limit state), which makes the Monte Carlo `Pf` 0.1022 on these
+//! maps. The failure probability at `e = 2` is reported beside it.
 
 use std::path::Path;
 
@@ -185,7 +186,11 @@ pub fn run(cfg: &Ch3Config, dir: &Path) -> anyhow::Result<Ch3Summary> {
     let min_speed = min_speeds(nominal.fields())?;
     let mut sorted = min_speed.clone();
     sorted.sort_by(f64::total_cmp);
-    let e = sorted[((cfg.target_pf * cfg.samples as f64) as usize).min(cfg.samples - 1)];
+    // Midway between the k-th and (k+1)-th smallest minimum speed: exactly k samples fail,
+    // and none lies on the limit state (a sample whose speed equals `e` would stay
+    // uncertain to any surrogate).
+    let k = ((cfg.target_pf * cfg.samples as f64) as usize).clamp(1, cfg.samples - 1);
+    let e = 0.5 * (sorted[k - 1] + sorted[k]);
     let mut mcs = PathMmr::new(&table, e, cfg.samples, cfg.seed)?;
     mcs.extend(&Eq342, &points)?;
     let truth = mcs.estimate().failure;

@@ -79,11 +79,17 @@ fn invalid(name: &'static str, value: impl std::fmt::Display, reason: &'static s
 /// both zero.
 pub fn gaussian_log_likelihood(obs: &[f64], mu_v: f64, sigma_v: f64, sigma_eps: f64) -> f64 {
     let s = (sigma_eps * sigma_eps + sigma_v * sigma_v).sqrt();
+    log_likelihood_at(obs, mu_v, s, s.ln())
+}
+
+/// [`gaussian_log_likelihood`] at total standard deviation `s` with `ln_s = ln s` given
+/// (a filter whose model has no variance computes it once for all particles).
+pub(crate) fn log_likelihood_at(obs: &[f64], mu_v: f64, s: f64, ln_s: f64) -> f64 {
     const LN_SQRT_2PI: f64 = 0.918_938_533_204_672_8;
     obs.iter()
         .map(|v| {
             let z = (v - mu_v) / s;
-            -0.5 * z * z - LN_SQRT_2PI - s.ln()
+            -0.5 * z * z - LN_SQRT_2PI - ln_s
         })
         .sum()
 }

@@ -53,6 +53,21 @@ fn bench_predict(c: &mut Criterion) {
             black_box(&var);
         })
     });
+    // Mean only on a small model, as a Monte Carlo over a surrogate uses it (n = 40, d = 4:
+    // SILK's model on the Ch. 3 path).
+    let x = lhs(40, 4, &mut rand_chacha::ChaCha8Rng::seed_from_u64(5));
+    let y: Vec<f64> = x
+        .chunks(4)
+        .map(|p| (3.0 * p[0]).sin() + p[1] * p[1] + 0.5 * p[2] * p[3])
+        .collect();
+    let gp = Gp::fit(&x, 40, 4, &y, &params().check().expect("valid")).expect("fit");
+    let q = lhs(m, 4, &mut rand_chacha::ChaCha8Rng::seed_from_u64(6));
+    g.bench_function("predict_mean_1e6_n40_d4", |b| {
+        b.iter(|| {
+            gp.predict_mean_into(&q, &mut mean).expect("predict");
+            black_box(&mean);
+        })
+    });
     g.finish();
 }
 

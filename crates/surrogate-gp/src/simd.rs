@@ -259,6 +259,100 @@ pub(crate) fn corr_col_dot(
     })
 }
 
+/// Queries per vector block of [`corr_dot_block`].
+const QBLOCK: usize = 16;
+
+/// Length of a padded column of [`corr_dot_block`]'s queries (`m` rounded up to a
+/// multiple of [`QBLOCK`]).
+pub(crate) fn query_stride(m: usize) -> usize {
+    m.div_ceil(QBLOCK) * QBLOCK
+}
+
+/// [`corr_col_dot`] for many queries at once: `out[j] = sum_i k(z_i, q_j) a[i]` for the
+/// `m = out.len()` queries of `qt` (column-major with its columns padded to a multiple of
+/// [`QBLOCK`], `qt[k * stride + j]`, see [`query_stride`]), vectorised over the
+/// queries instead of the training points. Every query's value is the same sequence of
+/// operations as in [`corr_col_dot`] (squared distance over `k` in order by fused
+/// multiply-adds from zero, the correlation, the product with `a[i]` added to partial sum
+/// `i mod LANES`, the [`combine`]), so the same bits.
+pub(crate) fn corr_dot_block(
+    kind: KernelKind,
+    zt: &[f64],
+    n: usize,
+    qt: &[f64],
+    a: &[f64],
+    out: &mut [f64],
+) {
+    struct Op<'a> {
+        kind: KernelKind,
+        zt: &'a [f64],
+        n: usize,
+        qt: &'a [f64],
+        a: &'a [f64],
+        out: &'a mut [f64],
+    }
+    #[inline(always)]
+    fn block<K: CorrFn>(zt: &[f64], n: usize, qt: &[f64], a: &[f64], out: &mut [f64]) {
+        let m = out.len();
+        let stride = query_stride(m);
+        let d = qt.len() / stride.max(1);
+        for j0 in (0..m).step_by(QBLOCK) {
+            let mut acc = [[0.0f64; QBLOCK]; LANES];
+            for i0 in (0..n).step_by(LANES) {
+                for (l, acc) in acc.iter_mut().enumerate().take(n - i0) {
+                    let i = i0 + l;
+                    let mut r2 = [0.0f64; QBLOCK];
+                    for k in 0..d {
+                        let zik = zt[k * n + i];
+                        let q: &[f64; QBLOCK] = qt[k * stride + j0..][..QBLOCK]
+                            .try_into()
+                            .unwrap_or(&[0.0; QBLOCK]);
+                        for jj in 0..QBLOCK {
+                            let t = zik - q[jj];
+                            r2[jj] = t.mul_add(t, r2[jj]);
+                        }
+                    }
+                    let ai = a[i];
+                    for jj in 0..QBLOCK {
+                        acc[jj] += K::corr(r2[jj]) * ai;
+                    }
+                }
+            }
+            let w = QBLOCK.min(m - j0);
+            for (jj, o) in out[j0..j0 + w].iter_mut().enumerate() {
+                let lanes: [f64; LANES] = std::array::from_fn(|l| acc[l][jj]);
+                *o = combine(&lanes);
+            }
+        }
+    }
+    impl WithSimd for Op<'_> {
+        type Output = ();
+        #[inline(always)]
+        fn with_simd<S: Simd>(self, _: S) {
+            let Op {
+                kind,
+                zt,
+                n,
+                qt,
+                a,
+                out,
+            } = self;
+            match kind {
+                KernelKind::SquaredExponentialArd => block::<Se>(zt, n, qt, a, out),
+                KernelKind::Matern52Ard => block::<M52>(zt, n, qt, a, out),
+            }
+        }
+    }
+    Arch::new().dispatch(Op {
+        kind,
+        zt,
+        n,
+        qt,
+        a,
+        out,
+    })
+}
+
 /// Gradient contribution of one column of the lower triangle: with `w[t] = W[i0 + t, j]`
 /// (`W = alpha alpha^T / sigma^2 - R^-1`) and `q = z_j`, adds
 /// `sum_t w[t] g(r^2) (z_{i0+t,k} - q_k)^2` to `acc[k]` for every dimension `k`.

@@ -18,9 +18,13 @@ fn data() -> (Vec<f64>, Vec<f64>) {
 }
 
 fn fit(seed: u64) -> Gp {
+    fit_kernel(seed, KernelKind::Matern52Ard)
+}
+
+fn fit_kernel(seed: u64, kernel: KernelKind) -> Gp {
     let (x, y) = data();
     GpParams {
-        kernel: KernelKind::Matern52Ard,
+        kernel,
         seed,
         ..GpParams::default()
     }
@@ -64,7 +68,14 @@ fn one_and_two_threads_give_the_same_bits() {
 
 #[test]
 fn every_prediction_tier_gives_the_same_bits() {
-    let gp = fit(1);
+    // The mean-only tiers run a kernel vectorised over queries, the others over training
+    // points: the same bits for both kernels.
+    for kernel in [KernelKind::Matern52Ard, KernelKind::SquaredExponentialArd] {
+        tiers_agree(&fit_kernel(1, kernel));
+    }
+}
+
+fn tiers_agree(gp: &Gp) {
     let m = 1000;
     let q = lhs(m, 4, &mut ChaCha8Rng::seed_from_u64(33));
     let batch = gp.predict(&q).expect("p");

@@ -83,7 +83,17 @@ impl Field {
     /// conditional variance is within the truncation, a new column with its normals (drawn
     /// chunk by chunk, each chunk from its own stream keyed by the point, so independent of
     /// the thread count); returns the point's index in the field.
+    #[cfg(test)]
     pub(crate) fn add_point(&mut self, xy: [f64; 2], n: usize, streams: &DomainStreams) -> usize {
+        let q = self.add_row(xy, n);
+        fill_normals(streams, self.pending_normals(q));
+        q
+    }
+
+    /// [`Field::add_point`] without its normals: a new column gets a buffer of zeros that
+    /// [`Field::pending_normals`] hands to [`fill_normals`] (so that a segment's columns
+    /// are drawn in one parallel pass).
+    pub(crate) fn add_row(&mut self, xy: [f64; 2], n: usize) -> usize {
         let q = self.xy.len();
         let (l1, l2) = self.lengths;
         let corr = |a: [f64; 2], b: [f64; 2]| {
@@ -114,21 +124,27 @@ impl Field {
             self.pivots.is_empty() || self.truncation <= 0.0 || d - nugget > self.truncation;
         if column {
             v.push(d.sqrt());
-            let mut z = vec![0.0; n].into_boxed_slice();
-            let key = self.key;
-            z.par_chunks_mut(CHUNK).enumerate().for_each(|(c, zs)| {
-                let mut rng = streams.stream((key << 39) | ((q as u64) << 19) | c as u64);
-                for z in zs {
-                    *z = StandardNormal.sample(&mut rng);
-                }
-            });
             self.pivots.push(q);
-            self.z.push(z);
+            self.z.push(vec![0.0; n].into_boxed_slice());
         }
         self.row_at.push((self.rows.len(), v.len()));
         self.rows.extend_from_slice(&v);
         self.xy.push(xy);
         q
+    }
+
+    /// The normals still to draw for the columns of points `from..`: per chunk of
+    /// [`CHUNK`] samples its stream number and buffer.
+    pub(crate) fn pending_normals(&mut self, from: usize) -> Vec<(u64, &mut [f64])> {
+        let first = self.pivots.partition_point(|&p| p < from);
+        let key = self.key;
+        let mut jobs = Vec::new();
+        for (&q, z) in self.pivots[first..].iter().zip(&mut self.z[first..]) {
+            for (c, zs) in z.chunks_mut(CHUNK).enumerate() {
+                jobs.push(((key << 39) | ((q as u64) << 19) | c as u64, zs));
+            }
+        }
+        jobs
     }
 
     /// Appends a point of a KL field: its coordinates only (the basis is rebuilt for all
@@ -203,19 +219,62 @@ impl Field {
         (s0, len): (usize, usize),
         out: &mut [f64],
     ) {
-        for (q, yq) in (q0..q1).zip(out.chunks_mut(len)) {
-            yq.fill(0.0);
-            for (j, &lqj) in self.row(q).iter().enumerate() {
-                if lqj.abs() >= FACTOR_FLOOR {
-                    for (y, z) in yq.iter_mut().zip(&col(j)[s0..s0 + len]) {
-                        *y += lqj * z;
+        use faer::traits::pulp::{Arch, Simd, WithSimd};
+        struct Op<'f, 'o, F> {
+            field: &'f Field,
+            col: F,
+            q: (usize, usize),
+            s: (usize, usize),
+            out: &'o mut [f64],
+        }
+        impl<'a, F: Fn(usize) -> &'a [f64]> WithSimd for Op<'_, '_, F> {
+            type Output = ();
+            #[inline(always)]
+            fn with_simd<S: Simd>(self, _: S) {
+                let Op {
+                    field,
+                    col,
+                    q: (q0, q1),
+                    s: (s0, len),
+                    out,
+                } = self;
+                for (q, yq) in (q0..q1).zip(out.chunks_mut(len)) {
+                    // The first product initialises the sum (bit for bit `0 + l z` once the
+                    // mean is added: only the sign of a zero can differ).
+                    let mut started = false;
+                    for (j, &lqj) in field.row(q).iter().enumerate() {
+                        if lqj.abs() >= FACTOR_FLOOR {
+                            let zj = &col(j)[s0..s0 + len];
+                            if started {
+                                for (y, z) in yq.iter_mut().zip(zj) {
+                                    *y += lqj * z;
+                                }
+                            } else {
+                                for (y, z) in yq.iter_mut().zip(zj) {
+                                    *y = lqj * z;
+                                }
+                                started = true;
+                            }
+                        }
+                    }
+                    if !started {
+                        yq.fill(0.0);
+                    }
+                    for y in yq.iter_mut() {
+                        *y = field.mean + field.std * *y;
                     }
                 }
             }
-            for y in yq.iter_mut() {
-                *y = self.mean + self.std * *y;
-            }
         }
+        // Separate multiplications and additions (never fused), so the vector code of
+        // every machine gives the bits of the scalar code.
+        Arch::new().dispatch(Op {
+            field: self,
+            col,
+            q: (q0, q1),
+            s: (s0, len),
+            out,
+        });
     }
 
     /// [`Field::realize_cols`] on the field's own normals.
@@ -231,6 +290,26 @@ impl Field {
         self.realize((q, q + 1), (0, n), &mut y);
         y
     }
+}
+
+/// Draws the standard normals of `jobs` (stream number and buffer each, see
+/// [`Field::pending_normals`]) in parallel: every buffer from its own stream, so the values
+/// do not depend on the thread count or on how points are grouped into segments.
+pub(crate) fn fill_normals(streams: &DomainStreams, jobs: Vec<(u64, &mut [f64])>) {
+    jobs.into_par_iter().for_each(|(k, zs)| {
+        let mut rng = streams.stream(k);
+        for z in zs {
+            *z = StandardNormal.sample(&mut rng);
+        }
+    });
+}
+
+/// Reusable buffers of [`PathFields::tile_rows_into`].
+#[derive(Debug, Clone, Default)]
+pub struct RowScratch {
+    /// Per field, the span of its points in a tile and where their realizations start.
+    spans: Vec<Option<(usize, usize, usize)>>,
+    ys: Vec<f64>,
 }
 
 /// The input columns of a path over `table`'s fields: its slope parameters, then its soil
@@ -498,6 +577,7 @@ impl PathFields {
         )?;
         let n = self.n;
         let mut touched = Vec::new();
+        let before: Vec<usize> = self.fields.iter().map(|f| f.xy.len()).collect();
         for p in segment {
             let groups: [(u8, Option<i32>); 2] = [(0, p.slope_id), (1, Some(p.soil_id))];
             for (g, id) in groups {
@@ -513,12 +593,20 @@ impl PathFields {
                         touched.push(f);
                         self.fields[f].add_kl_point([p.x, p.y])
                     } else {
-                        self.fields[f].add_point([p.x, p.y], n, &self.streams)
+                        self.fields[f].add_row([p.x, p.y], n)
                     };
                     self.cols.push(FieldPoint { field: f, q });
                 }
             }
         }
+        // The new columns' normals, all in one parallel pass.
+        let jobs = self
+            .fields
+            .iter_mut()
+            .enumerate()
+            .flat_map(|(f, fd)| fd.pending_normals(before.get(f).copied().unwrap_or(0)))
+            .collect();
+        fill_normals(&self.streams, jobs);
         if let Some(energy) = self.kl_energy {
             touched.sort_unstable();
             touched.dedup();
@@ -532,35 +620,56 @@ impl PathFields {
 
     /// Input rows of path points `k0..k1` for samples `s0..s0 + len`, point-major:
     /// `rows[(k - k0) len dim + s dim + c]`.
-    pub fn tile_rows(&self, (k0, k1): (usize, usize), (s0, len): (usize, usize)) -> Vec<f64> {
+    pub fn tile_rows(&self, span: (usize, usize), samples: (usize, usize)) -> Vec<f64> {
+        let mut rows = Vec::new();
+        self.tile_rows_into(span, samples, &mut RowScratch::default(), &mut rows);
+        rows
+    }
+
+    /// [`PathFields::tile_rows`] into `rows` (resized), with reusable buffers: the same
+    /// values, allocating nothing once the buffers have grown.
+    pub fn tile_rows_into(
+        &self,
+        (k0, k1): (usize, usize),
+        (s0, len): (usize, usize),
+        scratch: &mut RowScratch,
+        rows: &mut Vec<f64>,
+    ) {
         let dim = self.dim();
         let cols = &self.cols[k0 * dim..k1 * dim];
-        // The points of each field among `k0..k1`, `q0..q1`.
-        let mut spans: Vec<Option<(usize, usize)>> = vec![None; self.fields.len()];
+        // The points of each field among `k0..k1`, `q0..q1`, and where their realizations
+        // start in the scratch buffer.
+        let RowScratch { spans, ys } = scratch;
+        spans.clear();
+        spans.resize(self.fields.len(), None);
         for fp in cols {
-            let sp = spans[fp.field].get_or_insert((fp.q, fp.q + 1));
+            let sp = spans[fp.field].get_or_insert((fp.q, fp.q + 1, 0));
             sp.0 = sp.0.min(fp.q);
             sp.1 = sp.1.max(fp.q + 1);
         }
-        let mut ys: Vec<Vec<f64>> = vec![Vec::new(); self.fields.len()];
+        let mut total = 0;
+        for (q0, q1, at) in spans.iter_mut().flatten() {
+            *at = total;
+            total += (*q1 - *q0) * len;
+        }
+        ys.resize(total, 0.0);
         for (f, sp) in spans.iter().enumerate() {
-            if let Some((q0, q1)) = *sp {
-                ys[f] = vec![0.0; (q1 - q0) * len];
-                self.fields[f].realize((q0, q1), (s0, len), &mut ys[f]);
+            if let Some((q0, q1, at)) = *sp {
+                let y = &mut ys[at..at + (q1 - q0) * len];
+                self.fields[f].realize((q0, q1), (s0, len), y);
             }
         }
-        let mut rows = vec![0.0; (k1 - k0) * len * dim];
+        rows.resize((k1 - k0) * len * dim, 0.0);
         for (k, point) in cols.chunks(dim).enumerate() {
             let block = &mut rows[k * len * dim..(k + 1) * len * dim];
             for (c, fp) in point.iter().enumerate() {
-                let q0 = spans[fp.field].map_or(0, |sp| sp.0);
-                let y = &ys[fp.field][(fp.q - q0) * len..(fp.q - q0 + 1) * len];
-                for (s, v) in y.iter().enumerate() {
-                    block[s * dim + c] = *v;
+                let (q0, _, at) = spans[fp.field].unwrap_or_default();
+                let y = &ys[at + (fp.q - q0) * len..][..len];
+                for (row, v) in block.chunks_exact_mut(dim).zip(y) {
+                    row[c] = *v;
                 }
             }
         }
-        rows
     }
 
     fn check_point(&self, index: usize, p: &PathPoint) -> Result<()> {

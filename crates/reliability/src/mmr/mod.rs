@@ -66,7 +66,7 @@ mod fields;
 pub mod response;
 pub mod silk;
 pub use eq342::Eq342;
-pub use fields::{DEFAULT_TRUNCATION, FieldInfo, FieldPoint, PathFields, input_names};
+pub use fields::{DEFAULT_TRUNCATION, FieldInfo, FieldPoint, PathFields, RowScratch, input_names};
 pub use response::{PathMmrA, PathResponse};
 pub use silk::{KrigingModel, SilkIteration, SilkOptions, SilkResult, silk};
 
@@ -76,6 +76,10 @@ pub const NUGGET: f64 = 1e-8;
 /// Samples per parallel tile of a segment's realizations and model calls (small enough for
 /// a field's new realizations and one column of normals to stay in cache).
 pub(crate) const TILE: usize = 256;
+
+/// Path points per block of a tile: the block's input rows (`BLOCK x TILE x dim` values)
+/// stay in cache between their realization and the model call.
+pub(crate) const BLOCK: usize = 8;
 
 /// Marker of a sample that has not failed at any point.
 const ALIVE: u32 = u32::MAX;
@@ -241,24 +245,30 @@ impl PathMmr {
         let (n, dim) = (self.fields.samples(), self.dim());
         let s0 = t * TILE;
         let len = TILE.min(n - s0);
-        let rows = self.fields.tile_rows((k0, k1), (s0, len));
         let mut speed = vec![0.0; len];
         let mut pass = vec![0u32; k1 - k0];
         let mut first = vec![ALIVE; len];
-        for (k, block) in rows.chunks(len * dim).enumerate() {
-            model.predict(block, &mut speed, None)?;
-            for (s, &v) in speed.iter().enumerate() {
-                if !v.is_finite() {
-                    return Err(ReliabilityError::NonFinite {
-                        what: "speed model".into(),
-                        value: v,
-                        point: block[s * dim..(s + 1) * dim].to_vec(),
-                    });
-                }
-                if v >= self.threshold {
-                    pass[k] += 1;
-                } else if first[s] == ALIVE {
-                    first[s] = k as u32;
+        let (mut scratch, mut rows) = (fields::RowScratch::default(), Vec::new());
+        for b0 in (k0..k1).step_by(BLOCK) {
+            let b1 = (b0 + BLOCK).min(k1);
+            self.fields
+                .tile_rows_into((b0, b1), (s0, len), &mut scratch, &mut rows);
+            for (kb, block) in rows.chunks(len * dim).enumerate() {
+                let k = b0 - k0 + kb;
+                model.predict(block, &mut speed, None)?;
+                for (s, &v) in speed.iter().enumerate() {
+                    if !v.is_finite() {
+                        return Err(ReliabilityError::NonFinite {
+                            what: "speed model".into(),
+                            value: v,
+                            point: block[s * dim..(s + 1) * dim].to_vec(),
+                        });
+                    }
+                    if v >= self.threshold {
+                        pass[k] += 1;
+                    } else if first[s] == ALIVE {
+                        first[s] = k as u32;
+                    }
                 }
             }
         }

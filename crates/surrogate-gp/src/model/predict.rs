@@ -21,6 +21,12 @@ use rayon::prelude::*;
 /// Query points per chunk (columns of one triangular solve).
 const CHUNK: usize = 256;
 
+thread_local! {
+    /// This thread's buffers for a batch of one chunk.
+    static SCRATCH: std::cell::RefCell<PredictScratch> =
+        std::cell::RefCell::new(PredictScratch::new());
+}
+
 /// Means and variances of the latent response at a batch of points (raw output units).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Prediction {
@@ -46,6 +52,8 @@ pub struct PredictScratch {
     u: Vec<f64>,
     q: Vec<f64>,
     w: Vec<f64>,
+    /// Scaled queries of a mean-only chunk, column-major.
+    qt: Vec<f64>,
 }
 
 impl Default for PredictScratch {
@@ -63,11 +71,14 @@ impl PredictScratch {
             u: Vec::new(),
             q: Vec::new(),
             w: Vec::new(),
+            qt: Vec::new(),
         }
     }
 
-    fn fit_to(&mut self, n: usize, d: usize, p: usize) {
-        if self.r.nrows() != n || self.r.ncols() != CHUNK {
+    /// Buffers for a model of `n` points in `d` dimensions with `p` trend terms; the
+    /// correlation matrix only when variances are wanted.
+    fn fit_to(&mut self, n: usize, d: usize, p: usize, variance: bool) {
+        if variance && (self.r.nrows() != n || self.r.ncols() != CHUNK) {
             self.r = Mat::zeros(n, CHUNK);
         }
         self.fstar.resize(p * CHUNK, 0.0);
@@ -99,6 +110,12 @@ impl Gp {
     /// x.len() / d`), parallel over fixed chunks of query points.
     pub fn predict_into(&self, x: &[f64], mean: &mut [f64], var: &mut [f64]) -> Result<()> {
         self.check_query(x, mean.len(), Some(var.len()))?;
+        if mean.len() <= CHUNK {
+            // One chunk: on this thread, with its buffers (a caller's parallel loop of small
+            // batches then neither waits on the pool nor allocates).
+            SCRATCH.with_borrow_mut(|s| self.chunk(x, mean, Some(var), s));
+            return Ok(());
+        }
         let d = self.d;
         x.par_chunks(CHUNK * d)
             .zip(mean.par_chunks_mut(CHUNK))
@@ -113,6 +130,10 @@ impl Gp {
     /// means of [`Gp::predict_into`].
     pub fn predict_mean_into(&self, x: &[f64], mean: &mut [f64]) -> Result<()> {
         self.check_query(x, mean.len(), None)?;
+        if mean.len() <= CHUNK {
+            SCRATCH.with_borrow_mut(|s| self.chunk(x, mean, None, s));
+            return Ok(());
+        }
         let d = self.d;
         x.par_chunks(CHUNK * d)
             .zip(mean.par_chunks_mut(CHUNK))
@@ -187,8 +208,31 @@ impl Gp {
         let (n, d) = (self.n, self.d);
         let p = self.gls.beta.len();
         let m = mean.len();
-        s.fit_to(n, d, p);
+        s.fit_to(n, d, p, var.is_some());
         let hyp = &self.hyper;
+        if var.is_none() {
+            // Mean only: the scaled queries column-major, then all correlations and their
+            // dot products with alpha in one pass vectorised over the queries (the same bits
+            // as the column-by-column path below).
+            let stride = simd::query_stride(m);
+            s.qt.clear();
+            s.qt.resize(d * stride, 0.0);
+            for j in 0..m {
+                hyp.input_scaler.apply(&x[j * d..(j + 1) * d], &mut s.u);
+                for k in 0..d {
+                    s.qt[k * stride + j] = s.u[k] / hyp.lengths[k];
+                }
+                let f = &mut s.fstar[j * p..(j + 1) * p];
+                hyp.trend.basis(&s.u, f);
+            }
+            simd::corr_dot_block(hyp.kernel, &self.zt, n, &s.qt, &self.gls.alpha, mean);
+            for (j, mj) in mean.iter_mut().enumerate() {
+                let f = &s.fstar[j * p..(j + 1) * p];
+                let fb: f64 = f.iter().zip(&self.gls.beta).map(|(a, b)| a * b).sum();
+                *mj = (fb + *mj) * hyp.output_scaler.std + hyp.output_scaler.mean;
+            }
+            return;
+        }
         for j in 0..m {
             hyp.input_scaler.apply(&x[j * d..(j + 1) * d], &mut s.u);
             for k in 0..d {

@@ -46,8 +46,9 @@
 //!
 //! *Randomness.* The fresh normals are the [`PathFields`] normals of each field point, one
 //! per particle column (domain `mmr-path` of the filter's seed); resampling and the moves use
-//! domain [`domains::PATH_UPDATE`] (resampling at step `c` on stream `c << 20`, move `m`'s
-//! normals of field `f` on `(c << 20) | (1 + 2 (m F + f))` and its uniforms on the next).
+//! domain [`domains::PATH_UPDATE`], one stream per draw: the resampling at step `c`, the
+//! normals of move `m` for each moved field and each of its finished points, and the
+//! move's acceptance uniforms (the layout is `stream_key`'s).
 //! Model calls run in parallel over fixed batches; the result does not depend on the thread
 //! count.
 
@@ -60,7 +61,12 @@ use reliability::smr::SpeedModel;
 use serde::{Deserialize, Serialize};
 use terrain_field::tables::StatsTable;
 
-use crate::{Result, UpdateError, gaussian_log_likelihood, invalid, systematic_indices};
+mod util;
+use util::{Draw, normalise, permute, stream_key, weighted_ci95};
+
+use crate::{
+    Result, UpdateError, gaussian_log_likelihood, invalid, log_likelihood_at, systematic_indices,
+};
 
 /// Particles per model call batch.
 const BATCH: usize = 1024;
@@ -148,9 +154,9 @@ pub struct PathFilter<'m, M: SpeedModel + ?Sized> {
     zp: Vec<Vec<f64>>,
     /// Log weights.
     log_w: Vec<f64>,
-    /// Per particle, the log-likelihood of every observation so far under its history.
-    /// Per finished point `k`, every particle's log-likelihood of its observation there.
-    ll_hist: Vec<f64>,
+    /// Per finished point `k`, every particle's log-likelihood of its observation there
+    /// (emptied once no unobserved field of the point is open: no move reads it again).
+    ll_hist: Vec<Vec<f64>>,
     /// The path points of each field, in the field's order.
     field_points: Vec<Vec<usize>>,
     /// The observed speeds of the finished points.
@@ -203,6 +209,13 @@ impl<'m, M: SpeedModel + ?Sized> PathFilter<'m, M> {
         }
         if !threshold.is_finite() {
             return Err(invalid("threshold", threshold, "must be finite"));
+        }
+        if options.moves > 255 {
+            return Err(invalid(
+                "moves",
+                options.moves,
+                "at most 255 per resampling",
+            ));
         }
         if path.is_empty() {
             return Err(invalid("path", "no points", "needs at least one point"));
@@ -259,7 +272,7 @@ impl<'m, M: SpeedModel + ?Sized> PathFilter<'m, M> {
             fields,
             zp,
             log_w: vec![0.0; n],
-            ll_hist: Vec::with_capacity(path.len() * n),
+            ll_hist: Vec::with_capacity(path.len()),
             field_points,
             seen: Vec::new(),
             scratch: Vec::new(),
@@ -308,7 +321,8 @@ impl<'m, M: SpeedModel + ?Sized> PathFilter<'m, M> {
 
     /// Every particle's inputs at finished point `k` (row-major, `N x d`) from the
     /// whitened histories, the fields in `replace` (field, its values at each of its
-    /// finished points, point-major) taken from there instead.
+    /// finished points, point-major) taken from there instead, or left at zero when their
+    /// values are empty.
     fn inputs_block(&self, k: usize, replace: &[(usize, &[f64])]) -> Result<Vec<f64>> {
         let (n, d) = (self.options.particles, self.fields.dim());
         let mut x = vec![0.0; n * d];
@@ -316,6 +330,8 @@ impl<'m, M: SpeedModel + ?Sized> PathFilter<'m, M> {
         for (col, fp) in self.fields.point_sources(k).iter().enumerate() {
             let q = fp.q;
             let values = match replace.iter().find(|(f, _)| *f == fp.field) {
+                // An empty replacement leaves the column at zero.
+                Some((_, [])) => continue,
                 Some((_, v)) => &v[q * n..(q + 1) * n],
                 None => {
                     self.fields
@@ -370,7 +386,7 @@ impl<'m, M: SpeedModel + ?Sized> PathFilter<'m, M> {
         self.log_w = new;
         // 4. The point joins the history.
         self.record(c, &x);
-        self.ll_hist.extend_from_slice(&ll);
+        self.ll_hist.push(ll);
         self.seen.push(obs.speeds.clone());
         self.finished += 1;
         let w = self.weights();
@@ -378,7 +394,10 @@ impl<'m, M: SpeedModel + ?Sized> PathFilter<'m, M> {
         // 5. Resampling of whole particles, then the resample-move remedy.
         let resampled = ess < self.options.ess_threshold * n as f64;
         if resampled {
-            let u0: f64 = self.streams.stream((c as u64) << 20).random();
+            let u0: f64 = self
+                .streams
+                .stream(stream_key(c, Draw::Resample, 0, 0, 0))
+                .random();
             let idx = systematic_indices(&w, u0);
             // Observed fields are the same in every particle: nothing to reorder there.
             // A field whose last point lies behind the current one is never read again (the prior,
@@ -391,14 +410,28 @@ impl<'m, M: SpeedModel + ?Sized> PathFilter<'m, M> {
                     self.closed[f] = true;
                     *zp = Vec::new();
                 } else if !self.observed_field[f] {
-                    permute(zp, &mut scratch, &idx, 1);
+                    permute(zp, &mut scratch, &idx);
                 }
             }
-            permute(&mut self.ll_hist, &mut scratch, &idx, 1);
+            for (k, ll) in self.ll_hist.iter_mut().enumerate() {
+                let open = self
+                    .fields
+                    .point_sources(k)
+                    .iter()
+                    .any(|fp| !self.observed_field[fp.field] && !self.closed[fp.field]);
+                if !open {
+                    *ll = Vec::new();
+                } else {
+                    permute(ll, &mut scratch, &idx);
+                }
+            }
             self.scratch = scratch;
             self.log_w = vec![0.0; n];
-            for m in 0..self.options.moves {
-                self.pcn_move(c, m)?;
+            if self.options.moves > 0 {
+                let fixed = self.fixed_inputs(c)?;
+                for m in 0..self.options.moves {
+                    self.pcn_move(c, m, &fixed)?;
+                }
             }
         }
         let w = self.weights();
@@ -425,100 +458,130 @@ impl<'m, M: SpeedModel + ?Sized> PathFilter<'m, M> {
             .collect()
     }
 
-    /// One pCN move of every particle's whitened histories of the fields of point `c`'s
-    /// unobserved inputs (module docs, step 5). The other fields are held fixed, a block
-    /// of a Metropolis-within-Gibbs kernel, so the acceptance ratio needs the observations
-    /// at the moved fields' points only.
-    fn pcn_move(&mut self, c: usize, m: usize) -> Result<()> {
-        let (n, d) = (self.options.particles, self.fields.dim());
-        let moved = self.moved_fields(c);
-        if moved.is_empty() {
-            return Ok(());
-        }
-        let (beta, rho) = (self.beta, (1.0 - self.beta * self.beta).sqrt());
-        // Proposals and their realizations at the moved fields' finished points.
-        let (proposals, values): (Vec<Vec<f64>>, Vec<Vec<f64>>) = moved
-            .par_iter()
-            .enumerate()
-            .map(|(i, &(f, _))| {
-                let key = ((c as u64) << 20) | (1 + 2 * (m as u64 * d as u64 + i as u64));
-                let mut rng = self.streams.stream(key);
-                let z: Vec<f64> = self.zp[f]
-                    .iter()
-                    .map(|v| {
-                        let xi: f64 = rand_distr::StandardNormal.sample(&mut rng);
-                        rho * v + beta * xi
-                    })
-                    .collect();
-                let q1 = z.len() / n;
-                let mut y = vec![0.0; q1 * n];
-                self.fields
-                    .realize_with(f, &z, n, (0, q1), &mut y)
-                    .map_err(upstream)?;
-                Ok((z, y))
-            })
-            .collect::<Result<Vec<_>>>()?
-            .into_iter()
-            .unzip();
-        // The finished points any moved field reaches, with the proposal's inputs there.
-        let mut affected: Vec<usize> = moved
+    /// The finished points the fields of a move at point `c` reach, with every particle's
+    /// inputs there (row-major, `N x d` each). A move changes only the moved fields'
+    /// columns, so these rows serve every move after one resampling.
+    fn fixed_inputs(&self, c: usize) -> Result<Vec<(usize, Vec<f64>)>> {
+        let mut affected: Vec<usize> = self
+            .moved_fields(c)
             .iter()
             .flat_map(|&(f, _)| self.field_points[f].iter().copied())
             .filter(|&k| k < self.finished)
             .collect();
         affected.sort_unstable();
         affected.dedup();
-        let replace: Vec<(usize, &[f64])> = moved
+        // The moved columns are the proposal's in every move: left at zero here.
+        let moved: Vec<(usize, &[f64])> = self
+            .moved_fields(c)
             .iter()
-            .zip(&values)
-            .map(|(&(f, _), v)| (f, v.as_slice()))
+            .map(|&(f, _)| (f, &[][..]))
             .collect();
-        let blocks: Vec<Vec<f64>> = affected
-            .par_iter()
-            .map(|&k| self.inputs_block(k, &replace))
-            .collect::<Result<_>>()?;
-        let x: Vec<f64> = blocks.concat();
-        // Log-likelihoods at the affected points, batches of particles in parallel.
-        let ll_new: Vec<Vec<f64>> = (0..n.div_ceil(BATCH))
+        affected
             .into_par_iter()
-            .map(|b| {
-                let (j0, len) = (b * BATCH, BATCH.min(n - b * BATCH));
-                let mut out = Vec::with_capacity(affected.len() * len);
-                for (a, &k) in affected.iter().enumerate() {
-                    let rows = &x[(a * n + j0) * d..(a * n + j0 + len) * d];
-                    out.extend(self.log_likelihoods_seq(rows, &self.seen[k])?);
+            .map(|k| Ok((k, self.inputs_block(k, &moved)?)))
+            .collect()
+    }
+
+    /// One pCN move of every particle's whitened histories of the fields of point `c`'s
+    /// unobserved inputs (module docs, step 5). The other fields are held fixed, a block
+    /// of a Metropolis-within-Gibbs kernel, so the acceptance ratio needs the observations
+    /// at the moved fields' points only: the points of `fixed` ([`PathFilter::fixed_inputs`]).
+    fn pcn_move(&mut self, c: usize, m: usize, fixed: &[(usize, Vec<f64>)]) -> Result<()> {
+        let (n, d) = (self.options.particles, self.fields.dim());
+        let moved = self.moved_fields(c);
+        if moved.is_empty() {
+            return Ok(());
+        }
+        let (beta, rho) = (self.beta, (1.0 - self.beta * self.beta).sqrt());
+        // Proposals, each finished point's row of normals from its own stream, and their
+        // realizations at the moved fields' finished points, rows in parallel.
+        let proposals: Vec<Vec<f64>> = moved
+            .iter()
+            .enumerate()
+            .map(|(i, &(f, _))| {
+                let mut z = vec![0.0; self.zp[f].len()];
+                z.par_chunks_mut(n)
+                    .zip(self.zp[f].par_chunks(n))
+                    .enumerate()
+                    .for_each(|(q, (zq, old))| {
+                        let mut rng = self
+                            .streams
+                            .stream(stream_key(c, Draw::MoveNormal, m, i, q));
+                        for (v, o) in zq.iter_mut().zip(old) {
+                            let xi: f64 = rand_distr::StandardNormal.sample(&mut rng);
+                            *v = rho * o + beta * xi;
+                        }
+                    });
+                z
+            })
+            .collect();
+        let values: Vec<Vec<f64>> = moved
+            .iter()
+            .zip(&proposals)
+            .map(|(&(f, _), z)| {
+                let q1 = z.len() / n;
+                let mut y = vec![0.0; q1 * n];
+                y.par_chunks_mut(n)
+                    .enumerate()
+                    .try_for_each(|(q, yq)| self.fields.realize_with(f, z, n, (q, q + 1), yq))
+                    .map_err(upstream)?;
+                Ok(y)
+            })
+            .collect::<Result<_>>()?;
+        // Log-likelihoods of the proposals at the affected points, points in parallel:
+        // each point's fixed rows with the moved columns from the proposal.
+        let ll_new: Vec<Vec<f64>> = fixed
+            .par_iter()
+            .map(|(k, rows)| {
+                let mut x = rows.clone();
+                for (col, fp) in self.fields.point_sources(*k).iter().enumerate() {
+                    if let Some(i) = moved.iter().position(|&(f, _)| f == fp.field) {
+                        let v = &values[i][fp.q * n..(fp.q + 1) * n];
+                        for (row, v) in x.chunks_mut(d).zip(v) {
+                            row[col] = *v;
+                        }
+                    }
                 }
-                Ok(out)
+                let mut ll = Vec::with_capacity(n);
+                for rows in x.chunks(BATCH * d) {
+                    ll.extend(self.log_likelihoods_seq(rows, &self.seen[*k])?);
+                }
+                Ok(ll)
             })
             .collect::<Result<_>>()?;
         let mut delta = vec![0.0; n];
-        for (b, ll) in ll_new.iter().enumerate() {
-            let (j0, len) = (b * BATCH, BATCH.min(n - b * BATCH));
-            for (a, &k) in affected.iter().enumerate() {
-                for s in 0..len {
-                    delta[j0 + s] += ll[a * len + s] - self.ll_hist[k * n + j0 + s];
-                }
+        for ((k, _), ll) in fixed.iter().zip(&ll_new) {
+            for ((dj, new), old) in delta.iter_mut().zip(ll).zip(&self.ll_hist[*k]) {
+                *dj += new - old;
             }
         }
-        let key = ((c as u64) << 20) | (2 + 2 * (m as u64 * d as u64));
-        let mut rng = self.streams.stream(key);
-        let mut accepted = 0usize;
-        for j in 0..n {
-            let u: f64 = rng.random();
-            if !(delta[j].is_finite() && u.ln() < delta[j]) {
-                continue;
-            }
-            accepted += 1;
-            for (i, &(f, _)) in moved.iter().enumerate() {
-                for q in 0..proposals[i].len() / n {
-                    self.zp[f][q * n + j] = proposals[i][q * n + j];
+        let mut rng = self
+            .streams
+            .stream(stream_key(c, Draw::MoveUniform, m, 0, 0));
+        let accept: Vec<bool> = delta
+            .iter()
+            .map(|dj| {
+                let u: f64 = rng.random();
+                dj.is_finite() && u.ln() < *dj
+            })
+            .collect();
+        let accepted = accept.iter().filter(|a| **a).count();
+        // The accepted particles' histories and log-likelihoods, row by row.
+        let take = |dst: &mut [f64], src: &[f64]| {
+            for ((d, s), a) in dst.iter_mut().zip(src).zip(&accept) {
+                if *a {
+                    *d = *s;
                 }
             }
-            for (a, &k) in affected.iter().enumerate() {
-                let (b, s) = (j / BATCH, j % BATCH);
-                let len = BATCH.min(n - b * BATCH);
-                self.ll_hist[k * n + j] = ll_new[b][a * len + s];
-            }
+        };
+        for (&(f, _), prop) in moved.iter().zip(&proposals) {
+            self.zp[f]
+                .par_chunks_mut(n)
+                .zip(prop.par_chunks(n))
+                .for_each(|(dst, src)| take(dst, src));
+        }
+        for ((k, _), ll) in fixed.iter().zip(&ll_new) {
+            take(&mut self.ll_hist[*k], ll);
         }
         let rate = accepted as f64 / n as f64;
         if rate < 0.2 {
@@ -584,14 +647,18 @@ impl<'m, M: SpeedModel + ?Sized> PathFilter<'m, M> {
         self.model
             .predict(x, &mut mu, Some(&mut sd))
             .map_err(upstream)?;
+        let ln_eps = eps.ln();
         Ok(mu
             .iter()
             .zip(&sd)
             .map(|(&mu, &sd)| {
-                if mu.is_finite() && (eps > 0.0 || sd > 0.0) {
-                    gaussian_log_likelihood(speeds, mu, sd, eps)
-                } else {
+                if !(mu.is_finite() && (eps > 0.0 || sd > 0.0)) {
                     f64::NEG_INFINITY
+                } else if sd == 0.0 {
+                    // The bits of `gaussian_log_likelihood` (its `s` is `eps` exactly).
+                    log_likelihood_at(speeds, mu, eps, ln_eps)
+                } else {
+                    gaussian_log_likelihood(speeds, mu, sd, eps)
                 }
             })
             .collect())
@@ -682,44 +749,4 @@ fn upstream(e: reliability::ReliabilityError) -> UpdateError {
     UpdateError::Model {
         message: e.to_string(),
     }
-}
-
-/// Reorders `data`, blocks of `idx.len()` particles of `width` values each (point-major
-/// histories), into the order of `idx` (resampling's ancestors), through `scratch` (kept
-/// between calls, so no memory is allocated once it has grown); blocks in parallel.
-fn permute(data: &mut [f64], scratch: &mut Vec<f64>, idx: &[usize], width: usize) {
-    let block = idx.len() * width;
-    scratch.clear();
-    scratch.extend_from_slice(data);
-    data.par_chunks_mut(block)
-        .zip(scratch.par_chunks(block))
-        .for_each(|(dst, old)| {
-            for (d, &j) in dst.chunks_mut(width).zip(idx) {
-                d.copy_from_slice(&old[j * width..(j + 1) * width]);
-            }
-        });
-}
-
-fn normalise(log_w: &[f64]) -> Vec<f64> {
-    let m = log_w.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-    let w: Vec<f64> = log_w.iter().map(|l| (l - m).exp()).collect();
-    let s: f64 = w.iter().sum();
-    w.into_iter().map(|v| v / s).collect()
-}
-
-/// Weighted 2.5 % and 97.5 % quantiles of column `k`.
-fn weighted_ci95(x: &[f64], d: usize, k: usize, w: &[f64]) -> (f64, f64) {
-    let mut v: Vec<(f64, f64)> = x.chunks(d).map(|r| r[k]).zip(w.iter().copied()).collect();
-    v.sort_by(|a, b| a.0.total_cmp(&b.0));
-    let q = |p: f64| {
-        let mut cum = 0.0;
-        for &(val, wj) in &v {
-            cum += wj;
-            if cum >= p {
-                return val;
-            }
-        }
-        v.last().map_or(f64::NAN, |t| t.0)
-    };
-    (q(0.025), q(0.975))
 }
