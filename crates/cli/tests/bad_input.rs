@@ -128,6 +128,10 @@ const IDS: F = (
     "ids.asc",
     Text(asc!("ncols 2\nnrows 1\n", "NODATA_value -9999\n1 2\n")),
 );
+const T43: F = (
+    "t43.ron",
+    Gen(|| read_root("fixtures/tables/table_4_3.ron")),
+);
 const SLOPE_IDS: F = (
     "slope.asc",
     Text(asc!("ncols 3\nnrows 2\n", "6 6 5\n6 1 5\n")),
@@ -378,6 +382,10 @@ const CASES: &[Case] = &[
     c("0 MMR samples", "mmr --slope-ids {dir}/ids.asc --soil-ids {dir}/ids.asc --path {dir}/on.csv --samples 0", &[IDS, ON_IDS], 2, &["must be at least 1"]),
     c("a KL energy above 1", "mmr --slope-ids {dir}/ids.asc --soil-ids {dir}/ids.asc --path {dir}/on.csv --kl-energy 1.5", &[IDS, ON_IDS], 1, &["KL energy = 1.5", "(0, 1]"]),
     c("a negative truncation", "mmr --slope-ids {dir}/ids.asc --soil-ids {dir}/ids.asc --path {dir}/on.csv --truncation -0.1", &[IDS, ON_IDS], 1, &["truncation = -0.1", "[0, 1)"]),
+    c("the simulator on Table 3.1's inputs", "mmr --slope-ids {dir}/ids.asc --soil-ids {dir}/ids.asc --path {dir}/on.csv --simulator hmmwv", &[IDS, ON_IDS], 1, &["--simulator", "Table 3.1", "lacks a soil parameter the simulator takes (k_phi"]),
+    c("an MMR on a table without correlation lengths", "mmr --slope-ids {dir}/ids.asc --soil-ids {dir}/ids.asc --path {dir}/on.csv --table {dir}/t43.ron --simulator hmmwv", &[IDS, ON_IDS, T43], 1, &["Table 4.3: slope of ID 1 has no correlation lengths", "--default-lengths L1,L2"]),
+    c("a zero default length", "mmr --slope-ids {dir}/ids.asc --soil-ids {dir}/ids.asc --path {dir}/on.csv --table {dir}/t43.ron --simulator hmmwv --default-lengths 0,3", &[IDS, ON_IDS, T43], 2, &["'--default-lengths <L1,L2>'", "two positive lengths L1,L2"]),
+    c("both a surrogate and the simulator", "mmr --slope-ids {dir}/ids.asc --soil-ids {dir}/ids.asc --path {dir}/on.csv --simulator hmmwv --model {dir}/m.ron", &[IDS, ON_IDS], 2, &["'--simulator <SIMULATOR>' cannot be used with '--model <M.ron>'"]),
     // update.
     c("observations without a speed column", "update --slope-ids {dir}/ids.asc --soil-ids {dir}/ids.asc --path {dir}/on.csv --observations {dir}/nospeed.csv --out {dir}/u", &[IDS, ON_IDS, OBS_NO_SPEED], 1, &["nospeed.csv", "no column `speed`"]),
     c("a NaN observed speed", "update --slope-ids {dir}/ids.asc --soil-ids {dir}/ids.asc --path {dir}/on.csv --observations {dir}/obsnan.csv --out {dir}/u", &[IDS, ON_IDS, OBS_NAN], 1, &["obsnan.csv:3", "not a finite number"]),

@@ -251,3 +251,67 @@ fn mmr_with_a_surrogate_file_equals_the_library() {
         "{err}"
     );
 }
+
+/// `--simulator hmmwv` on Table 4.3 with `--default-lengths`: the library's MMR with the
+/// simulator on the table's columns (`TableInputs`) and the lengths filled in, on the same
+/// points (a 10 m cell map, so lengths of 2 cells span 20 m).
+#[test]
+fn simulator_mmr_equals_the_library_on_table_4_3() {
+    use mobility_sim::simulator::{MaxSpeedSimulator, SpeedMethod};
+    use mobility_sim::vehicle::Vehicle;
+    use reliability::mmr::TableInputs;
+    use reliability::smr::SimSpeedModel;
+    let dir = tempfile::tempdir().expect("tmp");
+    let (slope, soil) = maps(dir.path());
+    let xy: Vec<(f64, f64)> = (0..6).map(|k| (215.0 + 10.0 * k as f64, 103.0)).collect();
+    let path = path_file(dir.path(), "path.csv", &xy);
+    let table_file = dir.path().join("t43.ron");
+    std::fs::write(&table_file, terrain_field::tables::builtin::TABLE_4_3).expect("write");
+    let out = ormp(&[
+        "mmr",
+        "--slope-ids",
+        &slope,
+        "--soil-ids",
+        &soil,
+        "--table",
+        &table_file.display().to_string(),
+        "--simulator",
+        "hmmwv",
+        "--default-lengths",
+        "2,2",
+        "--path",
+        &path,
+        "--threshold",
+        "0.5",
+        "--samples",
+        "300",
+        "--seed",
+        "5",
+    ]);
+    let v = json(&out);
+    assert_eq!(v["calls"], 6 * 300);
+    let mmr = v["mmr"].as_f64().expect("mmr");
+    assert!(mmr > 0.0 && mmr < 1.0, "{mmr}");
+    let points: Vec<PathPoint> = xy
+        .iter()
+        .map(|&(x, y)| {
+            let c = (x / 10.0).floor() as usize;
+            PathPoint {
+                x: x / 10.0,
+                y: y / 10.0,
+                slope_id: Some(5),
+                soil_id: if c < 25 { 1 } else { 3 },
+            }
+        })
+        .collect();
+    let table = terrain_field::tables::builtin::table_4_3()
+        .with_default_lengths((2.0, 2.0))
+        .expect("lengths");
+    let sim = MaxSpeedSimulator::new(Vehicle::hmmwv().expect("hmmwv"), SpeedMethod::QuasiStatic)
+        .expect("sim");
+    let model =
+        TableInputs::new(SimSpeedModel::new(&sim, 0).expect("model"), &table).expect("inputs");
+    let mut m = PathMmr::new(&table, 0.5, 300, 5).expect("mmr");
+    m.extend(&model, &points).expect("extend");
+    assert_eq!(m.estimate().mmr, mmr);
+}

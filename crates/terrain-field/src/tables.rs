@@ -183,6 +183,19 @@ impl StatsTable {
         }
         self.soil.check(&self.table, "soil")
     }
+
+    /// The table with correlation lengths `(l1, l2)` (in its length unit) for every slope
+    /// and soil statistic that has none (a random variable per ID, as in Table 4.3, made a
+    /// field with those lengths); the lengths it gives are kept.
+    pub fn with_default_lengths(&self, lengths: (f64, f64)) -> Result<Self> {
+        let mut t = self.clone();
+        let groups = t.slope.iter_mut().chain(std::iter::once(&mut t.soil));
+        for stat in groups.flat_map(|g| g.ids.iter_mut().flat_map(|i| i.values.iter_mut())) {
+            stat.lengths.get_or_insert(lengths);
+        }
+        t.check()?;
+        Ok(t)
+    }
 }
 
 /// The dissertation's tables compiled into the library.
@@ -218,6 +231,27 @@ mod tests {
     use super::builtin::*;
     use super::*;
     use ormp_core::CoreError;
+
+    #[test]
+    fn default_lengths_fill_only_the_missing_ones() {
+        let t = table_4_3()
+            .with_default_lengths((12.0, 8.0))
+            .expect("filled");
+        for g in [t.slope.as_ref().expect("slope"), &t.soil] {
+            for id in &g.ids {
+                assert!(id.values.iter().all(|v| v.lengths == Some((12.0, 8.0))));
+            }
+        }
+        // Table 3.1 has its own lengths: unchanged.
+        assert_eq!(
+            table_3_1().with_default_lengths((12.0, 8.0)).expect("same"),
+            table_3_1()
+        );
+        let e = table_4_3()
+            .with_default_lengths((-1.0, 8.0))
+            .expect_err("negative");
+        assert!(e.to_string().contains("lengths"), "{e}");
+    }
 
     fn stat(mean: f64, std: f64) -> (f64, f64) {
         (mean, std)

@@ -45,6 +45,19 @@ pub fn positive_count(text: &str) -> Result<usize, String> {
     }
 }
 
+/// Two positive lengths `L1,L2` (`--default-lengths`).
+pub fn length_pair(text: &str) -> Result<(f64, f64), String> {
+    let msg = || "must be two positive lengths L1,L2, e.g. 20,20".to_string();
+    let (a, b) = text.split_once(',').ok_or_else(msg)?;
+    let parse = |t: &str| {
+        t.trim()
+            .parse::<f64>()
+            .ok()
+            .filter(|v| v.is_finite() && *v > 0.0)
+    };
+    Ok((parse(a).ok_or_else(msg)?, parse(b).ok_or_else(msg)?))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -67,6 +80,10 @@ mod tests {
         for bad in ["-3", "2.5", "1e-3", "1e30", "inf", "nan", "-0.0e0x"] {
             let e = count(bad).expect_err(bad);
             assert!(e.contains("non-negative whole number"), "{bad}: {e}");
+        }
+        assert_eq!(length_pair("20,12.5"), Ok((20.0, 12.5)));
+        for bad in ["20", "0,1", "-1,2", "a,b", "1,inf", ""] {
+            assert!(length_pair(bad).expect_err(bad).contains("L1,L2"), "{bad}");
         }
         assert_eq!(positive_count("1"), Ok(1));
         assert_eq!(positive_count("0"), Err("must be at least 1".into()));

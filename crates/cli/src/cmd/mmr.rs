@@ -6,9 +6,11 @@ use std::path::PathBuf;
 use anyhow::Context as _;
 use clap::{Args, ValueEnum};
 use mission::mmr::{FieldBasis, path_points, run_mmr, run_mmr_silk};
+use mobility_sim::simulator::{MaxSpeedSimulator, SpeedMethod};
+use mobility_sim::vehicle::Vehicle;
 use ormp_core::table::NumTable;
-use reliability::mmr::{Eq342, PathPoint, SilkOptions, input_names};
-use reliability::smr::{GpSpeedModel, SpeedModel};
+use reliability::mmr::{Eq342, PathPoint, SilkOptions, TableInputs, input_names};
+use reliability::smr::{GpSpeedModel, SimSpeedModel, SpeedModel};
 use surrogate_gp::Surrogate;
 use terrain_field::asc::read_id_map;
 use terrain_field::tables::StatsTable;
@@ -42,6 +44,7 @@ enum Method {
 /// The maps, table, speed model and path of an MMR or update job (shared by `ormp mmr` and
 /// `ormp update`).
 #[derive(Debug, Args)]
+#[command(group(clap::ArgGroup::new("speed_source").args(["model", "simulator"])))]
 pub(crate) struct PathJobArgs {
     /// Slope-ID map (.asc, integer IDs of --table); needed when the table has slope
     /// statistics.
@@ -60,6 +63,17 @@ pub(crate) struct PathJobArgs {
     /// order (slope parameters, then soil parameters), in place of the built-in model.
     #[arg(long, value_name = "M.ron")]
     model: Option<PathBuf>,
+    /// The physics-based simulator (quasi-static maximum speed; about 0.2 ms a call, so
+    /// 400 points x 10^4 samples take about 7 CPU minutes: prefer --method silk) on a
+    /// table with its inputs: one slope parameter in deg and the soil parameters k_phi,
+    /// k_c, n, cohesion, friction_angle, janosi_k (e.g. Table 4.3).
+    #[arg(long, value_enum)]
+    simulator: Option<super::smr::SimArg>,
+    /// Correlation lengths L1,L2 (the table's length unit) of the table's parameters that
+    /// have none (Table 4.3 lists random variables); without, such a parameter on the path
+    /// is an error.
+    #[arg(long, value_name = "L1,L2", value_parser = super::args::length_pair)]
+    default_lengths: Option<(f64, f64)>,
     /// The path: CSV with columns x,y in map units.
     #[arg(long, value_name = "P.csv")]
     pub(crate) path: PathBuf,
@@ -68,10 +82,30 @@ pub(crate) struct PathJobArgs {
 impl PathJobArgs {
     /// The table (default Table 3.1) and the path's points with their IDs from the maps.
     pub(crate) fn load(&self) -> anyhow::Result<(StatsTable, Vec<PathPoint>)> {
-        let table = match &self.table {
+        let mut table = match &self.table {
             Some(p) => StatsTable::load(p)?,
             None => terrain_field::tables::builtin::table_3_1(),
         };
+        match self.default_lengths {
+            Some(lengths) => table = table.with_default_lengths(lengths)?,
+            None => {
+                let groups = table.slope.iter().chain(std::iter::once(&table.soil));
+                for g in groups {
+                    for id in &g.ids {
+                        if let Some(k) = id.values.iter().position(|v| v.lengths.is_none()) {
+                            anyhow::bail!(
+                                "{}: {} of ID {} has no correlation lengths (the table lists \
+                                 random variables, an MMR needs fields): give --default-lengths \
+                                 L1,L2 in the table's length unit",
+                                table.table,
+                                g.parameters[k].name,
+                                id.id
+                            );
+                        }
+                    }
+                }
+            }
+        }
         let soil = read_id_map(&self.soil_ids)?;
         let slope = self.slope_ids.as_ref().map(read_id_map).transpose()?;
         let t = NumTable::read(&self.path)?;
@@ -85,9 +119,18 @@ impl PathJobArgs {
         Ok((table, points))
     }
 
-    /// The speed model: the surrogate file checked against the table's input names, or the
-    /// built-in model.
+    /// The speed model: the surrogate file checked against the table's input names, the
+    /// simulator on the table's columns of its inputs, or the built-in model.
     pub(crate) fn speed_model(&self, table: &StatsTable) -> anyhow::Result<Box<dyn SpeedModel>> {
+        if let Some(s) = self.simulator {
+            let vehicle = match s {
+                super::smr::SimArg::Hmmwv => Vehicle::hmmwv()?,
+                super::smr::SimArg::Gator => Vehicle::gator()?,
+            };
+            let sim = Simulator(MaxSpeedSimulator::new(vehicle, SpeedMethod::QuasiStatic)?);
+            let model = TableInputs::new(sim, table).context("--simulator")?;
+            return Ok(Box::new(model));
+        }
         let Some(file) = &self.model else {
             return Ok(match self.model_builtin {
                 BuiltinModel::Ch3 => Box::new(Eq342),
@@ -97,6 +140,24 @@ impl PathJobArgs {
         let model = GpSpeedModel::for_inputs(surrogate, &input_names(table))
             .with_context(|| format!("speed model {}", file.display()))?;
         Ok(Box::new(model))
+    }
+}
+
+/// The simulator, owned, as a speed model of its seven inputs (sd 0).
+struct Simulator(MaxSpeedSimulator);
+
+impl SpeedModel for Simulator {
+    fn dim(&self) -> usize {
+        reliability::smr::SPEED_INPUTS.len()
+    }
+
+    fn predict(
+        &self,
+        x: &[f64],
+        mean: &mut [f64],
+        std: Option<&mut [f64]>,
+    ) -> reliability::Result<()> {
+        SimSpeedModel::new(&self.0, 0)?.predict(x, mean, std)
     }
 }
 

@@ -28,7 +28,7 @@ stored scales (e.g. log10 k_phi, k_c) are applied, and samples outside its train
 are counted and warned about (extrapolated_samples in the report and combos.csv).";
 
 #[derive(Debug, Clone, Copy, ValueEnum)]
-enum SimArg {
+pub(crate) enum SimArg {
     /// The HMMWV of Sec. 4.3 (quasi-static).
     Hmmwv,
     /// The John Deere Gator (quasi-static).

@@ -706,7 +706,7 @@ impl PathFields {
             if let Some(k) = stats.values.iter().position(|v| v.lengths.is_none()) {
                 return bad(format!(
                     "{what} ID {id}: parameter {} has no correlation lengths (a random variable, \
-                     not a field)",
+                     not a field): the table needs its correlation lengths (or default lengths)",
                     group.parameters[k].name
                 ));
             }

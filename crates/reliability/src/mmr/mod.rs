@@ -65,10 +65,12 @@ mod eq342;
 mod fields;
 pub mod response;
 pub mod silk;
+mod table_inputs;
 pub use eq342::Eq342;
 pub use fields::{DEFAULT_TRUNCATION, FieldInfo, FieldPoint, PathFields, RowScratch, input_names};
 pub use response::{PathMmrA, PathResponse};
 pub use silk::{KrigingModel, SilkIteration, SilkOptions, SilkResult, silk};
+pub use table_inputs::TableInputs;
 
 /// Nugget added to the diagonal of every field's correlation matrix (module docs).
 pub const NUGGET: f64 = 1e-8;

@@ -1,0 +1,146 @@
+//! A speed model over the simulator's inputs (Table 4.2, [`SPEED_INPUTS`]) read off a
+//! statistics table's input rows (its slope parameters, then its soil parameters, the rows
+//! [`super::PathFields`] realizes): [`TableInputs`].
+
+use terrain_field::tables::StatsTable;
+
+use super::input_names;
+use crate::error::{ReliabilityError, Result};
+use crate::smr::{SPEED_INPUTS, SpeedModel};
+
+/// `model` (rows of [`SPEED_INPUTS`]) at a table's input rows: `slope_deg` is the table's
+/// slope parameter (its only one, in degrees), every soil input the soil parameter of the
+/// same name; parameters the model does not take are ignored.
+pub struct TableInputs<M> {
+    model: M,
+    /// Per model input, its column in the table's rows.
+    columns: Vec<usize>,
+    dim: usize,
+}
+
+impl<M: SpeedModel> TableInputs<M> {
+    /// The model on `table`'s rows; an error naming the first model input the table does
+    /// not give.
+    pub fn new(model: M, table: &StatsTable) -> Result<Self> {
+        if model.dim() != SPEED_INPUTS.len() {
+            return Err(ReliabilityError::DimensionMismatch {
+                what: "speed model inputs against Table 4.2's",
+                expected: SPEED_INPUTS.len(),
+                got: model.dim(),
+            });
+        }
+        let names = input_names(table);
+        let slope = table.slope.as_ref().map_or(&[][..], |g| &g.parameters[..]);
+        let mut columns = Vec::with_capacity(SPEED_INPUTS.len());
+        for input in SPEED_INPUTS {
+            let col = if input == "slope_deg" {
+                match slope {
+                    [p] if p.unit == "deg" => Some(0),
+                    _ => None,
+                }
+            } else {
+                (slope.len()..names.len()).find(|&c| names[c] == input)
+            };
+            let Some(col) = col else {
+                return Err(ReliabilityError::invalid(
+                    "table for the simulator",
+                    table.table.clone(),
+                    if input == "slope_deg" {
+                        "needs one slope parameter in deg"
+                    } else {
+                        "lacks a soil parameter the simulator takes \
+                         (k_phi, k_c, n, cohesion, friction_angle, janosi_k)"
+                    },
+                ));
+            };
+            columns.push(col);
+        }
+        Ok(TableInputs {
+            model,
+            columns,
+            dim: names.len(),
+        })
+    }
+}
+
+impl<M: SpeedModel> SpeedModel for TableInputs<M> {
+    fn dim(&self) -> usize {
+        self.dim
+    }
+
+    fn predict(&self, x: &[f64], mean: &mut [f64], std: Option<&mut [f64]>) -> Result<()> {
+        if x.len() != self.dim * mean.len() {
+            return Err(ReliabilityError::DimensionMismatch {
+                what: "table input rows",
+                expected: self.dim * mean.len(),
+                got: x.len(),
+            });
+        }
+        let rows = self.rows(x);
+        self.model.predict(&rows, mean, std)
+    }
+
+    fn outside(&self, x: &[f64]) -> usize {
+        self.model.outside(&self.rows(x))
+    }
+}
+
+impl<M> TableInputs<M> {
+    /// The model's rows from the table's.
+    fn rows(&self, x: &[f64]) -> Vec<f64> {
+        x.chunks_exact(self.dim.max(1))
+            .flat_map(|row| self.columns.iter().map(move |&c| row[c]))
+            .collect()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use terrain_field::tables::builtin::{table_3_1, table_4_3};
+
+    /// Sums its inputs with weights 1, 10, ..., 10^6: the row it saw, digit by digit.
+    struct Probe;
+    impl SpeedModel for Probe {
+        fn dim(&self) -> usize {
+            7
+        }
+        fn predict(&self, x: &[f64], mean: &mut [f64], _: Option<&mut [f64]>) -> Result<()> {
+            for (m, r) in mean.iter_mut().zip(x.chunks(7)) {
+                *m = r.iter().rev().fold(0.0, |a, v| 10.0 * a + v);
+            }
+            Ok(())
+        }
+    }
+
+    #[test]
+    fn table_4_3_columns_reach_the_simulator_inputs_by_name() {
+        let t = table_4_3();
+        assert_eq!(
+            input_names(&t),
+            [
+                "slope",
+                "k_phi",
+                "k_c",
+                "n",
+                "cohesion",
+                "friction_angle",
+                "janosi_k"
+            ]
+        );
+        let m = TableInputs::new(Probe, &t).expect("table 4.3");
+        let mut v = [0.0];
+        m.predict(&[1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0], &mut v, None)
+            .expect("predict");
+        assert_eq!(v[0], 7_654_321.0);
+    }
+
+    #[test]
+    fn a_table_without_the_simulator_inputs_is_refused() {
+        let e = TableInputs::new(Probe, &table_3_1())
+            .err()
+            .expect("refused");
+        assert!(e.to_string().contains("Table 3.1"), "{e}");
+        assert!(e.to_string().contains("k_phi"), "{e}");
+    }
+}
