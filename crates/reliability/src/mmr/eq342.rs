@@ -172,15 +172,27 @@ impl SpeedModel for Eq342 {
         }
         Ok(())
     }
+
+    fn predict_columns(&self, cols: &[&[f64]], mean: &mut [f64]) -> Result<()> {
+        match cols {
+            [a, b, c, d] if cols.iter().all(|c| c.len() == mean.len()) => {
+                predict_columns([a, b, c, d], mean);
+                Ok(())
+            }
+            _ => Err(ReliabilityError::DimensionMismatch {
+                what: "Eq. 3.42 input columns (4 of one value per row)",
+                expected: 4 * mean.len(),
+                got: cols.iter().map(|c| c.len()).sum(),
+            }),
+        }
+    }
 }
 
 /// Rows per block of [`predict_rows`] (its four input columns live on the stack).
 const ROWS: usize = 64;
 
 /// Eq. 3.42 at the rows of `x` (4 inputs each) into `out`: blocks of [`ROWS`] rows split
-/// into input columns and evaluated by [`speed_poly`] in one vectorised loop (through
-/// faer's runtime SIMD dispatch, so with AVX2 where the CPU has it), then the rare rows the
-/// polynomials do not cover by [`speed_libm`]. The same bits as [`Eq342::speed`] row by row.
+/// into input columns, then [`columns_kernel`]. The same bits as [`Eq342::speed`] row by row.
 fn predict_rows(x: &[f64], out: &mut [f64]) {
     use faer::traits::pulp::{Arch, Simd, WithSimd};
     struct Op<'a>(&'a [f64], &'a mut [f64]);
@@ -196,19 +208,44 @@ fn predict_rows(x: &[f64], out: &mut [f64]) {
                         yc[i] = row[c];
                     }
                 }
+                let m = ob.len();
                 let [y1, y2, y3, y4] = &y;
-                for (i, o) in ob.iter_mut().enumerate() {
-                    *o = speed_poly(y1[i], y2[i], y3[i], y4[i]);
-                }
-                for (i, o) in ob.iter_mut().enumerate() {
-                    if o.is_nan() {
-                        *o = speed_libm(y1[i], y2[i], y3[i], y4[i]);
-                    }
-                }
+                columns_kernel([&y1[..m], &y2[..m], &y3[..m], &y4[..m]], ob);
             }
         }
     }
     Arch::new().dispatch(Op(x, out));
+}
+
+/// Eq. 3.42 at inputs given as four columns (`Y1` to `Y4`, as long as `out`), through
+/// faer's runtime SIMD dispatch (AVX2 where the CPU has it).
+fn predict_columns(cols: [&[f64]; 4], out: &mut [f64]) {
+    use faer::traits::pulp::{Arch, Simd, WithSimd};
+    struct Op<'a>([&'a [f64]; 4], &'a mut [f64]);
+    impl WithSimd for Op<'_> {
+        type Output = ();
+        #[inline(always)]
+        fn with_simd<S: Simd>(self, _: S) {
+            columns_kernel(self.0, self.1);
+        }
+    }
+    Arch::new().dispatch(Op(cols, out));
+}
+
+/// [`speed_poly`] over columns in one vectorisable loop, then [`speed_libm`] for the rare
+/// rows the polynomials do not cover (inline in a dispatched caller).
+#[inline(always)]
+fn columns_kernel([y1, y2, y3, y4]: [&[f64]; 4], out: &mut [f64]) {
+    let m = out.len();
+    let (y1, y2, y3, y4) = (&y1[..m], &y2[..m], &y3[..m], &y4[..m]);
+    for (i, o) in out.iter_mut().enumerate() {
+        *o = speed_poly(y1[i], y2[i], y3[i], y4[i]);
+    }
+    for (i, o) in out.iter_mut().enumerate() {
+        if o.is_nan() {
+            *o = speed_libm(y1[i], y2[i], y3[i], y4[i]);
+        }
+    }
 }
 
 #[cfg(test)]
@@ -277,6 +314,15 @@ mod tests {
                     || (g.is_nan() && libm.is_nan())
                     || g == &libm
             );
+        }
+        let cols: Vec<Vec<f64>> = (0..4)
+            .map(|c| x.chunks_exact(4).map(|r| r[c]).collect())
+            .collect();
+        let refs: Vec<&[f64]> = cols.iter().map(Vec::as_slice).collect();
+        let mut by_cols = vec![0.0; got.len()];
+        Eq342.predict_columns(&refs, &mut by_cols).expect("columns");
+        for (a, b) in got.iter().zip(&by_cols) {
+            assert!(a.to_bits() == b.to_bits() || (a.is_nan() && b.is_nan()));
         }
         assert_eq!(got[1000], speed_libm(120.0, 2.0, 0.4, 1.2));
         assert_eq!(got[1001], speed_libm(10.0, 2.0, 0.4, 50.0));

@@ -304,12 +304,14 @@ pub(crate) fn fill_normals(streams: &DomainStreams, jobs: Vec<(u64, &mut [f64])>
     });
 }
 
-/// Reusable buffers of [`PathFields::tile_rows_into`].
+/// Reusable buffers of [`PathFields::tile_rows_into`] and [`PathFields::realize_tile`].
 #[derive(Debug, Clone, Default)]
 pub struct RowScratch {
     /// Per field, the span of its points in a tile and where their realizations start.
     spans: Vec<Option<(usize, usize, usize)>>,
     ys: Vec<f64>,
+    /// The tile's points `k0..k1` and samples per column.
+    tile: (usize, usize, usize),
 }
 
 /// The input columns of a path over `table`'s fields: its slope parameters, then its soil
@@ -636,10 +638,34 @@ impl PathFields {
         rows: &mut Vec<f64>,
     ) {
         let dim = self.dim();
+        self.realize_tile((k0, k1), (s0, len), scratch);
+        rows.resize((k1 - k0) * len * dim, 0.0);
+        for k in k0..k1 {
+            let block = &mut rows[(k - k0) * len * dim..(k - k0 + 1) * len * dim];
+            for c in 0..dim {
+                let y = self.tile_column(scratch, k, c);
+                for (row, v) in block.chunks_exact_mut(dim).zip(y) {
+                    row[c] = *v;
+                }
+            }
+        }
+    }
+
+    /// Realizes the fields at path points `k0..k1` for samples `s0..s0 + len` into
+    /// `scratch`, whose input columns [`PathFields::tile_column`] then reads (the values of
+    /// [`PathFields::tile_rows`], column by column).
+    pub fn realize_tile(
+        &self,
+        (k0, k1): (usize, usize),
+        (s0, len): (usize, usize),
+        scratch: &mut RowScratch,
+    ) {
+        let dim = self.dim();
         let cols = &self.cols[k0 * dim..k1 * dim];
         // The points of each field among `k0..k1`, `q0..q1`, and where their realizations
         // start in the scratch buffer.
-        let RowScratch { spans, ys } = scratch;
+        let RowScratch { spans, ys, tile } = scratch;
+        *tile = (k0, k1, len);
         spans.clear();
         spans.resize(self.fields.len(), None);
         for fp in cols {
@@ -659,17 +685,19 @@ impl PathFields {
                 self.fields[f].realize((q0, q1), (s0, len), y);
             }
         }
-        rows.resize((k1 - k0) * len * dim, 0.0);
-        for (k, point) in cols.chunks(dim).enumerate() {
-            let block = &mut rows[k * len * dim..(k + 1) * len * dim];
-            for (c, fp) in point.iter().enumerate() {
-                let (q0, _, at) = spans[fp.field].unwrap_or_default();
-                let y = &ys[at + (fp.q - q0) * len..][..len];
-                for (row, v) in block.chunks_exact_mut(dim).zip(y) {
-                    row[c] = *v;
-                }
-            }
-        }
+    }
+
+    /// Input column `c` of path point `k` for the samples of the last
+    /// [`PathFields::realize_tile`] into `scratch` (`k` among its points).
+    pub fn tile_column<'s>(&self, scratch: &'s RowScratch, k: usize, c: usize) -> &'s [f64] {
+        let (k0, k1, len) = scratch.tile;
+        assert!(
+            (k0..k1).contains(&k) && c < self.dim(),
+            "point {k} of a tile of points {k0}..{k1}"
+        );
+        let fp = self.cols[k * self.dim() + c];
+        let (q0, _, at) = scratch.spans[fp.field].unwrap_or_default();
+        &scratch.ys[at + (fp.q - q0) * len..][..len]
     }
 
     fn check_point(&self, index: usize, p: &PathPoint) -> Result<()> {

@@ -250,26 +250,27 @@ impl PathMmr {
         let mut speed = vec![0.0; len];
         let mut pass = vec![0u32; k1 - k0];
         let mut first = vec![ALIVE; len];
-        let (mut scratch, mut rows) = (fields::RowScratch::default(), Vec::new());
+        let mut scratch = fields::RowScratch::default();
         for b0 in (k0..k1).step_by(BLOCK) {
             let b1 = (b0 + BLOCK).min(k1);
-            self.fields
-                .tile_rows_into((b0, b1), (s0, len), &mut scratch, &mut rows);
-            for (kb, block) in rows.chunks(len * dim).enumerate() {
-                let k = b0 - k0 + kb;
-                model.predict(block, &mut speed, None)?;
+            self.fields.realize_tile((b0, b1), (s0, len), &mut scratch);
+            for k in b0..b1 {
+                let cols: Vec<&[f64]> = (0..dim)
+                    .map(|c| self.fields.tile_column(&scratch, k, c))
+                    .collect();
+                model.predict_columns(&cols, &mut speed)?;
                 for (s, &v) in speed.iter().enumerate() {
                     if !v.is_finite() {
                         return Err(ReliabilityError::NonFinite {
                             what: "speed model".into(),
                             value: v,
-                            point: block[s * dim..(s + 1) * dim].to_vec(),
+                            point: cols.iter().map(|c| c[s]).collect(),
                         });
                     }
                     if v >= self.threshold {
-                        pass[k] += 1;
+                        pass[k - k0] += 1;
                     } else if first[s] == ALIVE {
-                        first[s] = k as u32;
+                        first[s] = (k - k0) as u32;
                     }
                 }
             }

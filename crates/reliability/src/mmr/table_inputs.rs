@@ -83,6 +83,18 @@ impl<M: SpeedModel> SpeedModel for TableInputs<M> {
     fn outside(&self, x: &[f64]) -> usize {
         self.model.outside(&self.rows(x))
     }
+
+    fn predict_columns(&self, cols: &[&[f64]], mean: &mut [f64]) -> Result<()> {
+        if cols.len() != self.dim {
+            return Err(ReliabilityError::DimensionMismatch {
+                what: "table input columns",
+                expected: self.dim,
+                got: cols.len(),
+            });
+        }
+        let picked: Vec<&[f64]> = self.columns.iter().map(|&c| cols[c]).collect();
+        self.model.predict_columns(&picked, mean)
+    }
 }
 
 impl<M> TableInputs<M> {
@@ -132,6 +144,10 @@ mod tests {
         let mut v = [0.0];
         m.predict(&[1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0], &mut v, None)
             .expect("predict");
+        assert_eq!(v[0], 7_654_321.0);
+        let cols: Vec<[f64; 1]> = (1..=7).map(|c| [f64::from(c)]).collect();
+        let refs: Vec<&[f64]> = cols.iter().map(|c| &c[..]).collect();
+        m.predict_columns(&refs, &mut v).expect("columns");
         assert_eq!(v[0], 7_654_321.0);
     }
 

@@ -25,6 +25,23 @@ pub trait SpeedModel: Sync {
         let _ = x;
         0
     }
+
+    /// Means of `V` at inputs given column by column (`cols[c][i]` is input `c` of row `i`,
+    /// `dim` columns of `mean.len()` values): the values of [`SpeedModel::predict`] on the
+    /// rows. The default builds the rows; a model that works on columns skips that.
+    fn predict_columns(&self, cols: &[&[f64]], mean: &mut [f64]) -> Result<()> {
+        if cols.len() != self.dim() || cols.iter().any(|c| c.len() != mean.len()) {
+            return Err(ReliabilityError::DimensionMismatch {
+                what: "input columns (one per model input, one value per row)",
+                expected: self.dim() * mean.len(),
+                got: cols.iter().map(|c| c.len()).sum(),
+            });
+        }
+        let rows: Vec<f64> = (0..mean.len())
+            .flat_map(|i| cols.iter().map(move |c| c[i]))
+            .collect();
+        self.predict(&rows, mean, None)
+    }
 }
 
 /// A speed surrogate file ([`Surrogate`]) as a speed model of raw Table 4.2 inputs: the
