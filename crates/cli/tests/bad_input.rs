@@ -383,7 +383,7 @@ const CASES: &[Case] = &[
     c("a KL energy above 1", "mmr --slope-ids {dir}/ids.asc --soil-ids {dir}/ids.asc --path {dir}/on.csv --kl-energy 1.5", &[IDS, ON_IDS], 1, &["KL energy = 1.5", "(0, 1]"]),
     c("a negative truncation", "mmr --slope-ids {dir}/ids.asc --soil-ids {dir}/ids.asc --path {dir}/on.csv --truncation -0.1", &[IDS, ON_IDS], 1, &["truncation = -0.1", "[0, 1)"]),
     c("the simulator on Table 3.1's inputs", "mmr --slope-ids {dir}/ids.asc --soil-ids {dir}/ids.asc --path {dir}/on.csv --simulator hmmwv", &[IDS, ON_IDS], 1, &["--simulator", "Table 3.1", "lacks a soil parameter the simulator takes (k_phi"]),
-    c("an MMR on a table without correlation lengths", "mmr --slope-ids {dir}/ids.asc --soil-ids {dir}/ids.asc --path {dir}/on.csv --table {dir}/t43.ron --simulator hmmwv", &[IDS, ON_IDS, T43], 1, &["Table 4.3: slope of ID 1 has no correlation lengths", "--default-lengths L1,L2"]),
+    c("an MMR on a table without correlation lengths", "mmr --slope-ids {dir}/ids.asc --soil-ids {dir}/ids.asc --path {dir}/on.csv --table {dir}/t43.ron --simulator hmmwv", &[IDS, ON_IDS, T43], 1, &["Table 4.3: slope of ID 1 (path row 1) has no correlation lengths", "--default-lengths L1,L2"]),
     c("a zero default length", "mmr --slope-ids {dir}/ids.asc --soil-ids {dir}/ids.asc --path {dir}/on.csv --table {dir}/t43.ron --simulator hmmwv --default-lengths 0,3", &[IDS, ON_IDS, T43], 2, &["'--default-lengths <L1,L2>'", "two positive lengths L1,L2"]),
     c("both a surrogate and the simulator", "mmr --slope-ids {dir}/ids.asc --soil-ids {dir}/ids.asc --path {dir}/on.csv --simulator hmmwv --model {dir}/m.ron", &[IDS, ON_IDS], 2, &["'--simulator <SIMULATOR>' cannot be used with '--model <M.ron>'"]),
     // update.

@@ -86,25 +86,8 @@ impl PathJobArgs {
             Some(p) => StatsTable::load(p)?,
             None => terrain_field::tables::builtin::table_3_1(),
         };
-        match self.default_lengths {
-            Some(lengths) => table = table.with_default_lengths(lengths)?,
-            None => {
-                let groups = table.slope.iter().chain(std::iter::once(&table.soil));
-                for g in groups {
-                    for id in &g.ids {
-                        if let Some(k) = id.values.iter().position(|v| v.lengths.is_none()) {
-                            anyhow::bail!(
-                                "{}: {} of ID {} has no correlation lengths (the table lists \
-                                 random variables, an MMR needs fields): give --default-lengths \
-                                 L1,L2 in the table's length unit",
-                                table.table,
-                                g.parameters[k].name,
-                                id.id
-                            );
-                        }
-                    }
-                }
-            }
+        if let Some(lengths) = self.default_lengths {
+            table = table.with_default_lengths(lengths)?;
         }
         let soil = read_id_map(&self.soil_ids)?;
         let slope = self.slope_ids.as_ref().map(read_id_map).transpose()?;
@@ -116,6 +99,9 @@ impl PathJobArgs {
             .collect();
         let points = path_points(&xy, slope.as_ref(), &soil, &table)
             .with_context(|| format!("path {}", self.path.display()))?;
+        if self.default_lengths.is_none() {
+            missing_lengths(&table, &points)?;
+        }
         Ok((table, points))
     }
 
@@ -141,6 +127,34 @@ impl PathJobArgs {
             .with_context(|| format!("speed model {}", file.display()))?;
         Ok(Box::new(model))
     }
+}
+
+/// Refuses a path through an ID whose statistics lack correlation lengths, naming the flag
+/// that supplies them.
+fn missing_lengths(table: &StatsTable, points: &[PathPoint]) -> anyhow::Result<()> {
+    for (row, p) in points.iter().enumerate() {
+        let groups = [
+            (table.slope.as_ref(), p.slope_id),
+            (Some(&table.soil), Some(p.soil_id)),
+        ];
+        for (group, id) in groups {
+            let (Some(g), Some(id)) = (group, id) else {
+                continue;
+            };
+            let Some(stats) = g.id(id) else { continue };
+            if let Some(k) = stats.values.iter().position(|v| v.lengths.is_none()) {
+                anyhow::bail!(
+                    "{}: {} of ID {id} (path row {}) has no correlation lengths (the table lists \
+                     random variables, an MMR needs fields): give --default-lengths L1,L2 in the \
+                     table's length unit",
+                    table.table,
+                    g.parameters[k].name,
+                    row + 1
+                );
+            }
+        }
+    }
+    Ok(())
 }
 
 /// The simulator, owned, as a speed model of its seven inputs (sd 0).
