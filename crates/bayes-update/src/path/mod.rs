@@ -320,27 +320,19 @@ impl<'m, M: SpeedModel + ?Sized> PathFilter<'m, M> {
     }
 
     /// Every particle's inputs at finished point `k` (row-major, `N x d`) from the
-    /// whitened histories, the fields in `replace` (field, its values at each of its
-    /// finished points, point-major) taken from there instead, or left at zero when their
-    /// values are empty.
-    fn inputs_block(&self, k: usize, replace: &[(usize, &[f64])]) -> Result<Vec<f64>> {
+    /// whitened histories; the columns of the fields in `skip` are left at zero.
+    fn inputs_block(&self, k: usize, skip: &[usize]) -> Result<Vec<f64>> {
         let (n, d) = (self.options.particles, self.fields.dim());
         let mut x = vec![0.0; n * d];
         let mut y = vec![0.0; n];
         for (col, fp) in self.fields.point_sources(k).iter().enumerate() {
-            let q = fp.q;
-            let values = match replace.iter().find(|(f, _)| *f == fp.field) {
-                // An empty replacement leaves the column at zero.
-                Some((_, [])) => continue,
-                Some((_, v)) => &v[q * n..(q + 1) * n],
-                None => {
-                    self.fields
-                        .realize_with(fp.field, &self.zp[fp.field], n, (q, q + 1), &mut y)
-                        .map_err(upstream)?;
-                    &y[..]
-                }
-            };
-            for (row, v) in x.chunks_mut(d).zip(values) {
+            if skip.contains(&fp.field) {
+                continue;
+            }
+            self.fields
+                .realize_with(fp.field, &self.zp[fp.field], n, (fp.q, fp.q + 1), &mut y)
+                .map_err(upstream)?;
+            for (row, v) in x.chunks_mut(d).zip(&y) {
                 row[col] = *v;
             }
         }
@@ -462,20 +454,15 @@ impl<'m, M: SpeedModel + ?Sized> PathFilter<'m, M> {
     /// inputs there (row-major, `N x d` each). A move changes only the moved fields'
     /// columns, so these rows serve every move after one resampling.
     fn fixed_inputs(&self, c: usize) -> Result<Vec<(usize, Vec<f64>)>> {
-        let mut affected: Vec<usize> = self
-            .moved_fields(c)
+        // The moved columns are the proposal's in every move: left at zero here.
+        let moved: Vec<usize> = self.moved_fields(c).iter().map(|&(f, _)| f).collect();
+        let mut affected: Vec<usize> = moved
             .iter()
-            .flat_map(|&(f, _)| self.field_points[f].iter().copied())
+            .flat_map(|&f| self.field_points[f].iter().copied())
             .filter(|&k| k < self.finished)
             .collect();
         affected.sort_unstable();
         affected.dedup();
-        // The moved columns are the proposal's in every move: left at zero here.
-        let moved: Vec<(usize, &[f64])> = self
-            .moved_fields(c)
-            .iter()
-            .map(|&(f, _)| (f, &[][..]))
-            .collect();
         affected
             .into_par_iter()
             .map(|k| Ok((k, self.inputs_block(k, &moved)?)))

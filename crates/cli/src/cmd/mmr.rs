@@ -7,7 +7,6 @@ use anyhow::Context as _;
 use clap::{Args, ValueEnum};
 use mission::mmr::{FieldBasis, path_points, run_mmr, run_mmr_silk};
 use mobility_sim::simulator::{MaxSpeedSimulator, SpeedMethod};
-use mobility_sim::vehicle::Vehicle;
 use ormp_core::table::NumTable;
 use reliability::mmr::{Eq342, PathPoint, SilkOptions, TableInputs, input_names};
 use reliability::smr::{GpSpeedModel, SimSpeedModel, SpeedModel};
@@ -109,10 +108,7 @@ impl PathJobArgs {
     /// simulator on the table's columns of its inputs, or the built-in model.
     pub(crate) fn speed_model(&self, table: &StatsTable) -> anyhow::Result<Box<dyn SpeedModel>> {
         if let Some(s) = self.simulator {
-            let vehicle = match s {
-                super::smr::SimArg::Hmmwv => Vehicle::hmmwv()?,
-                super::smr::SimArg::Gator => Vehicle::gator()?,
-            };
+            let (vehicle, _) = s.vehicle()?;
             let sim = Simulator(MaxSpeedSimulator::new(vehicle, SpeedMethod::QuasiStatic)?);
             let model = TableInputs::new(sim, table).context("--simulator")?;
             return Ok(Box::new(model));

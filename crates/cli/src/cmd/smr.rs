@@ -35,6 +35,16 @@ pub(crate) enum SimArg {
     Gator,
 }
 
+impl SimArg {
+    /// The built-in vehicle and its name.
+    pub(crate) fn vehicle(self) -> anyhow::Result<(Vehicle, &'static str)> {
+        Ok(match self {
+            SimArg::Hmmwv => (Vehicle::hmmwv()?, "hmmwv"),
+            SimArg::Gator => (Vehicle::gator()?, "gator"),
+        })
+    }
+}
+
 #[derive(Debug, Clone, Copy, ValueEnum)]
 enum ModeArg {
     /// Indicator of the surrogate's mean, I(mu >= e).
@@ -181,10 +191,7 @@ pub fn run(a: SmrMapArgs) -> anyhow::Result<()> {
             (&gp_model, info)
         }
         (None, Some(s)) => {
-            let (vehicle, name) = match s {
-                SimArg::Hmmwv => (Vehicle::hmmwv()?, "hmmwv"),
-                SimArg::Gator => (Vehicle::gator()?, "gator"),
-            };
+            let (vehicle, name) = s.vehicle()?;
             sim = MaxSpeedSimulator::new(vehicle, SpeedMethod::QuasiStatic)?;
             let info = SpeedModelInfo::Simulator {
                 vehicle: name.into(),

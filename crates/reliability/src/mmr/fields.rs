@@ -304,7 +304,7 @@ pub(crate) fn fill_normals(streams: &DomainStreams, jobs: Vec<(u64, &mut [f64])>
     });
 }
 
-/// Reusable buffers of [`PathFields::tile_rows_into`] and [`PathFields::realize_tile`].
+/// Reusable buffers of [`PathFields::realize_tile`].
 #[derive(Debug, Clone, Default)]
 pub struct RowScratch {
     /// Per field, the span of its points in a tile and where their realizations start.
@@ -622,33 +622,21 @@ impl PathFields {
 
     /// Input rows of path points `k0..k1` for samples `s0..s0 + len`, point-major:
     /// `rows[(k - k0) len dim + s dim + c]`.
-    pub fn tile_rows(&self, span: (usize, usize), samples: (usize, usize)) -> Vec<f64> {
-        let mut rows = Vec::new();
-        self.tile_rows_into(span, samples, &mut RowScratch::default(), &mut rows);
-        rows
-    }
-
-    /// [`PathFields::tile_rows`] into `rows` (resized), with reusable buffers: the same
-    /// values, allocating nothing once the buffers have grown.
-    pub fn tile_rows_into(
-        &self,
-        (k0, k1): (usize, usize),
-        (s0, len): (usize, usize),
-        scratch: &mut RowScratch,
-        rows: &mut Vec<f64>,
-    ) {
+    pub fn tile_rows(&self, (k0, k1): (usize, usize), (s0, len): (usize, usize)) -> Vec<f64> {
         let dim = self.dim();
-        self.realize_tile((k0, k1), (s0, len), scratch);
-        rows.resize((k1 - k0) * len * dim, 0.0);
+        let mut scratch = RowScratch::default();
+        self.realize_tile((k0, k1), (s0, len), &mut scratch);
+        let mut rows = vec![0.0; (k1 - k0) * len * dim];
         for k in k0..k1 {
             let block = &mut rows[(k - k0) * len * dim..(k - k0 + 1) * len * dim];
             for c in 0..dim {
-                let y = self.tile_column(scratch, k, c);
+                let y = self.tile_column(&scratch, k, c);
                 for (row, v) in block.chunks_exact_mut(dim).zip(y) {
                     row[c] = *v;
                 }
             }
         }
+        rows
     }
 
     /// Realizes the fields at path points `k0..k1` for samples `s0..s0 + len` into
