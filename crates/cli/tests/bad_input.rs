@@ -259,7 +259,43 @@ fn pop7() -> String {
 }
 
 #[rustfmt::skip]
+/// A 4 x 3 GO/NO-GO map with a NO-GO wall in column 2 (rows from the north), one with a gap
+/// in the wall, one holding 0.5, and edge lists: good, with a repeated edge, with a word.
+const WALL: F = (
+    "wall.asc",
+    Text(asc!("ncols 4\nnrows 3\n", "NODATA_value -9999\n1 1 0 1\n1 1 0 1\n1 1 0 1\n")),
+);
+const GAP: F = (
+    "gap.asc",
+    Text(asc!(
+        "ncols 4\nnrows 3\n",
+        "NODATA_value -9999\n1 1 0 1\n1 1 1 1\n1 1 0 1\n"
+    )),
+);
+const HALF: F = (
+    "half.asc",
+    Text(asc!("ncols 2\nnrows 1\n", "NODATA_value -9999\n1 0.5\n")),
+);
+const EDGES: F = ("e.csv", Text("u,v,length\n1,2,1.5\n2,3,1\n7,8,1\n"));
+const EDGES_DUP: F = ("dup.csv", Text("u,v,length\n1,2,1.5\n2,1,3\n"));
+const EDGES_WORD: F = ("word.csv", Text("u,v,length\n1,2,x\n"));
+
 const CASES: &[Case] = &[
+    // plan.
+    c("a malformed edge list (an edge twice)", "plan --graph {dir}/dup.csv --planner dijkstra --start 1 --goal 2 --out {dir}/p", &[EDGES_DUP], 1, &["dup.csv line 3", "repeats line 2"]),
+    c("an edge list with a word for a length", "plan --graph {dir}/word.csv --planner physarum --start 1 --goal 2 --out {dir}/p", &[EDGES_WORD], 1, &["word.csv line 2", "length `x` is not a number"]),
+    c("a start node not in the edge list", "plan --graph {dir}/e.csv --planner dijkstra --start 5 --goal 2 --out {dir}/p", &[EDGES], 1, &["--start 1", "node 5 is not in"]),
+    c("a goal in another part of the graph", "plan --graph {dir}/e.csv --planner physarum --start 1 --goal 8 --out {dir}/p", &[EDGES], 1, &["no path from start 1 to goal 1"]),
+    c("a start in NO-GO", "plan --gonogo {dir}/wall.asc --planner dijkstra --start 2.5,1.5 --goal 0.5,0.5 --out {dir}/p", &[WALL], 1, &["start 1", "(2.5, 1.5) lies in NO-GO"]),
+    c("a goal off the map", "plan --gonogo {dir}/gap.asc --planner astar --start 0.5,0.5 --goal 9,0.5 --out {dir}/p", &[GAP], 1, &["goal 1", "(9, 0.5) is off the map"]),
+    c("an unreachable goal", "plan --gonogo {dir}/wall.asc --planner dijkstra --start 0.5,0.5 --goal 3.5,0.5 --out {dir}/p", &[WALL], 1, &["no path from start 1 to goal 1"]),
+    c("an unreachable goal (Physarum, navmesh)", "plan --gonogo {dir}/wall.asc --planner physarum --mesh navmesh --start 0.5,0.5 --goal 3.5,0.5 --out {dir}/p", &[WALL], 1, &["no path from start 1 to goal 1"]),
+    c("two starts and one goal", "plan --gonogo {dir}/gap.asc --planner physarum --start 0.5,0.5 --start 0.5,2.5 --goal 3.5,0.5 --out {dir}/p", &[GAP], 1, &["2 --start and 1 --goal"]),
+    c("a GO/NO-GO map holding 0.5", "plan --gonogo {dir}/half.asc --planner dijkstra --start 0.5,0.5 --goal 1.5,0.5 --out {dir}/p", &[HALF], 1, &["half.asc", "holds 0.5"]),
+    c("connectivity 5", "plan --gonogo {dir}/gap.asc --planner dijkstra --connectivity 5 --start 0.5,0.5 --goal 3.5,0.5 --out {dir}/p", &[GAP], 1, &["connectivity 5: use 4, 8 or 16"]),
+    c("a start that is not X,Y", "plan --gonogo {dir}/gap.asc --planner dijkstra --start 0.5 --goal 3.5,0.5 --out {dir}/p", &[GAP], 1, &["--start 1 `0.5`", "expected X,Y"]),
+    c("an unknown planner", "plan --gonogo {dir}/gap.asc --planner rrt --start 0.5,0.5 --goal 3.5,0.5 --out {dir}/p", &[GAP], 2, &["'rrt'", "dijkstra"]),
+    c("a zero Physarum threshold", "plan --gonogo {dir}/gap.asc --planner physarum --threshold 0 --start 0.5,0.5 --goal 3.5,0.5 --out {dir}/p", &[GAP], 1, &["--threshold 0 must be a positive number"]),
     // Raster headers that lie, cells that are not finite numbers.
     c("map slope: a cell count that wraps 32 bits", "map slope --height {dir}/wrap.asc --max --out {dir}/o.asc", &[WRAP], 1, &["wrap.asc:2:", "ncols 4294967296 x nrows 1", "the file is only"]),
     c("map render: a cell count that wraps 32 bits", "map render {dir}/wrap.asc --out {dir}/o.png", &[WRAP], 1, &["wrap.asc:2:", "ncols 4294967296 x nrows 1 = 4294967296 cells needs at least"]),

@@ -8,12 +8,14 @@
 //! would quote.
 
 mod chart;
+mod overlay;
 mod palette;
 mod raster;
 
 pub use chart::{LineChart, Series, line_chart};
+pub use overlay::Overlay;
 pub use palette::{categorical_color, viridis};
-pub use raster::{Category, LegendKind, RasterStyle, Rgb, render_raster};
+pub use raster::{Category, LegendKind, RasterStyle, Rgb, render_raster, render_raster_with};
 
 use std::path::{Path, PathBuf};
 

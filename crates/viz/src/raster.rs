@@ -7,6 +7,7 @@ use std::path::Path;
 use plotters::prelude::*;
 use terrain_field::Grid;
 
+use crate::overlay::{MapFrame, Overlay, draw_overlays};
 use crate::palette::{categorical_color, viridis};
 use crate::{
     FONT, MAX_CATEGORIES, MIN_SIDE_PX, Result, VizError, canvas, check_png_path, check_side,
@@ -101,6 +102,17 @@ const NODATA_RGB: (u8, u8, u8) = (255, 255, 255);
 /// bar whose ends are not finite or not in order. The PNG is written atomically: a failure
 /// leaves no half-written file, and an unwritable place is a [`VizError::Write`].
 pub fn render_raster(grid: &Grid<f64>, style: &RasterStyle, path: &Path) -> Result<()> {
+    render_raster_with(grid, style, &[], path)
+}
+
+/// [`render_raster`] with lines and markers drawn over the map (paths, mesh edges,
+/// obstacles), in world coordinates; overlays with a label get a legend entry.
+pub fn render_raster_with(
+    grid: &Grid<f64>,
+    style: &RasterStyle,
+    overlays: &[Overlay],
+    path: &Path,
+) -> Result<()> {
     check_png_path(path)?;
     check_side(path, "the map size", style.max_side_px, MIN_SIDE_PX)?;
     ensure_font();
@@ -130,6 +142,21 @@ pub fn render_raster(grid: &Grid<f64>, style: &RasterStyle, path: &Path) -> Resu
         .map_err(|e| draw_err(path, e))?;
         let root = backend.into_drawing_area();
         draw_map(&root, grid, style, &legend, (map_w, map_h), pixels, path)?;
+        let frame = MapFrame {
+            left: LEFT as i32,
+            top: TOP as i32,
+            size: (map_w, map_h),
+            extent: grid.extent(),
+        };
+        let legend_top = TOP as i32 + 40 + 22 * legend_rows(&legend) as i32;
+        draw_overlays(
+            &root,
+            &frame,
+            overlays,
+            (LEFT + map_w + 20) as i32,
+            legend_top,
+            path,
+        )?;
         root.present().map_err(|e| draw_err(path, e))?;
     }
     save_png(path, &buf, width, height)
@@ -163,7 +190,8 @@ fn map_pixels(grid: &Grid<f64>, legend: &Resolved, map_w: u32, map_h: u32) -> Ve
     pixels
 }
 
-type Area<'a> = DrawingArea<BitMapBackend<'a, plotters::backend::RGBPixel>, plotters::coord::Shift>;
+pub(crate) type Area<'a> =
+    DrawingArea<BitMapBackend<'a, plotters::backend::RGBPixel>, plotters::coord::Shift>;
 
 /// Draws the title, the map, its axes and the legend on `root`.
 fn draw_map(

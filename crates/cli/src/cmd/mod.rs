@@ -5,6 +5,7 @@ mod field;
 mod gp;
 mod map;
 mod mmr;
+mod plan;
 mod reliability;
 mod sim;
 mod smr;
@@ -44,6 +45,9 @@ enum Command {
     /// During-mission updating of a path's MMR from observed speeds (particle filter):
     /// Pf of the rest of the path and the remaining-mobilable-distance CDF.
     Update(update::UpdateArgs),
+    /// Shortest paths on a GO/NO-GO map (grid or navigation mesh) or an edge list: Dijkstra,
+    /// A* or Physarum, one vehicle or several (with the assignment of goals to starts).
+    Plan(plan::PlanArgs),
 }
 
 /// Runs the parsed command line.
@@ -57,5 +61,6 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::SmrMap(a) => smr::run(a),
         Command::Mmr(a) => mmr::run(a),
         Command::Update(a) => update::run(a),
+        Command::Plan(a) => plan::run(a),
     }
 }

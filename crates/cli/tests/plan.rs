@@ -1,0 +1,193 @@
+//! `ormp plan` end to end: on an edge list with a known answer, on a GO/NO-GO map where the
+//! three planners must agree with each other and with the files they write, and with three
+//! vehicles whose assignment must be the best of all pairings computed from single-vehicle
+//! runs. Bad inputs are rows of `bad_input.rs`.
+
+use std::path::Path;
+
+mod common;
+use common::{json, ormp};
+
+/// A 30 x 20 map of 2 m cells with two walls (gaps at opposite ends).
+fn map(dir: &Path) -> String {
+    let mut t = String::from(
+        "ncols 30\nnrows 20\nxllcorner 100\nyllcorner 50\ncellsize 2\nNODATA_value -9999\n",
+    );
+    for r in 0..20 {
+        let y = 19 - r; // row from the south
+        let row: Vec<&str> = (0..30)
+            .map(|c| match (c, y) {
+                (9..=10, 0..=14) => "0",
+                (19..=20, 5..=19) => "0",
+                (25, 2) => "-9999",
+                _ => "1",
+            })
+            .collect();
+        t.push_str(&row.join(" "));
+        t.push('\n');
+    }
+    let p = dir.join("g.asc");
+    std::fs::write(&p, t).expect("write");
+    p.display().to_string()
+}
+
+fn read_xy(p: &Path) -> Vec<[f64; 2]> {
+    let text = std::fs::read_to_string(p).expect("path file");
+    text.lines()
+        .skip(1)
+        .map(|l| {
+            let (x, y) = l.split_once(',').expect("x,y");
+            [x.parse().expect("x"), y.parse().expect("y")]
+        })
+        .collect()
+}
+
+fn length(p: &[[f64; 2]]) -> f64 {
+    p.windows(2)
+        .map(|w| (w[1][0] - w[0][0]).hypot(w[1][1] - w[0][1]))
+        .sum()
+}
+
+#[test]
+fn an_edge_list_gives_the_detour_and_its_length() {
+    let dir = tempfile::tempdir().expect("dir");
+    let e = dir.path().join("e.csv");
+    // 10 -> 20 directly costs 10; 10 -> 30 -> 40 -> 20 costs 3.
+    std::fs::write(&e, "u,v,length\n10,20,10\n10,30,1\n30,40,1\n40,20,1\n").expect("write");
+    for planner in ["dijkstra", "physarum"] {
+        let out = dir.path().join(planner);
+        let r = json(&ormp(&[
+            "plan",
+            "--graph",
+            &e.display().to_string(),
+            "--planner",
+            planner,
+            "--start",
+            "10",
+            "--goal",
+            "20",
+            "--out",
+            &out.display().to_string(),
+        ]));
+        assert!(
+            (r["total_length"].as_f64().expect("length") - 3.0).abs() < 1e-9,
+            "{r}"
+        );
+        let nodes = std::fs::read_to_string(out.join("path.csv")).expect("path.csv");
+        assert_eq!(nodes, "node\n10\n30\n40\n20\n");
+        let report: serde_json::Value = serde_json::from_str(
+            &std::fs::read_to_string(out.join("report.json")).expect("report"),
+        )
+        .expect("json");
+        assert_eq!(
+            report["vehicles"][0]["nodes"],
+            serde_json::json!([10, 30, 40, 20])
+        );
+    }
+}
+
+#[test]
+fn planners_agree_on_a_map_and_the_files_match_the_report() {
+    let dir = tempfile::tempdir().expect("dir");
+    let g = map(dir.path());
+    for mesh in ["grid", "navmesh"] {
+        let mut totals = Vec::new();
+        for planner in ["dijkstra", "astar", "physarum"] {
+            let out = dir.path().join(format!("{mesh}_{planner}"));
+            let r = json(&ormp(&[
+                "plan",
+                "--gonogo",
+                &g,
+                "--planner",
+                planner,
+                "--mesh",
+                mesh,
+                "--start",
+                "101,51",
+                "--goal",
+                "159,89",
+                "--out",
+                &out.display().to_string(),
+            ]));
+            let line = read_xy(&out.join("path.csv"));
+            assert_eq!(line[0], [101.0, 51.0]);
+            assert_eq!(*line.last().expect("end"), [159.0, 89.0]);
+            let total = r["total_length"].as_f64().expect("total");
+            assert!((length(&line) - total).abs() < 1e-9, "{mesh} {planner}");
+            // Around both walls: at least the length of the detour's straight legs.
+            assert!(total > (58f64).hypot(38.0), "{total}");
+            assert!(out.join("path.png").is_file());
+            if mesh == "navmesh" {
+                let sm = read_xy(&out.join("path_smoothed.csv"));
+                let sl = r["total_smoothed_length"].as_f64().expect("smoothed");
+                assert!((length(&sm) - sl).abs() < 1e-9 && sl <= total + 1e-9);
+            }
+            totals.push(total);
+        }
+        assert!(
+            totals
+                .iter()
+                .all(|t| (t - totals[0]).abs() < 1e-6 * totals[0]),
+            "{mesh}: {totals:?}"
+        );
+    }
+}
+
+#[test]
+fn three_vehicles_get_the_best_pairing_of_single_vehicle_runs() {
+    let dir = tempfile::tempdir().expect("dir");
+    let g = map(dir.path());
+    let starts = ["101,51", "101,89", "131,60"];
+    let goals = ["159,89", "159,51", "145,75"];
+    // Single-vehicle lengths of all nine pairs, by Dijkstra.
+    let mut cost = [[0.0; 3]; 3];
+    for (i, s) in starts.iter().enumerate() {
+        for (j, t) in goals.iter().enumerate() {
+            let out = dir.path().join(format!("pair_{i}_{j}"));
+            let r = json(&ormp(&[
+                "plan",
+                "--gonogo",
+                &g,
+                "--planner",
+                "dijkstra",
+                "--start",
+                s,
+                "--goal",
+                t,
+                "--out",
+                &out.display().to_string(),
+            ]));
+            cost[i][j] = r["total_length"].as_f64().expect("length");
+        }
+    }
+    let perms = [
+        [0, 1, 2],
+        [0, 2, 1],
+        [1, 0, 2],
+        [1, 2, 0],
+        [2, 0, 1],
+        [2, 1, 0],
+    ];
+    let best = perms
+        .iter()
+        .map(|p| (0..3).map(|i| cost[i][p[i]]).sum::<f64>())
+        .fold(f64::INFINITY, f64::min);
+    for planner in ["dijkstra", "physarum"] {
+        let out = dir.path().join(format!("multi_{planner}"));
+        let mut args = vec!["plan", "--gonogo", &g, "--planner", planner];
+        for (s, t) in starts.iter().zip(&goals) {
+            args.extend(["--start", s, "--goal", t]);
+        }
+        let o = out.display().to_string();
+        args.extend(["--out", &o]);
+        let r = json(&ormp(&args));
+        let total = r["total_length"].as_f64().expect("total");
+        assert!(
+            (total - best).abs() < 1e-6 * best,
+            "{planner}: {total} vs best pairing {best}"
+        );
+        for k in 1..=3 {
+            assert!(out.join(format!("path_{k}.csv")).is_file());
+        }
+    }
+}

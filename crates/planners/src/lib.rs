@@ -1,0 +1,22 @@
+//! Path planning for ORMP (dissertation Ch. 4.2.2): graphs from GO/NO-GO maps (uniform grids
+//! and a navigation mesh), Dijkstra and A*, the Physarum solver of Alg. 4.1 (Eqs. 4.18-4.28)
+//! for one vehicle, for dynamic maps with a warm start, and for several vehicles (Eqs.
+//! 4.29-4.30), and an exact assignment baseline (all-pairs Dijkstra and the Hungarian
+//! method).
+
+pub mod assign;
+pub mod edgelist;
+pub mod error;
+pub mod gomap;
+pub mod graph;
+pub mod grid;
+pub mod navmesh;
+pub mod physarum;
+pub mod plan;
+pub mod search;
+
+pub use error::{PlanError, Result};
+pub use gomap::GoMap;
+pub use graph::{Edge, Graph};
+pub use grid::{Connectivity, GridGraph};
+pub use navmesh::NavMesh;
