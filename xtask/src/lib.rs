@@ -3,6 +3,7 @@
 //! `cargo test` can run a tiny version of each.
 
 pub mod bench;
+pub mod bench_physarum;
 pub mod ch3;
 pub mod ch4;
 pub mod figures;
@@ -24,12 +25,18 @@ pub fn case_studies_root() -> PathBuf {
 }
 
 /// Runs the study `name` (quick or full size) under `root/name` and returns its summary.
+/// `slopes` is the reading of Table 4.3's slope column for `ch4` (default percent grade;
+/// the as-printed degrees go to `root/ch4_as_printed`); other studies refuse it.
 pub fn run_case_study(
     name: &str,
     quick: bool,
     seed: u64,
     root: &Path,
+    slopes: Option<terrain_field::tables::SlopeUnit>,
 ) -> anyhow::Result<serde_json::Value> {
+    if slopes.is_some() && name != "ch4" {
+        bail!("--slopes is an option of the ch4 study only (not of `{name}`)");
+    }
     match name {
         "maps" => {
             let cfg = if quick {
@@ -53,7 +60,14 @@ pub fn run_case_study(
             } else {
                 ch4::Ch4Config::full(seed)
             };
-            Ok(serde_json::to_value(ch4::run(&cfg, &root.join("ch4"))?)?)
+            let cfg = match slopes {
+                Some(unit) => cfg.with_slopes(unit),
+                None => cfg,
+            };
+            Ok(serde_json::to_value(ch4::run(
+                &cfg,
+                &root.join(cfg.dir_name()),
+            )?)?)
         }
         other => bail!("unknown case study `{other}`; available: maps, ch3, ch4"),
     }

@@ -2,7 +2,8 @@
 
 use std::path::PathBuf;
 
-use clap::{Parser, Subcommand};
+use clap::{Parser, Subcommand, ValueEnum};
+use terrain_field::tables::SlopeUnit;
 
 #[derive(Debug, Parser)]
 #[command(
@@ -31,6 +32,11 @@ enum Command {
         /// Output root (default: target/case-studies).
         #[arg(long)]
         out: Option<PathBuf>,
+        /// `ch4` only: how Table 4.3's slope column is read. `percent-grade` (the default:
+        /// 17.5-39 % = 9.9-21.3 deg, the planning cases) or `as-printed` (17.5-39 deg, beyond
+        /// any HMMWV on those soils; into ch4_as_printed/).
+        #[arg(long, value_enum)]
+        slopes: Option<Slopes>,
     },
     /// Validation tables and plots: `mobility` (single-wheel drawbar pull and torque against
     /// slip, sinkage against load, vehicle level speed and steepest slope on every fixture
@@ -46,9 +52,10 @@ enum Command {
         out: Option<PathBuf>,
     },
     /// Benchmarks printed and written to target/bench/NAME.json: `akmcs` (AK-MCS time
-    /// outside the limit-state calls: per iteration on 10^6 rows, totals of growing runs).
+    /// outside the limit-state calls: per iteration on 10^6 rows, totals of growing runs),
+    /// `physarum` (the Physarum solver against a SciPy implementation of the same update).
     Bench {
-        /// What to measure: `akmcs`.
+        /// What to measure: `akmcs` or `physarum`.
         name: String,
         /// A small smoke run (not the figures).
         #[arg(long)]
@@ -68,6 +75,24 @@ enum Command {
     },
 }
 
+/// The readings of Table 4.3's slope column.
+#[derive(Debug, Clone, Copy, ValueEnum)]
+enum Slopes {
+    /// Percent grade: each sample s becomes atan(s / 100) deg.
+    PercentGrade,
+    /// Degrees, as printed.
+    AsPrinted,
+}
+
+impl From<Slopes> for SlopeUnit {
+    fn from(s: Slopes) -> Self {
+        match s {
+            Slopes::PercentGrade => SlopeUnit::PercentGrade,
+            Slopes::AsPrinted => SlopeUnit::Degrees,
+        }
+    }
+}
+
 fn main() -> anyhow::Result<()> {
     let cli = Cli::parse();
     match cli.command {
@@ -76,9 +101,11 @@ fn main() -> anyhow::Result<()> {
             quick,
             seed,
             out,
+            slopes,
         } => {
             let root = out.unwrap_or_else(xtask::case_studies_root);
-            let report = xtask::run_case_study(&name, quick, seed, &root)?;
+            let report =
+                xtask::run_case_study(&name, quick, seed, &root, slopes.map(SlopeUnit::from))?;
             println!("{}", serde_json::to_string_pretty(&report)?);
         }
         Command::Validate { name, quick, out } => {
@@ -95,12 +122,18 @@ fn main() -> anyhow::Result<()> {
             before,
             out,
         } => {
-            if name != "akmcs" {
-                anyhow::bail!("unknown benchmark {name:?} (known: akmcs)");
-            }
             let dir = out.unwrap_or_else(xtask::bench::default_dir);
-            let report = xtask::bench::run_akmcs(&dir, quick, before)?;
-            println!("written: {}", report.written.display());
+            match name.as_str() {
+                "akmcs" => {
+                    let report = xtask::bench::run_akmcs(&dir, quick, before)?;
+                    println!("written: {}", report.written.display());
+                }
+                "physarum" => {
+                    let report = xtask::bench_physarum::run(&dir, quick)?;
+                    println!("{}", serde_json::to_string_pretty(&report)?);
+                }
+                _ => anyhow::bail!("unknown benchmark {name:?} (known: akmcs, physarum)"),
+            }
         }
         Command::Figures { out } => {
             let dir = out.unwrap_or_else(xtask::figures::docs_figures_dir);

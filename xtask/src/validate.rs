@@ -23,6 +23,7 @@ use mobility_sim::terramechanics::rigid::{RigidContact, Terramechanics};
 use mobility_sim::terramechanics::wong_reece::{Sinkage, WongReeceOptions};
 use mobility_sim::{MaxSpeedSimulator, Simulator, Soil, SpeedMethod, Vehicle};
 use ormp_viz::{LineChart, Series, line_chart};
+use terrain_field::tables::SlopeUnit;
 
 const MODELS: [Terramechanics; 2] = [Terramechanics::Scm, Terramechanics::WongReece];
 const R: f64 = 0.467;
@@ -290,9 +291,9 @@ fn table_4_3(dir: &Path, quick: bool, md: &mut String) -> anyhow::Result<()> {
     let models: &[Terramechanics] = if quick { &MODELS[..1] } else { &MODELS };
     for &m in models {
         let sim = MaxSpeedSimulator::new(vehicle(m)?, SpeedMethod::QuasiStatic)?;
-        for (reading, to_deg) in [
-            ("degrees", (|v: f64| v) as fn(f64) -> f64),
-            ("percent grade", |p: f64| (p / 100.0).atan().to_degrees()),
+        for (reading, unit) in [
+            ("degrees", SlopeUnit::Degrees),
+            ("percent grade", SlopeUnit::PercentGrade),
         ] {
             writeln!(
                 md,
@@ -311,7 +312,8 @@ fn table_4_3(dir: &Path, quick: bool, md: &mut String) -> anyhow::Result<()> {
                 "---|".repeat(soil_ids.len())
             )?;
             for slope_id in slopes.id_list() {
-                let deg = to_deg(slopes.stat(slope_id, "slope").context("slope mean")?.mean);
+                let deg =
+                    unit.to_degrees(slopes.stat(slope_id, "slope").context("slope mean")?.mean);
                 let mut row = Vec::new();
                 for &soil_id in &soil_ids {
                     let mut x = vec![deg];

@@ -3,6 +3,12 @@
 //! options and the reliability targets, checked once ([`SmrMapJob::check`]) and run with any
 //! speed model ([`run_smr_maps`]). `ormp smr-map` and `cargo xtask case-study ch4` both call
 //! it.
+//!
+//! *Slope reading.* With a slope-ID map the slope samples are read in the table's slope unit
+//! (`terrain_field::tables::SlopeUnit`): degrees, or percent grade turned into degrees
+//! sample by sample. Table 4.3 prints degrees, a reading under which no HMMWV climbs its
+//! slope IDs 1-5; `StatsTable::with_slope_unit(SlopeUnit::PercentGrade)` gives the
+//! percent-grade reading of the Ch. 4 planning cases (`DESIGN.md`, "Known slips").
 
 use reliability::smr::{
     GO, NO_GO, SmrMaps, SmrOptions, SpeedModel, go_no_go, smr_map_by_id, smr_map_with_slope,
@@ -17,7 +23,8 @@ use crate::error::{MissionError, Result};
 /// Where a cell's slope comes from.
 #[derive(Debug, Clone)]
 pub enum SlopeInput {
-    /// A slope-ID map (IDs of the table's slope statistics, Table 4.3).
+    /// A slope-ID map (IDs of the table's slope statistics, Table 4.3, read in the table's
+    /// slope unit).
     Ids(Grid<i32>),
     /// A deterministic slope per cell (degrees).
     Degrees(Grid<f64>),
@@ -43,7 +50,8 @@ pub struct SmrMapJob {
     pub slope: SlopeInput,
     /// Soil IDs, same size and georeference as the slope source.
     pub soil_ids: Grid<i32>,
-    /// Slope and soil statistics (Table 4.3-shaped).
+    /// Slope and soil statistics (Table 4.3-shaped); with [`SlopeInput::Ids`] its slope unit
+    /// says how the slope statistics are read (`StatsTable::slope_unit`).
     pub table: StatsTable,
     /// Threshold, samples, seed, mode.
     pub options: SmrOptions,
@@ -64,9 +72,13 @@ impl ValidSmrMapJob {
 }
 
 impl SmrMapJob {
-    /// Checks the job.
+    /// Checks the job (with a slope-ID map, also that the table's slope unit is one SMR
+    /// reads).
     pub fn check(self) -> Result<ValidSmrMapJob> {
         self.options.check()?;
+        if matches!(self.slope, SlopeInput::Ids(_)) {
+            self.table.slope_unit()?;
+        }
         if self.targets.is_empty() {
             return Err(MissionError::invalid(
                 "targets",

@@ -35,6 +35,26 @@ impl Graph {
     /// is not finite and positive, an edge given twice, more than `u32::MAX` nodes or edges,
     /// or `points` whose length is not `n` or that are not finite.
     pub fn new(n: usize, edges: Vec<Edge>, points: Option<Vec<[f64; 2]>>) -> Result<Self> {
+        let mut g = Self::assemble(n, edges, points)?;
+        g.admissible = g.check_admissible();
+        g.check_simple()?;
+        Ok(g)
+    }
+
+    /// A graph a builder knows to be simple and whose lengths are the Euclidean distances of
+    /// its node coordinates (a grid graph): the checks of [`Graph::new`] that cost a pass
+    /// over every edge with random access are skipped; the per-edge checks are kept.
+    pub(crate) fn new_euclidean_simple(
+        n: usize,
+        edges: Vec<Edge>,
+        points: Vec<[f64; 2]>,
+    ) -> Result<Self> {
+        let mut g = Self::assemble(n, edges, Some(points))?;
+        g.admissible = true;
+        Ok(g)
+    }
+
+    fn assemble(n: usize, edges: Vec<Edge>, points: Option<Vec<[f64; 2]>>) -> Result<Self> {
         if n >= u32::MAX as usize || edges.len() >= u32::MAX as usize {
             return Err(PlanError::InvalidGraph(format!(
                 "{n} nodes and {} edges: at most {} of each",
@@ -107,9 +127,6 @@ impl Graph {
             admissible: false,
             points,
         };
-        let mut g = g;
-        g.admissible = g.check_admissible();
-        g.check_simple()?;
         Ok(g)
     }
 

@@ -118,7 +118,8 @@ impl GridGraph {
                 });
             }
         }
-        let graph = Graph::new(cell_of_node.len(), edges, Some(points))?;
+        // Each move is generated once per cell pair, with the centres' distance as length.
+        let graph = Graph::new_euclidean_simple(cell_of_node.len(), edges, points)?;
         Ok(GridGraph {
             graph,
             cell_of_node,
@@ -174,6 +175,24 @@ mod tests {
         assert_eq!(e4.graph.edge_count(), 40);
         assert_eq!(e8.graph.edge_count(), 40 + 32);
         assert_eq!(e16.graph.edge_count(), 40 + 32 + 48);
+    }
+
+    #[test]
+    fn grid_graphs_pass_the_full_checks_they_skip() {
+        let n = 9;
+        let go: Vec<bool> = (0..n * n).map(|i| (i * 5 + i / n) % 4 != 0).collect();
+        let m = GoMap::from_mask(n, n, GeoRef::with_cellsize(0.7), go).expect("mask");
+        for conn in [
+            Connectivity::Four,
+            Connectivity::Eight,
+            Connectivity::Sixteen,
+        ] {
+            let g = GridGraph::build(&m, conn, false).expect("grid").graph;
+            let pts = g.points().expect("points").to_vec();
+            let checked =
+                Graph::new(g.node_count(), g.edges().to_vec(), Some(pts)).expect("simple");
+            assert!(checked.euclidean_admissible() && g.euclidean_admissible());
+        }
     }
 
     #[test]

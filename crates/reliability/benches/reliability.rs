@@ -96,9 +96,10 @@ fn bench_smr_map(c: &mut Criterion) {
     };
     let surrogate = Surrogate::new(gp, &schema.inputs, target).expect("surrogate");
     let model = GpSpeedModel::new(surrogate, &schema).expect("model");
-    // The 60 x 60 six-ID slope and soil maps, the bits of xtask's `ch4_maps(1.0, 4)` (same
-    // seed, streams and lengths): slope IDs quantise one smooth field (stream 0), soil IDs are
-    // the argmax of six independent smooth fields (streams 1-6); regions of about 12 cells.
+    // 60 x 60 six-ID slope and soil maps of the size of the Ch. 4 maps (xtask's former
+    // `ch4_maps(1.0, 4)`, before they were laid out as a planning problem): slope IDs quantise
+    // one smooth field (stream 0), soil IDs are the argmax of six independent smooth fields
+    // (streams 1-6); regions of about 12 cells.
     let (n, cellsize, length, seed) = (60, 1.0, 12.0, 4);
     let geo = GeoRef::with_cellsize(cellsize);
     let field = |stream| smooth_field(n, n, cellsize, length, seed, stream).expect("field");

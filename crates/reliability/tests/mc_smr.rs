@@ -481,3 +481,43 @@ fn combo_samples_are_the_smr_samples() {
         smr_for_ids(&model, &table, 6, 2, &opts).expect("smr").smr
     );
 }
+
+#[test]
+fn a_percent_grade_table_reads_every_slope_sample_as_an_angle() {
+    use terrain_field::tables::SlopeUnit;
+    // V = the slope in degrees, e = 21 deg: under the percent-grade reading slope ID 1
+    // (39 %, sd 1 %) is mobile when s >= 100 tan(21 deg) = 38.39 %, with probability
+    // Phi((39 - 38.39) / 1) = 0.730; read as degrees it always is.
+    let model = LinearSpeed {
+        a: 0.0,
+        b: -1.0,
+        c: 0.0,
+        sigma: 0.0,
+    };
+    let deg = table_4_3();
+    let pct = deg
+        .with_slope_unit(SlopeUnit::PercentGrade)
+        .expect("percent");
+    let opts = SmrOptions {
+        threshold: 21.0,
+        n_mcs: 20_000,
+        seed: 4,
+        ..SmrOptions::default()
+    };
+    let exact = norm_cdf(39.0 - 100.0 * 21f64.to_radians().tan());
+    let p = smr_for_ids(&model, &pct, 1, 3, &opts).expect("percent");
+    let se = (exact * (1.0 - exact) / 20_000.0).sqrt();
+    assert!((p.smr - exact).abs() < 4.0 * se, "{} vs {exact}", p.smr);
+    assert!((p.speed_at_mean - 0.39f64.atan().to_degrees()).abs() < 1e-12);
+    assert_eq!(
+        smr_for_ids(&model, &deg, 1, 3, &opts).expect("deg").smr,
+        1.0
+    );
+    // The same draws, each slope sample turned into degrees (not the statistics).
+    let rows_deg = reliability::smr::combo_samples(&deg, 1, 3, &opts).expect("rows");
+    let rows_pct = reliability::smr::combo_samples(&pct, 1, 3, &opts).expect("rows");
+    for (a, b) in rows_deg.chunks(7).zip(rows_pct.chunks(7)) {
+        assert_eq!(b[0], SlopeUnit::PercentGrade.to_degrees(a[0]));
+        assert_eq!(a[1..], b[1..]);
+    }
+}

@@ -1,7 +1,7 @@
 //! Building blocks of seeded synthetic maps: smooth Gaussian random fields and their
 //! quantisation into ID maps. The chapter maps of the case studies (Figs. 3.10, 4.14, 5.8),
 //! standing in for the dissertation's maps, which are not published as data, are made from
-//! these blocks in `xtask` (`xtask/src/synth.rs`).
+//! these blocks in `xtask` (`xtask/src/synth/`).
 //!
 //! ID maps are made by quantising smooth Gaussian random fields. Slope IDs are ordered (each
 //! ID is a slope interval), so one field is cut at its empirical quantiles ([`quantise`]):

@@ -143,6 +143,53 @@ fn check_stat(v: &FieldStat, place: &str) -> Result<()> {
     Ok(())
 }
 
+/// How a table's slope values are read: the unit of its `slope` parameter.
+///
+/// A model's slope input is in degrees (Table 4.2's `slope_deg`), so a percent-grade value
+/// `s` is the angle `atan(s / 100)`. The transform is applied to every sample, not to the
+/// statistics: a normal in percent is not a normal in degrees.
+///
+/// Why both: Table 4.3 prints its slope column in degrees (17.5-39 deg), which on its
+/// soils (friction angles 25-37.5 deg) no HMMWV climbs (39 deg is an 81 % grade), so its
+/// slope IDs 1-5 could never be GO. ORMP's Ch. 4 planning cases read the column as percent
+/// grade (9.9-21.3 deg) and report the as-printed reading beside it (`DESIGN.md`, "Known
+/// slips").
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub enum SlopeUnit {
+    /// Degrees (unit `deg`): the value is the angle.
+    Degrees,
+    /// Percent grade (unit `%`): rise over run times 100; the angle is `atan(s / 100)`.
+    PercentGrade,
+}
+
+impl SlopeUnit {
+    /// The unit as written in a table (`deg` or `%`).
+    pub fn label(self) -> &'static str {
+        match self {
+            SlopeUnit::Degrees => "deg",
+            SlopeUnit::PercentGrade => "%",
+        }
+    }
+
+    /// The reading of a table's unit string: `deg`, `degree(s)` or `°` for degrees, `%`,
+    /// `percent` or `percent grade` for percent grade (case-insensitive); `None` otherwise.
+    pub fn from_label(unit: &str) -> Option<Self> {
+        match unit.trim().to_ascii_lowercase().as_str() {
+            "deg" | "degree" | "degrees" | "\u{b0}" => Some(SlopeUnit::Degrees),
+            "%" | "percent" | "percent grade" | "pct" => Some(SlopeUnit::PercentGrade),
+            _ => None,
+        }
+    }
+
+    /// The slope angle in degrees of a value `v` in this unit.
+    pub fn to_degrees(self, v: f64) -> f64 {
+        match self {
+            SlopeUnit::Degrees => v,
+            SlopeUnit::PercentGrade => (v / 100.0).atan().to_degrees(),
+        }
+    }
+}
+
 /// A slope/soil statistics table (Tables 3.1, 4.3, 5.1).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct StatsTable {
@@ -182,6 +229,52 @@ impl StatsTable {
             s.check(&self.table, "slope")?;
         }
         self.soil.check(&self.table, "soil")
+    }
+
+    /// The unit of the slope parameter (the slope group's parameter named `slope`, or its
+    /// only parameter): `None` without slope statistics, an error naming the unit when it
+    /// is neither degrees nor percent grade ([`SlopeUnit::from_label`]).
+    pub fn slope_unit(&self) -> Result<Option<SlopeUnit>> {
+        let Some(g) = &self.slope else {
+            return Ok(None);
+        };
+        let p = match g.parameter_index("slope") {
+            Some(k) => &g.parameters[k],
+            None => match &g.parameters[..] {
+                [p] => p,
+                _ => return Ok(None),
+            },
+        };
+        SlopeUnit::from_label(&p.unit).map(Some).ok_or_else(|| {
+            FieldError::invalid(
+                format!("{}.slope.{}.unit", self.table, p.name),
+                &p.unit,
+                "a slope is read in deg or % (percent grade)",
+            )
+        })
+    }
+
+    /// The same numbers with the slope parameter read in `unit` (its unit label replaced;
+    /// the table's name says so when the reading changes). This is how Table 4.3's slope
+    /// column, printed in degrees, is read as percent grade ([`SlopeUnit`] says why).
+    pub fn with_slope_unit(&self, unit: SlopeUnit) -> Result<Self> {
+        let Some(from) = self.slope_unit()? else {
+            return Err(FieldError::invalid(
+                format!("{}.slope", self.table),
+                "None",
+                "the table has no slope parameter to read",
+            ));
+        };
+        let mut t = self.clone();
+        if from == unit {
+            return Ok(t);
+        }
+        if let Some(g) = t.slope.as_mut() {
+            let k = g.parameter_index("slope").unwrap_or(0);
+            g.parameters[k].unit = unit.label().to_string();
+        }
+        t.table = format!("{} (slope read in {})", self.table, unit.label());
+        Ok(t)
     }
 
     /// The table with correlation lengths `(l1, l2)` (in its length unit) for every slope
@@ -342,6 +435,38 @@ mod tests {
                 .collect();
             assert_eq!(a, b, "soil {id}");
         }
+    }
+
+    #[test]
+    fn slope_units_are_read_and_replaced() {
+        let t = table_4_3();
+        assert_eq!(t.slope_unit().expect("unit"), Some(SlopeUnit::Degrees));
+        assert_eq!(table_5_1().slope_unit().expect("none"), None);
+        let p = t.with_slope_unit(SlopeUnit::PercentGrade).expect("percent");
+        assert_eq!(p.slope_unit().expect("unit"), Some(SlopeUnit::PercentGrade));
+        assert_eq!(p.table, "Table 4.3 (slope read in %)");
+        // Same numbers, only the reading differs.
+        assert_eq!(
+            p.slope.as_ref().expect("s").ids,
+            t.slope.as_ref().expect("s").ids
+        );
+        assert_eq!(p.with_slope_unit(SlopeUnit::PercentGrade).expect("same"), p);
+        assert!(table_5_1().with_slope_unit(SlopeUnit::Degrees).is_err());
+        // 100 % is 45 deg; Table 4.3's 39 % and 17.5 % are 21.3 and 9.9 deg.
+        let pg = SlopeUnit::PercentGrade;
+        assert!((pg.to_degrees(100.0) - 45.0).abs() < 1e-12);
+        assert!((pg.to_degrees(39.0) - 21.3).abs() < 0.05);
+        assert!((pg.to_degrees(17.5) - 9.9).abs() < 0.05);
+        assert_eq!(SlopeUnit::Degrees.to_degrees(39.0), 39.0);
+        for (label, u) in [("deg", SlopeUnit::Degrees), ("%", pg), ("Percent", pg)] {
+            assert_eq!(SlopeUnit::from_label(label), Some(u), "{label}");
+        }
+        let odd = TABLE_4_3.replacen("unit: \"deg\")", "unit: \"rad\")", 1);
+        let e = StatsTable::from_ron_str(&odd, Path::new("t.ron"))
+            .expect("loads")
+            .slope_unit()
+            .expect_err("rad");
+        assert!(e.to_string().contains("Table 4.3.slope.slope.unit"), "{e}");
     }
 
     #[test]

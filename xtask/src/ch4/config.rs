@@ -3,6 +3,7 @@
 use ormp_core::schema::InputSchema;
 use serde::Serialize;
 use surrogate_gp::GpParams;
+use terrain_field::tables::{SlopeUnit, StatsTable};
 
 /// The dissertation's AK-MCS iteration count to `U_min >= 2` (Sec. 4.3.2).
 pub const DISSERTATION_ITERATIONS: usize = 60;
@@ -43,6 +44,11 @@ pub struct Ch4Config {
     pub refine_n_mcs: usize,
     /// Map refinement: simulator calls it may add to the first stage's design.
     pub refine_max_calls: usize,
+    /// Timed repetitions of each planning solve (the tables report the median).
+    pub planning_repeats: usize,
+    /// How Table 4.3's slope column is read: percent grade (the planning cases, the default)
+    /// or degrees as printed (`--slopes as-printed`). See [`slope_reading_note`].
+    pub slopes: SlopeUnit,
 }
 
 impl Ch4Config {
@@ -65,6 +71,28 @@ impl Ch4Config {
             reliability_targets: vec![0.8, 0.9, 0.95],
             refine_n_mcs: 2000,
             refine_max_calls: 400,
+            planning_repeats: 5,
+            slopes: SlopeUnit::PercentGrade,
+        }
+    }
+
+    /// The same study with Table 4.3's slope column read in `slopes`.
+    pub fn with_slopes(self, slopes: SlopeUnit) -> Self {
+        Ch4Config { slopes, ..self }
+    }
+
+    /// Table 4.3 read as this study reads it (the numbers as printed, the slope column in
+    /// [`Ch4Config::slopes`]).
+    pub fn table(&self) -> anyhow::Result<StatsTable> {
+        Ok(terrain_field::tables::builtin::table_4_3().with_slope_unit(self.slopes)?)
+    }
+
+    /// The output directory's name under the case-studies root: `ch4` for the percent-grade
+    /// reading, `ch4_as_printed` for the degrees, so that both can stand side by side.
+    pub fn dir_name(&self) -> &'static str {
+        match self.slopes {
+            SlopeUnit::PercentGrade => "ch4",
+            SlopeUnit::Degrees => "ch4_as_printed",
         }
     }
 
@@ -79,6 +107,7 @@ impl Ch4Config {
             sim_n_mcs: 500,
             refine_n_mcs: 400,
             refine_max_calls: 200,
+            planning_repeats: 3,
             ..Ch4Config::full(seed)
         }
     }
@@ -95,6 +124,7 @@ impl Ch4Config {
             sim_n_mcs: 200,
             refine_n_mcs: 100,
             refine_max_calls: 80,
+            planning_repeats: 1,
             ..Ch4Config::full(seed)
         }
     }
@@ -111,5 +141,27 @@ impl Ch4Config {
             seed: self.seed,
             ..GpParams::default()
         }
+    }
+}
+
+/// The slope reading in words: which one, why, and how to run the other (for the summary,
+/// the printed summary and the output's README).
+pub fn slope_reading_note(slopes: SlopeUnit) -> String {
+    let why = "Table 4.3 prints its slope column in degrees (17.5-39 deg), which on its soils \
+               (friction angles 25-37.5 deg) is beyond any HMMWV (39 deg is an 81 % grade): \
+               read so, slope IDs 1-5 can never be GO and Fig. 4.18's maps cannot be \
+               reproduced (DESIGN.md, \"Known slips\")";
+    match slopes {
+        SlopeUnit::PercentGrade => format!(
+            "Table 4.3's slope column read as percent grade (17.5-39 % = 9.9-21.3 deg; each \
+             sample s becomes atan(s / 100)), the reading of the Ch. 4 planning cases. Why: \
+             {why}. The as-printed reading (degrees) is a reported variant: \
+             `cargo xtask case-study ch4 --slopes as-printed` (into ch4_as_printed/)."
+        ),
+        SlopeUnit::Degrees => format!(
+            "Table 4.3's slope column read as printed, in degrees (17.5-39 deg): the reported \
+             variant. {why}. The planning cases read it as percent grade (9.9-21.3 deg): \
+             `cargo xtask case-study ch4` (into ch4/)."
+        ),
     }
 }

@@ -12,6 +12,19 @@
 //! *Deviation.* The upper bound of `n` is widened from Table 4.2's 2.0 to 3.0 because Table
 //! 4.3's soils have `n = 1.8-2.8`; a surrogate must not extrapolate.
 //!
+//! *Slope reading.* Table 4.3's slope column, printed in degrees (17.5-39 deg), is beyond
+//! any HMMWV on its soils (DESIGN.md, "Known slips"): read so, slope IDs 1-5 are never GO.
+//! The study reads it as percent grade by default (9.9-21.3 deg; each Monte Carlo sample
+//! `s` becomes `atan(s / 100)` deg, `terrain_field::tables::SlopeUnit`) and runs the
+//! as-printed reading as a variant (`--slopes as-printed`, into `ch4_as_printed/`); the
+//! summary and the output's README say which.
+//!
+//! *Maps and planning case.* The 60 x 60 ID maps are ours (Fig. 4.14 is drawn by hand):
+//! `crate::synth::ch4` lays them out as a planning problem (a ridge of steep sand across the
+//! straight S-T line, two passes, dunes, flat staging areas around the endpoints), and
+//! [`case`] checks the case on every GO/NO-GO map (endpoints GO, the S-T segment through
+//! NO-GO, connections with and without the new obstacle).
+//!
 //! *Speed model of the maps.* The AK-MCS GP models `g = V - e`; its surrogate file records
 //! the target `max_speed` (m/s) with offset `e`, so it is a model of `V` (the speed maps are in
 //! m/s and SMR is `Pr{V >= e}` as in Eq. 4.8), usable as `ormp smr-map --model`.
@@ -20,8 +33,12 @@
 //! `mission::smr_maps` / `mission::write` (SMR and GO/NO-GO maps); this module configures
 //! them and writes the study's figures and summary.
 
+pub mod case;
 mod config;
 pub(crate) mod output;
+pub mod planning;
+mod planning_text;
+mod reading;
 mod report;
 mod summary;
 #[cfg(test)]
@@ -50,7 +67,7 @@ use serde::Serialize;
 use surrogate_gp::{Gp, Surrogate, Target, lhs};
 use terrain_field::asc::id_grid_to_f64;
 
-pub use config::{Ch4Config, DISSERTATION_ITERATIONS};
+pub use config::{Ch4Config, DISSERTATION_ITERATIONS, slope_reading_note};
 pub use output::Combo;
 use output::{
     bar, rel_err, spinner, write_combos_csv, write_history_csv, write_relative_error_csv,
@@ -58,7 +75,7 @@ use output::{
 pub use report::Ch4Summary;
 use report::{
     AkMcsSummary, Decisions, GoCells, GpSummary, ManifestExtra, MethodRow, OptionsUsed,
-    RefinementSummary, SimulatorUsed, SmrSummary,
+    PlanningCase, RefinementSummary, SimulatorUsed, SmrSummary,
 };
 
 /// Timings of the phases (s).
@@ -78,6 +95,8 @@ pub struct Timings {
     pub refine_s: f64,
     /// SMR maps from the surrogate.
     pub smr_gp_s: f64,
+    /// The second half: navigation mesh and the planning cases.
+    pub planning_s: f64,
     /// SMR per combination from the simulator.
     pub smr_sim_s: f64,
     /// Everything.
@@ -297,6 +316,7 @@ fn write_fig_4_16(
 
 /// The maps' part: refinement, SMR and GO/NO-GO maps (library), simulator-direct SMR.
 struct MapStage {
+    table: terrain_field::tables::StatsTable,
     refined: Refined,
     product: SmrMapProduct,
     combos: Vec<Combo>,
@@ -317,7 +337,7 @@ fn map_stage(
 ) -> anyhow::Result<MapStage> {
     let schema = ls.schema();
     let maps = crate::synth::ch4_maps(cfg.cellsize, cfg.seed)?;
-    let table = terrain_field::tables::builtin::table_4_3();
+    let table = cfg.table()?;
     write_id_maps(&maps, dir, outputs)?;
     let smr_opts = SmrOptions {
         threshold: cfg.threshold,
@@ -428,6 +448,7 @@ fn map_stage(
     write_combos_csv(&dir.join("combos.csv"), &combos)?;
     outputs.push("combos.csv".to_string());
     Ok(MapStage {
+        table,
         refined,
         product,
         combos,
@@ -531,12 +552,22 @@ pub fn run(cfg: &Ch4Config, dir: &Path) -> anyhow::Result<Ch4Summary> {
     let s1 = stage_one(cfg, &ls, &mut tm)?;
     write_fig_4_16(cfg, &s1, dir, &mut outputs)?;
     let ms = map_stage(cfg, &ls, &sim, &s1, dir, &mut outputs, &mut tm)?;
+    let t = Instant::now();
+    let sp = spinner("planning on the R_t = 0.9 map (navmesh, Physarum, Dijkstra)");
+    let case = crate::synth::CH4_CASE.at_cellsize(cfg.cellsize);
+    let planning =
+        planning::planning_stage(&ms.product.go_maps, 0.9, &case, cfg.planning_repeats, dir)?;
+    sp.finish_and_clear();
+    if let planning::PlanningOutcome::Ran(p) = &planning {
+        outputs.extend(p.files.iter().cloned());
+    }
+    tm.planning_s = t.elapsed().as_secs_f64();
     tm.total_s = t_all.elapsed().as_secs_f64();
 
-    let summary = summary(cfg, dir, &ls, &s1, &ms, &tm, &outputs);
+    let mut summary = summary(cfg, dir, &ls, &s1, &ms, &tm, &outputs);
+    summary.planning = Some(planning);
     let mut outputs_all = outputs.clone();
-    outputs_all.push("summary.json".into());
-    outputs_all.push("summary.txt".into());
+    outputs_all.extend(["summary.json", "summary.txt", "README.md"].map(String::from));
     crate::write_manifest_with(
         dir,
         "ch4",
@@ -565,8 +596,15 @@ pub fn run(cfg: &Ch4Config, dir: &Path) -> anyhow::Result<Ch4Summary> {
         dir.join("summary.json"),
         (serde_json::to_string_pretty(&summary)? + "\n").as_bytes(),
     )?;
-    let text = summary::human_summary(cfg, &summary, &ms.combos);
+    let mut text = summary::human_summary(cfg, &summary, &ms.combos);
+    let planning_text = planning_text::outcome_text(summary.planning.as_ref());
+    text.push_str(&planning_text);
     ormp_core::fsio::write_atomic(dir.join("summary.txt"), text.as_bytes())?;
+    let mut readme = summary::readme(cfg, &summary);
+    readme.push_str("\n## Second half: planning (Secs. 4.3.3-4.3.4)\n\n```\n");
+    readme.push_str(&planning_text);
+    readme.push_str("```\n");
+    ormp_core::fsio::write_atomic(dir.join("README.md"), readme.as_bytes())?;
     eprintln!("{text}");
     Ok(summary)
 }
@@ -602,22 +640,30 @@ fn summary(
         .filter(|c| c.sim.smr >= lowest)
         .map(|c| (c.slope_id, c.soil_id))
         .collect();
-    let listed: Vec<String> = sim_go_combos
+    let go_cells: Vec<GoCells> = ms
+        .product
+        .go_maps
         .iter()
-        .map(|(a, b)| format!("slope {a} / soil {b}"))
+        .map(|g| GoCells {
+            r_t: g.r_t,
+            go_cells: g.go_cells,
+        })
         .collect();
-    let finding = format!(
-        "With ORMP's terramechanics the HMMWV cannot climb Table 4.3's steeper slope IDs \
-         (26.5-39 deg) on any of its soils, so most of the map is NO-GO; the simulator-direct \
-         SMR reaches R_t = {lowest} only for [{}]. The dissertation's Fig. 4.18 \
-         is mostly GO: the difference comes from the physics model, not the reliability \
-         method. Surrogate vs simulator-direct SMR per ID combination: the first-stage GP \
-         (AK-MCS over the Table 4.2 box, as in the dissertation) is off by up to \
-         {max_abs_diff_stage1:.3}, since Table 4.3's soils sit at the box's edges; after map \
-         refinement the maps' GP is off by up to {max_abs_diff:.3} over all combinations \
-         ({steep_diff:.3} over slope IDs 1-4).",
-        listed.join(", ")
-    );
+    let cells = ms.product.maps.smr.len();
+    let diffs = (max_abs_diff_stage1, max_abs_diff, steep_diff);
+    let finding = reading::finding(cfg, combos, &go_cells, cells, diffs);
+    let slope_reading = reading::slope_reading(cfg, &ms.table);
+    let case = crate::synth::CH4_CASE.at_cellsize(cfg.cellsize);
+    let planning_case = PlanningCase {
+        case,
+        layout: crate::synth::CH4_LAYOUT,
+        checks: ms
+            .product
+            .go_maps
+            .iter()
+            .map(|g| case::check_case(&g.grid, &case, g.r_t))
+            .collect(),
+    };
     let (res_u, res_r) = (&s1.res_u, &ms.refined.result);
     let method = |name: &str, r: &reliability::Estimate, calls: usize| MethodRow {
         method: name.into(),
@@ -630,6 +676,10 @@ fn summary(
     let names = schema.names();
     Ch4Summary {
         dir: dir.display().to_string(),
+        smr_by_slope_id: reading::smr_by_slope_id(combos, &slope_reading),
+        slope_reading,
+        planning_case,
+        planning: None,
         decisions: Decisions {
             inputs: names.clone(),
             gp_scales: schema.scales(),
@@ -686,16 +736,8 @@ fn summary(
             n_mcs_gp: cfg.smr_n_mcs,
             n_mcs_sim: cfg.sim_n_mcs,
         },
-        go_cells: ms
-            .product
-            .go_maps
-            .iter()
-            .map(|g| GoCells {
-                r_t: g.r_t,
-                go_cells: g.go_cells,
-            })
-            .collect(),
-        cells: ms.product.maps.smr.len(),
+        go_cells,
+        cells,
         finding,
         timings: tm.clone(),
         outputs: outputs.to_vec(),

@@ -12,12 +12,16 @@ use serde::Serialize;
 use surrogate_gp::{Gp, GpParams, KernelKind};
 
 use super::Timings;
+use super::case::CaseCheck;
+use crate::synth::{Ch4Case, Ch4Layout};
 
 /// `summary.json`.
 #[derive(Debug, Clone, Serialize)]
 pub struct Ch4Summary {
     /// Output directory.
     pub dir: String,
+    /// How Table 4.3's slope column was read, why, and how to run the other reading.
+    pub slope_reading: SlopeReading,
     /// Modelling decisions and deviations from the dissertation.
     pub decisions: Decisions,
     /// The first stage: AK-MCS with U learning over the schema's box.
@@ -32,6 +36,13 @@ pub struct Ch4Summary {
     pub smr: SmrSummary,
     /// GO cells per reliability target.
     pub go_cells: Vec<GoCells>,
+    /// SMR per slope ID over the soils it meets on the map.
+    pub smr_by_slope_id: Vec<SlopeIdSmr>,
+    /// The planning case (endpoints, obstacle) and its checks on every GO/NO-GO map.
+    pub planning_case: PlanningCase,
+    /// The second half (Secs. 4.3.3-4.3.4): Tables 4.4-4.5 on the R_t = 0.9 map, or why it
+    /// was not run.
+    pub planning: Option<super::planning::PlanningOutcome>,
     /// Cells of the map.
     pub cells: usize,
     /// The study's finding, in words.
@@ -40,6 +51,56 @@ pub struct Ch4Summary {
     pub timings: Timings,
     /// Files written (besides the summary and manifest).
     pub outputs: Vec<String>,
+}
+
+/// The reading of Table 4.3's slope column.
+#[derive(Debug, Clone, Serialize)]
+pub struct SlopeReading {
+    /// `PercentGrade` or `Degrees`.
+    pub unit: terrain_field::tables::SlopeUnit,
+    /// The reading, why, and how to run the other one.
+    pub note: String,
+    /// Per slope ID: the table's mean as printed and the mean slope angle (deg) as read.
+    pub means: Vec<SlopeMean>,
+}
+
+/// One slope ID's mean, as printed and as read.
+#[derive(Debug, Clone, Copy, Serialize)]
+pub struct SlopeMean {
+    /// Slope ID.
+    pub slope_id: i32,
+    /// Table 4.3's value.
+    pub printed: f64,
+    /// The angle (deg) under the reading.
+    pub degrees: f64,
+}
+
+/// SMR of one slope ID over the soils it meets on the map.
+#[derive(Debug, Clone, Copy, Serialize)]
+pub struct SlopeIdSmr {
+    /// Slope ID.
+    pub slope_id: i32,
+    /// Its mean slope angle (deg) under the reading.
+    pub mean_deg: f64,
+    /// Cells of the map with this slope ID.
+    pub cells: usize,
+    /// Soils it meets on the map.
+    pub soils: usize,
+    /// Lowest and highest SMR over those soils, refined surrogate.
+    pub smr_gp: (f64, f64),
+    /// Lowest and highest SMR over those soils, simulator.
+    pub smr_sim: (f64, f64),
+}
+
+/// The planning case on the maps and its checks.
+#[derive(Debug, Clone, Serialize)]
+pub struct PlanningCase {
+    /// The endpoints and the new obstacle (world coordinates, m).
+    pub case: Ch4Case,
+    /// The map layout's numbers (cells).
+    pub layout: Ch4Layout,
+    /// Per reliability target.
+    pub checks: Vec<CaseCheck>,
 }
 
 /// Modelling decisions.

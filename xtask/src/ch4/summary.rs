@@ -10,6 +10,7 @@ pub(crate) fn human_summary(cfg: &Ch4Config, s: &Ch4Summary, combos: &[Combo]) -
     let a = &s.akmcs_u;
     let opt = |v: Option<usize>| v.map_or("never".to_string(), |c| format!("{c} calls"));
     let _ = writeln!(o, "== ch4 case study (seed {}) ==", cfg.seed);
+    let _ = writeln!(o, "slope reading: {}", s.slope_reading.note);
     let _ = writeln!(
         o,
         "inputs: GP in [{}] (scales {:?}); n in [0.8, {}] (Table 4.2: 2.0; widened for Table 4.3's n = 1.8-2.8)",
@@ -107,6 +108,21 @@ pub(crate) fn human_summary(cfg: &Ch4Config, s: &Ch4Summary, combos: &[Combo]) -
         .map(|g| format!("R_t {}: {}", g.r_t, g.go_cells))
         .collect();
     let _ = writeln!(o, "GO cells of {}: {}", s.cells, go.join(", "));
+    for b in &s.smr_by_slope_id {
+        let _ = writeln!(
+            o,
+            "  slope ID {} ({:.1} deg, {} cells, {} soils): SMR gp {:.3}-{:.3}, sim {:.3}-{:.3}",
+            b.slope_id,
+            b.mean_deg,
+            b.cells,
+            b.soils,
+            b.smr_gp.0,
+            b.smr_gp.1,
+            b.smr_sim.0,
+            b.smr_sim.1
+        );
+    }
+    write_case(&mut o, s);
     let _ = writeln!(o, "finding: {}", s.finding);
     let t = &s.timings;
     let _ = writeln!(
@@ -122,5 +138,85 @@ pub(crate) fn human_summary(cfg: &Ch4Config, s: &Ch4Summary, combos: &[Combo]) -
         t.smr_sim_s,
         t.total_s
     );
+    o
+}
+
+/// The planning case and its checks, one line per target.
+fn write_case(o: &mut String, s: &Ch4Summary) {
+    use std::fmt::Write as _;
+    let c = &s.planning_case.case;
+    let r = &c.new_obstacle;
+    let _ = writeln!(
+        o,
+        "planning case (m): S {:?}, T {:?}; starts {:?}; goals {:?}; new obstacle x {}-{}, y {}-{}",
+        c.start, c.goal, c.starts, c.goals, r.xmin, r.xmax, r.ymin, r.ymax
+    );
+    let len = |l: Option<f64>| l.map_or("none".to_string(), |l| format!("{l:.1}"));
+    for k in &s.planning_case.checks {
+        let _ = writeln!(
+            o,
+            "  R_t {}: GO {:.1} %; endpoints not GO {:?}; S-T segment {} of {} cells NO-GO; S-T connected {} (with the obstacle {}, which closes {} GO cells); shortest S-T grid path {} m, with the obstacle {} m (cut: {}); all start-goal pairs connected {} (with the obstacle {}); a planning problem: {}",
+            k.r_t,
+            100.0 * k.go_share,
+            k.endpoints_not_go,
+            k.straight_line_no_go_cells,
+            k.straight_line_cells,
+            k.start_goal_connected,
+            k.start_goal_connected_with_obstacle,
+            k.obstacle_closes_go_cells,
+            len(k.grid_path_length),
+            len(k.grid_path_length_with_obstacle),
+            k.obstacle_cuts_shortest_path,
+            k.multi_connected.iter().flatten().all(|v| *v),
+            k.multi_connected_with_obstacle.iter().flatten().all(|v| *v),
+            k.is_planning_problem()
+        );
+    }
+}
+
+/// The output directory's README: what is here, the slope reading and the other one.
+pub(crate) fn readme(cfg: &Ch4Config, s: &Ch4Summary) -> String {
+    use std::fmt::Write as _;
+    let mut o = String::new();
+    let _ = writeln!(o, "# Ch. 4 case study (seed {})\n", cfg.seed);
+    let _ = writeln!(
+        o,
+        "AK-MCS speed surrogate of the HMMWV (Fig. 4.16), SMR maps (Fig. 4.17) and GO/NO-GO \
+         maps (Fig. 4.18) of the 60 x 60 ID maps (`ch4_slope_ids.asc`, `ch4_soil_ids.asc`; \
+         ours: the dissertation's Fig. 4.14 is drawn by hand) with Table 4.3.\n"
+    );
+    let _ = writeln!(o, "**Slope reading.** {}\n", s.slope_reading.note);
+    let _ = writeln!(o, "| slope ID | Table 4.3 | as read (deg) |\n|---|---|---|");
+    for m in &s.slope_reading.means {
+        let _ = writeln!(o, "| {} | {} | {:.1} |", m.slope_id, m.printed, m.degrees);
+    }
+    let go: Vec<String> = s
+        .go_cells
+        .iter()
+        .map(|g| {
+            format!(
+                "{:.1} % at R_t = {}",
+                100.0 * g.go_cells as f64 / s.cells as f64,
+                g.r_t
+            )
+        })
+        .collect();
+    let _ = writeln!(o, "\nGO share: {}.\n", go.join(", "));
+    let r = &s.planning_case.case.new_obstacle;
+    let _ = writeln!(
+        o,
+        "**Planning case** (world coordinates in m, origin at the lower-left corner; \
+         `summary.json` -> `planning_case`, `xtask::synth::CH4_CASE`): S {:?}, T {:?}, \
+         starts {:?}, goals {:?}, new obstacle x {}-{}, y {}-{}.\n",
+        s.planning_case.case.start,
+        s.planning_case.case.goal,
+        s.planning_case.case.starts,
+        s.planning_case.case.goals,
+        r.xmin,
+        r.xmax,
+        r.ymin,
+        r.ymax
+    );
+    let _ = writeln!(o, "**Finding.** {}", s.finding);
     o
 }

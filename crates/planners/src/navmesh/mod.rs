@@ -105,7 +105,7 @@ pub enum NodeSite {
 
 /// Default spacing (cells) of the interior Steiner vertices of the planning meshes
 /// ([`crate::plan::MeshKind::NavMesh`]); [`NavMesh::build`] adds none.
-pub const DEFAULT_STEINER_SPACING: usize = 6;
+pub const DEFAULT_STEINER_SPACING: usize = 4;
 
 /// A navigation mesh: the GO triangles of a map and the network on them (Fig. 4.10).
 #[derive(Debug, Clone)]

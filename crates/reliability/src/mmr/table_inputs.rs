@@ -2,20 +2,23 @@
 //! statistics table's input rows (its slope parameters, then its soil parameters, the rows
 //! [`super::PathFields`] realizes): [`TableInputs`].
 
-use terrain_field::tables::StatsTable;
+use terrain_field::tables::{SlopeUnit, StatsTable};
 
 use super::input_names;
 use crate::error::{ReliabilityError, Result};
 use crate::smr::{SPEED_INPUTS, SpeedModel};
 
 /// `model` (rows of [`SPEED_INPUTS`]) at a table's input rows: `slope_deg` is the table's
-/// slope parameter (its only one, in degrees), every soil input the soil parameter of the
-/// same name; parameters the model does not take are ignored.
+/// slope parameter (its only one, in degrees or in percent grade, [`SlopeUnit`]: a grade is
+/// turned into degrees value by value), every soil input the soil parameter of the same
+/// name; parameters the model does not take are ignored.
 pub struct TableInputs<M> {
     model: M,
     /// Per model input, its column in the table's rows.
     columns: Vec<usize>,
     dim: usize,
+    /// The unit of the slope column (model input 0).
+    slope_unit: SlopeUnit,
 }
 
 impl<M: SpeedModel> TableInputs<M> {
@@ -31,13 +34,14 @@ impl<M: SpeedModel> TableInputs<M> {
         }
         let names = input_names(table);
         let slope = table.slope.as_ref().map_or(&[][..], |g| &g.parameters[..]);
+        let slope_unit = match slope {
+            [p] => SlopeUnit::from_label(&p.unit),
+            _ => None,
+        };
         let mut columns = Vec::with_capacity(SPEED_INPUTS.len());
         for input in SPEED_INPUTS {
             let col = if input == "slope_deg" {
-                match slope {
-                    [p] if p.unit == "deg" => Some(0),
-                    _ => None,
-                }
+                slope_unit.map(|_| 0)
             } else {
                 (slope.len()..names.len()).find(|&c| names[c] == input)
             };
@@ -46,7 +50,7 @@ impl<M: SpeedModel> TableInputs<M> {
                     "table for the simulator",
                     table.table.clone(),
                     if input == "slope_deg" {
-                        "needs one slope parameter in deg"
+                        "needs one slope parameter in deg or %"
                     } else {
                         "lacks a soil parameter the simulator takes \
                          (k_phi, k_c, n, cohesion, friction_angle, janosi_k)"
@@ -59,6 +63,7 @@ impl<M: SpeedModel> TableInputs<M> {
             model,
             columns,
             dim: names.len(),
+            slope_unit: slope_unit.unwrap_or(SlopeUnit::Degrees),
         })
     }
 }
@@ -92,16 +97,33 @@ impl<M: SpeedModel> SpeedModel for TableInputs<M> {
                 got: cols.len(),
             });
         }
-        let picked: Vec<&[f64]> = self.columns.iter().map(|&c| cols[c]).collect();
+        let mut picked: Vec<&[f64]> = self.columns.iter().map(|&c| cols[c]).collect();
+        let degrees: Vec<f64>;
+        if self.slope_unit != SlopeUnit::Degrees {
+            degrees = picked[0]
+                .iter()
+                .map(|&v| self.slope_unit.to_degrees(v))
+                .collect();
+            picked[0] = &degrees;
+        }
         self.model.predict_columns(&picked, mean)
     }
 }
 
 impl<M> TableInputs<M> {
-    /// The model's rows from the table's.
+    /// The model's rows from the table's (the slope in degrees).
     fn rows(&self, x: &[f64]) -> Vec<f64> {
+        let unit = self.slope_unit;
         x.chunks_exact(self.dim.max(1))
-            .flat_map(|row| self.columns.iter().map(move |&c| row[c]))
+            .flat_map(|row| {
+                self.columns.iter().enumerate().map(move |(k, &c)| {
+                    if k == 0 {
+                        unit.to_degrees(row[c])
+                    } else {
+                        row[c]
+                    }
+                })
+            })
             .collect()
     }
 }
@@ -149,6 +171,24 @@ mod tests {
         let refs: Vec<&[f64]> = cols.iter().map(|c| &c[..]).collect();
         m.predict_columns(&refs, &mut v).expect("columns");
         assert_eq!(v[0], 7_654_321.0);
+    }
+
+    #[test]
+    fn a_percent_grade_slope_reaches_the_model_in_degrees() {
+        let t = table_4_3()
+            .with_slope_unit(SlopeUnit::PercentGrade)
+            .expect("percent");
+        let m = TableInputs::new(Probe, &t).expect("table 4.3 in %");
+        // 100 % is 45 deg; the other inputs pass unchanged.
+        let row = [100.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0];
+        let mut v = [0.0];
+        m.predict(&row, &mut v, None).expect("predict");
+        assert!((v[0] - 7_654_320.0 - 45.0).abs() < 1e-6, "{}", v[0]);
+        let cols: Vec<[f64; 1]> = row.iter().map(|&c| [c]).collect();
+        let refs: Vec<&[f64]> = cols.iter().map(|c| &c[..]).collect();
+        let mut w = [0.0];
+        m.predict_columns(&refs, &mut w).expect("columns");
+        assert_eq!(w[0], v[0]);
     }
 
     #[test]

@@ -5,7 +5,7 @@ use ormp_core::normal::cdf as norm_cdf;
 use ormp_core::streams::{DomainStreams, Streams, domains};
 use serde::{Deserialize, Serialize};
 use surrogate_gp::Marginal;
-use terrain_field::tables::StatsTable;
+use terrain_field::tables::{SlopeUnit, StatsTable};
 
 use super::marginals::{id_marginals, marginal_mean};
 use super::model::SpeedModel;
@@ -133,6 +133,20 @@ fn smr_point_valid<M: SpeedModel + ?Sized>(
     opts: &ValidSmrOptions,
     rng: rand_chacha::ChaCha8Rng,
 ) -> Result<SmrCell> {
+    let (rows, mean_row) = draw_inputs(model, marginals, SlopeUnit::Degrees, opts, rng)?;
+    smr_of_rows(model, &rows, &mean_row, opts)
+}
+
+/// The `n_mcs` input rows drawn from `marginals` on `rng` and the row of their means, with
+/// the slope (column 0) read in `slope`: each sample, and the mean, turned into degrees
+/// ([`SlopeUnit::to_degrees`]; a normal in percent grade is not a normal in degrees).
+fn draw_inputs<M: SpeedModel + ?Sized>(
+    model: &M,
+    marginals: &[Marginal],
+    slope: SlopeUnit,
+    opts: &ValidSmrOptions,
+    rng: rand_chacha::ChaCha8Rng,
+) -> Result<(Vec<f64>, Vec<f64>)> {
     crate::population::check_marginals(marginals)?;
     if marginals.len() != model.dim() {
         return Err(ReliabilityError::DimensionMismatch {
@@ -143,9 +157,28 @@ fn smr_point_valid<M: SpeedModel + ?Sized>(
     }
     let n_mcs = opts.options().n_mcs;
     check_sample_budget(n_mcs, model.dim())?;
-    let rows = draw_rows(marginals, rng, n_mcs);
-    let mean_row: Vec<f64> = marginals.iter().map(marginal_mean).collect();
-    smr_of_rows(model, &rows, &mean_row, opts)
+    let mut rows = draw_rows(marginals, rng, n_mcs);
+    let mut mean_row: Vec<f64> = marginals.iter().map(marginal_mean).collect();
+    slope_to_degrees(&mut rows, &mut mean_row, slope);
+    Ok((rows, mean_row))
+}
+
+/// Column 0 of `rows` (row length `mean_row.len()`) and `mean_row[0]` from `slope` into
+/// degrees.
+fn slope_to_degrees(rows: &mut [f64], mean_row: &mut [f64], slope: SlopeUnit) {
+    if slope == SlopeUnit::Degrees || mean_row.is_empty() {
+        return;
+    }
+    for r in rows.chunks_exact_mut(mean_row.len()) {
+        r[0] = slope.to_degrees(r[0]);
+    }
+    mean_row[0] = slope.to_degrees(mean_row[0]);
+}
+
+/// How `table`'s slope column is read: its [`StatsTable::slope_unit`], an error for a unit
+/// that is neither degrees nor percent grade.
+fn table_slope_unit(table: &StatsTable) -> Result<SlopeUnit> {
+    Ok(table.slope_unit()?.unwrap_or(SlopeUnit::Degrees))
 }
 
 /// Whether `n_mcs` samples of `dim` inputs fit the memory budget: rows, means, sds and the
@@ -159,7 +192,9 @@ pub fn check_sample_budget(n_mcs: usize, dim: usize) -> Result<()> {
     Ok(())
 }
 
-/// SMR of one ID combination (stream of the module docs).
+/// SMR of one ID combination (stream of the module docs). The slope samples are read in
+/// the table's slope unit ([`StatsTable::slope_unit`]: degrees, or percent grade turned
+/// into degrees sample by sample).
 pub fn smr_for_ids<M: SpeedModel + ?Sized>(
     model: &M,
     table: &StatsTable,
@@ -179,13 +214,15 @@ pub(crate) fn smr_for_ids_valid<M: SpeedModel + ?Sized>(
     opts: &ValidSmrOptions,
 ) -> Result<SmrCell> {
     let m = id_marginals(table, slope_id, soil_id)?;
+    let unit = table_slope_unit(table)?;
     let rng = combo_streams(opts.options().seed).stream2(slope_id, soil_id);
-    smr_point_valid(model, &m, opts, rng)
+    let (rows, mean_row) = draw_inputs(model, &m, unit, opts, rng)?;
+    smr_of_rows(model, &rows, &mean_row, opts)
 }
 
-/// The raw input rows (`opts.n_mcs x 7`, model input order) that [`smr_for_ids`] draws
-/// for one ID combination: the SMR samples of Eq. 4.8, e.g. to use as an AK-MCS population
-/// that refines a surrogate exactly where a map's SMR is decided.
+/// The raw input rows (`opts.n_mcs x 7`, model input order, slope in degrees) that
+/// [`smr_for_ids`] draws for one ID combination: the SMR samples of Eq. 4.8, e.g. to use as
+/// an AK-MCS population that refines a surrogate exactly where a map's SMR is decided.
 pub fn combo_samples(
     table: &StatsTable,
     slope_id: i32,
@@ -195,9 +232,12 @@ pub fn combo_samples(
     let opts = opts.check()?;
     let o = opts.options();
     let m = id_marginals(table, slope_id, soil_id)?;
-    Ok(draw_rows(
+    let mut rows = draw_rows(
         &m,
         combo_streams(o.seed).stream2(slope_id, soil_id),
         o.n_mcs,
-    ))
+    );
+    let mut mean_row: Vec<f64> = m.iter().map(marginal_mean).collect();
+    slope_to_degrees(&mut rows, &mut mean_row, table_slope_unit(table)?);
+    Ok(rows)
 }

@@ -17,8 +17,9 @@ pub(crate) fn marginal_mean(m: &Marginal) -> f64 {
 }
 
 /// The seven input marginals of a cell with slope ID `slope_id` and soil ID `soil_id` in a
-/// Table 4.3-shaped statistics table (normals; model input order). Error naming the ID or
-/// parameter that is missing.
+/// Table 4.3-shaped statistics table (normals; model input order). The slope marginal is in
+/// the table's slope unit ([`StatsTable::slope_unit`]); the estimators turn each slope
+/// sample into degrees. Error naming the ID or parameter that is missing.
 pub fn id_marginals(table: &StatsTable, slope_id: i32, soil_id: i32) -> Result<Vec<Marginal>> {
     let slope = table.slope.as_ref().ok_or(ReliabilityError::invalid(
         "table",

@@ -8,6 +8,12 @@
 //! random inputs of a cell are independent normals from a statistics table (Table 4.3: one
 //! slope ID map, one soil ID map).
 //!
+//! *Slope unit.* A table's slope statistics are in its slope unit
+//! ([`terrain_field::tables::SlopeUnit`]): degrees, or percent grade, whose samples are
+//! turned into degrees one by one (`atan(s / 100)`) before the model sees them. Table 4.3
+//! prints degrees; `StatsTable::with_slope_unit` reads the same numbers as percent grade
+//! (the Ch. 4 planning cases; `DESIGN.md`, "Known slips").
+//!
 //! *Options.* [`SmrOptions`] are checked once at each public entry point
 //! ([`SmrOptions::check`] into [`ValidSmrOptions`]); the estimators below it take only the
 //! validated options.

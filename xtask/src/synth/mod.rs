@@ -2,7 +2,12 @@
 //! dissertation's maps, which are not published as data. They are built from the generic
 //! blocks of [`terrain_field::synth`]: slope IDs by quantising one smooth field
 //! ([`quantise`]), soil IDs by the argmax of one independent smooth field per soil
-//! ([`argmax_classes`]). Every generator takes a seed and is deterministic.
+//! ([`argmax_classes`]). Every generator takes a seed and is deterministic. The Ch. 4 maps
+//! are laid out as a planning problem ([`ch4`]).
+
+pub mod ch4;
+
+pub use ch4::{CH4_CASE, CH4_LAYOUT, Ch4Case, Ch4Layout, Ch4Maps, Rect, ch4_maps};
 
 use ormp_core::streams::{Streams, domains};
 use serde::{Deserialize, Serialize};
@@ -12,7 +17,7 @@ use terrain_field::{FieldError, GeoRef, Grid, Result};
 
 /// `n` independent smooth fields (streams `stream0..stream0 + n` of the synth-maps domain of
 /// `seed`) classed by argmax.
-fn soil_classes(
+pub(crate) fn soil_classes(
     ncols: usize,
     nrows: usize,
     cellsize: f64,
@@ -102,28 +107,6 @@ pub fn ch3_maps(cfg: &Ch3MapConfig, seed: u64) -> Result<Ch3Maps> {
     })
 }
 
-/// The Ch. 4 maps (Fig. 4.14): 60 x 60 cells, slope IDs 1-6 and soil IDs 1-6.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Ch4Maps {
-    /// Slope IDs 1-6.
-    pub slope_ids: Grid<i32>,
-    /// Soil IDs 1-6.
-    pub soil_ids: Grid<i32>,
-}
-
-/// Generates the Ch. 4 slope and soil ID maps: 60 x 60 cells of side `cellsize`, regions of
-/// about 12 cells.
-pub fn ch4_maps(cellsize: f64, seed: u64) -> Result<Ch4Maps> {
-    let (n, len) = (60, 12.0 * cellsize);
-    let geo = GeoRef::with_cellsize(cellsize);
-    let slope = quantise(&smooth_field(n, n, cellsize, len, seed, 0)?, 6, 1)?;
-    let soil = soil_classes(n, n, cellsize, len, 6, seed, 1)?;
-    Ok(Ch4Maps {
-        slope_ids: Grid::from_vec(n, n, geo, slope)?,
-        soil_ids: Grid::from_vec(n, n, geo, soil)?,
-    })
-}
-
 /// The Ch. 5 map (Fig. 5.8): a 200 m x 200 m height field and a map of five soils.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Ch5Maps {
@@ -162,25 +145,6 @@ pub fn ch5_maps(side_m: f64, cellsize: f64, seed: u64) -> Result<Ch5Maps> {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn ch4_maps_have_six_ids_and_are_seeded() {
-        let a = ch4_maps(1.0, 5).expect("maps");
-        let b = ch4_maps(1.0, 5).expect("maps");
-        assert_eq!(a, b);
-        assert_ne!(a.slope_ids, a.soil_ids);
-        assert_eq!((a.slope_ids.ncols(), a.slope_ids.nrows()), (60, 60));
-        for id in 1..=6 {
-            // Slope IDs: exact quantiles.
-            assert_eq!(
-                a.slope_ids.data().iter().filter(|&&v| v == id).count(),
-                600,
-                "slope ID {id} covers 1/6"
-            );
-            // Soil IDs: every soil is present.
-            assert!(a.soil_ids.data().contains(&id), "soil ID {id} present");
-        }
-    }
 
     #[test]
     fn ch5_height_has_table_5_1_statistics() {
