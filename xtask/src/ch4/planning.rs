@@ -17,9 +17,11 @@ use ormp_viz::{Category, LegendKind, Overlay, RasterStyle, categorical_color, re
 use planners::assign::optimal_assignment;
 use planners::navmesh::DEFAULT_STEINER_SPACING;
 use planners::navmesh::{NavMesh, polyline_length};
-use planners::physarum::{Physarum, PhysarumOptions, plan_multi, plan_multi_eq430, plan_single};
+use planners::physarum::{
+    Physarum, PhysarumOptions, PhysarumPath, plan_multi, plan_multi_eq430, plan_single,
+};
 use planners::plan::{MeshKind, blocked_edges, build_map_graph};
-use planners::search::dijkstra;
+use planners::search::{ShortestPath, dijkstra};
 use planners::{GoMap, Graph};
 use serde::Serialize;
 use terrain_field::Grid;
@@ -285,6 +287,45 @@ fn path_cut(g: &Graph, nodes: &[usize], closed: &[usize]) -> Option<usize> {
     })
 }
 
+/// What re-planning after the new obstacle needs.
+struct Replan<'a, 'g> {
+    g: &'g Graph,
+    reduced: &'a Graph,
+    closed: &'a [usize],
+    t: usize,
+    rep: usize,
+    opts: PhysarumOptions,
+}
+
+type Replanned<'g> = (
+    PhysarumPath,
+    Physarum<'g>,
+    f64,
+    PhysarumPath,
+    ShortestPath,
+    f64,
+);
+
+impl<'g> Replan<'_, 'g> {
+    /// From `from` to T: Physarum warm-started from `base` (its state after, its median
+    /// time), cold, and Dijkstra on the reduced network (its median time).
+    fn warm_from(&self, base: &Physarum<'g>, from: usize) -> anyhow::Result<Replanned<'g>> {
+        let ((w, after), tw) = timed(self.rep, || {
+            let mut p = base.clone();
+            p.warm();
+            let r = plan_single(&mut p, from, self.t)?;
+            Ok((r, p))
+        })?;
+        let mut cold = Physarum::new(self.g, self.opts)?;
+        cold.set_open(self.closed, false);
+        let cold = plan_single(&mut cold, from, self.t)?;
+        let (d, td) = timed(self.rep, || {
+            dijkstra(self.reduced, from, self.t)?.context("no path around the new obstacle")
+        })?;
+        Ok((w, after, tw, cold, d, td))
+    }
+}
+
 type Case1 = (Vec<PlanRow>, [f64; 2], bool, usize);
 
 fn case_1(
@@ -332,23 +373,20 @@ fn case_1(
     }
     let m = orig.nodes[mi];
     let reduced = g.without(&closed);
-    let dynamic = |from: usize| -> anyhow::Result<_> {
-        let ((warm, _), tw) = timed(rep, || {
-            let mut p = state.clone();
-            p.set_open(&closed, false);
-            p.warm();
-            Ok((plan_single(&mut p, from, t)?, ()))
-        })?;
-        let mut cold = Physarum::new(g, *opts)?;
-        cold.set_open(&closed, false);
-        let cold = plan_single(&mut cold, from, t)?;
-        let (d, td) = timed(rep, || {
-            dijkstra(&reduced, from, t)?.context("no path around the new obstacle")
-        })?;
-        Ok((warm, tw, cold, d, td))
+    // Dynamic-middle warm-starts from the original's settled state with the cut edges
+    // closed; dynamic-all from the dynamic-middle's (the latest knowledge of the map).
+    let mut closed_state = state.clone();
+    closed_state.set_open(&closed, false);
+    let ctx = Replan {
+        g,
+        reduced: &reduced,
+        closed: &closed,
+        t,
+        rep,
+        opts: *opts,
     };
-    let (wm, twm, cm, dm, tdm) = dynamic(m)?;
-    let (wa, twa, ca, da, tda) = dynamic(s)?;
+    let (wm, mid_state, twm, cm, dm, tdm) = ctx.warm_from(&closed_state, m)?;
+    let (wa, _, twa, ca, da, tda) = ctx.warm_from(&mid_state, s)?;
     let sm = |nodes: &[usize], map: &GoMap| smoothed(nm, nodes, &pts, map);
     let b = mg.build_s;
     let mut rows = vec![

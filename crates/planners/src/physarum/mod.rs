@@ -45,7 +45,9 @@ pub struct PhysarumOptions {
     /// Edges with a conductivity below this are removed.
     pub floor: f64,
     /// At a warm start every open edge gets at least this conductivity, so that edges that
-    /// had died can carry flow again.
+    /// had died can carry flow again. Just above the floor: a competitor the previous run
+    /// had already beaten starts from nearly nothing, so the knowledge is kept (at 1e-3 the
+    /// beaten competitors must decay again and a warm start saves little).
     pub revive: f64,
 }
 
@@ -56,7 +58,7 @@ impl Default for PhysarumOptions {
             max_iterations: 20_000,
             initial: 0.5,
             floor: 1e-10,
-            revive: 1e-3,
+            revive: 1e-9,
         }
     }
 }
