@@ -41,3 +41,35 @@ pub enum PlanError {
 
 /// Result alias of this crate.
 pub type Result<T> = std::result::Result<T, PlanError>;
+
+/// Checks a set of starts and goals: at least one start, one goal per start, and no point
+/// for which `problem` names a fault (`"start 2 <fault>"`, counted from 1).
+pub(crate) fn check_pairs<T>(
+    starts: &[T],
+    goals: &[T],
+    problem: impl Fn(&T) -> Option<String>,
+) -> Result<()> {
+    if starts.is_empty() || starts.len() != goals.len() {
+        return Err(PlanError::InvalidOption(format!(
+            "{} starts and {} goals: give one goal per start (at least one of each)",
+            starts.len(),
+            goals.len()
+        )));
+    }
+    for (what, set) in [("start", starts), ("goal", goals)] {
+        for (i, p) in set.iter().enumerate() {
+            if let Some(detail) = problem(p) {
+                return Err(PlanError::BadEndpoint {
+                    which: format!("{what} {}", i + 1),
+                    detail,
+                });
+            }
+        }
+    }
+    Ok(())
+}
+
+/// The fault of a node id on a graph of `n` nodes, if any.
+pub(crate) fn node_problem(v: usize, n: usize) -> Option<String> {
+    (v >= n).then(|| format!("is node {v}, but the graph has {n} nodes"))
+}

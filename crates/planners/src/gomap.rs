@@ -103,6 +103,21 @@ impl GoMap {
         }
     }
 
+    /// A copy with every cell whose centre lies in the rectangle `[xmin, ymin, xmax, ymax]`
+    /// (world coordinates, edges included) set to NO-GO: a new obstacle.
+    pub fn with_obstacle(&self, rect: [f64; 4]) -> GoMap {
+        let mut m = self.clone();
+        for r in 0..m.nrows {
+            for c in 0..m.ncols {
+                let [x, y] = m.cell_center(c, r);
+                if x >= rect[0] && x <= rect[2] && y >= rect[1] && y <= rect[3] {
+                    m.block(c, r);
+                }
+            }
+        }
+        m
+    }
+
     /// World coordinates of a cell centre.
     pub fn cell_center(&self, col: usize, row: usize) -> [f64; 2] {
         let cs = self.geo.cellsize;

@@ -11,7 +11,7 @@ use std::time::Instant;
 use serde::{Deserialize, Serialize};
 
 use crate::assign::optimal_assignment;
-use crate::error::{PlanError, Result};
+use crate::error::{PlanError, Result, check_pairs, node_problem};
 use crate::gomap::GoMap;
 use crate::graph::Graph;
 use crate::grid::{Connectivity, GridGraph};
@@ -69,26 +69,8 @@ pub fn plan_on_graph(
     planner: PlannerKind,
     physarum: &PhysarumOptions,
 ) -> Result<GraphPlan> {
-    if starts.is_empty() || starts.len() != goals.len() {
-        return Err(PlanError::InvalidOption(format!(
-            "{} starts and {} goals: give one goal per start (at least one of each)",
-            starts.len(),
-            goals.len()
-        )));
-    }
-    for (what, set) in [("start", starts), ("goal", goals)] {
-        for (i, &v) in set.iter().enumerate() {
-            if v >= graph.node_count() {
-                return Err(PlanError::BadEndpoint {
-                    which: format!("{what} {}", i + 1),
-                    detail: format!(
-                        "is node {v}, but the graph has {} nodes",
-                        graph.node_count()
-                    ),
-                });
-            }
-        }
-    }
+    let n = graph.node_count();
+    check_pairs(starts, goals, |&v| node_problem(v, n))?;
     let no_path = |i: usize, j: usize| PlanError::NoPath {
         from: format!("start {}", i + 1),
         to: format!("goal {}", j + 1),
@@ -237,27 +219,6 @@ pub struct MapPlan {
     pub solve_s: f64,
 }
 
-fn check_endpoints(map: &GoMap, starts: &[[f64; 2]], goals: &[[f64; 2]]) -> Result<()> {
-    if starts.is_empty() || starts.len() != goals.len() {
-        return Err(PlanError::InvalidOption(format!(
-            "{} starts and {} goals: give one goal per start (at least one of each)",
-            starts.len(),
-            goals.len()
-        )));
-    }
-    for (what, set) in [("start", starts), ("goal", goals)] {
-        for (i, &p) in set.iter().enumerate() {
-            if let Some(detail) = map.endpoint_problem(p) {
-                return Err(PlanError::BadEndpoint {
-                    which: format!("{what} {}", i + 1),
-                    detail,
-                });
-            }
-        }
-    }
-    Ok(())
-}
-
 /// Builds the network of `map` and places the starts and goals (world coordinates) on it.
 pub fn build_map_graph(
     map: &GoMap,
@@ -265,7 +226,7 @@ pub fn build_map_graph(
     starts: &[[f64; 2]],
     goals: &[[f64; 2]],
 ) -> Result<MapGraph> {
-    check_endpoints(map, starts, goals)?;
+    check_pairs(starts, goals, |&p| map.endpoint_problem(p))?;
     let t = Instant::now();
     match mesh {
         MeshKind::Grid {

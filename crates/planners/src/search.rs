@@ -6,7 +6,7 @@
 use std::cmp::Ordering;
 use std::collections::BinaryHeap;
 
-use crate::error::{PlanError, Result};
+use crate::error::{PlanError, Result, node_problem};
 use crate::graph::Graph;
 
 /// A shortest path and what it cost to find.
@@ -44,13 +44,13 @@ impl PartialOrd for Entry {
 }
 
 fn check_node(g: &Graph, v: usize, what: &str) -> Result<()> {
-    if v >= g.node_count() {
-        return Err(PlanError::BadEndpoint {
+    match node_problem(v, g.node_count()) {
+        Some(detail) => Err(PlanError::BadEndpoint {
             which: what.into(),
-            detail: format!("is node {v}, but the graph has {} nodes", g.node_count()),
-        });
+            detail,
+        }),
+        None => Ok(()),
     }
-    Ok(())
 }
 
 /// Search state reused by [`dijkstra`], [`astar`] and [`distances_to`].

@@ -19,18 +19,8 @@ fn fixture() -> GoMap {
     GoMap::from_grid(&grid).expect("GO/NO-GO")
 }
 
-fn with_obstacle(map: &GoMap) -> GoMap {
-    let mut m = map.clone();
-    for r in 0..m.nrows() {
-        for c in 0..m.ncols() {
-            let [x, y] = m.cell_center(c, r);
-            if (34.0..=46.0).contains(&x) && (14.0..=26.0).contains(&y) {
-                m.block(c, r);
-            }
-        }
-    }
-    m
-}
+/// The new obstacle of the Ch. 4 case.
+const OBSTACLE: [f64; 4] = [34.0, 14.0, 46.0, 26.0];
 
 const MESH: MeshKind = MeshKind::NavMesh {
     steiner_spacing: DEFAULT_STEINER_SPACING,
@@ -47,7 +37,7 @@ fn case_1_dynamic_replanning_is_exact_and_warm_starts_save_iterations() {
     let orig = plan_single(&mut state, s, t).expect("plan");
     let exact = dijkstra(g, s, t).expect("ok").expect("joined");
     assert!(orig.run.converged && (orig.length - exact.length).abs() < 1e-9);
-    let closed = blocked_edges(g, &with_obstacle(&map), false);
+    let closed = blocked_edges(g, &map.with_obstacle(OBSTACLE), false);
     let reduced = g.without(&closed);
     // M: halfway along the path, or the last node before the obstacle if it comes first.
     let cut = orig
@@ -100,7 +90,7 @@ fn case_2_three_vehicles_get_the_hungarian_optimum_before_and_after_the_obstacle
         p.total,
         exact.total
     );
-    let closed = blocked_edges(g, &with_obstacle(&map), false);
+    let closed = blocked_edges(g, &map.with_obstacle(OBSTACLE), false);
     let mut warm = state.clone();
     warm.set_open(&closed, false);
     warm.warm();

@@ -125,20 +125,6 @@ fn timed<T>(repeats: usize, mut f: impl FnMut() -> anyhow::Result<T>) -> anyhow:
     Ok((last.expect("one run"), median(times)))
 }
 
-/// The map with the cells under `rect` set to NO-GO.
-fn with_obstacle(map: &GoMap, rect: [f64; 4]) -> GoMap {
-    let mut m = map.clone();
-    for r in 0..m.nrows() {
-        for c in 0..m.ncols() {
-            let [x, y] = m.cell_center(c, r);
-            if x >= rect[0] && x <= rect[2] && y >= rect[1] && y <= rect[3] {
-                m.block(c, r);
-            }
-        }
-    }
-    m
-}
-
 fn rect_ring(r: [f64; 4]) -> Vec<[f64; 2]> {
     vec![[r[0], r[1]], [r[2], r[1]], [r[2], r[3]], [r[0], r[3]]]
 }
@@ -354,7 +340,7 @@ fn case_1(
     let (dj, td) = timed(rep, || {
         dijkstra(g, s, t)?.context("S and T are not joined on the mesh")
     })?;
-    let map2 = with_obstacle(map, setup.obstacle_1);
+    let map2 = map.with_obstacle(setup.obstacle_1);
     let closed = blocked_edges(g, &map2, false);
     let first_cut = path_cut(g, &orig.nodes, &closed);
     // M: the path node at half its length, or the last node before the obstacle if it cuts
@@ -553,7 +539,7 @@ fn case_2(
         Ok(plan_multi_eq430(&mut Physarum::new(g, *opts)?, s, t)?)
     })?;
     let (exact, te) = timed(rep, || Ok(optimal_assignment(g, s, t)?))?;
-    let map2 = with_obstacle(map, setup.obstacle_2);
+    let map2 = map.with_obstacle(setup.obstacle_2);
     let closed = blocked_edges(g, &map2, false);
     let cut = orig.paths.iter().any(|p| path_cut(g, p, &closed).is_some());
     let reduced = g.without(&closed);

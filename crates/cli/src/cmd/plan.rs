@@ -104,6 +104,21 @@ fn point(text: &str, flag: &str, k: usize) -> anyhow::Result<[f64; 2]> {
     }
 }
 
+/// Every `--start` and `--goal` read by `parse(text, flag, k)` (k counted from 1).
+fn endpoints<T>(
+    a: &PlanArgs,
+    parse: impl Fn(&str, &str, usize) -> anyhow::Result<T>,
+) -> anyhow::Result<(Vec<T>, Vec<T>)> {
+    let all = |texts: &[String], flag: &str| -> anyhow::Result<Vec<T>> {
+        texts
+            .iter()
+            .enumerate()
+            .map(|(k, s)| parse(s, flag, k + 1))
+            .collect()
+    };
+    Ok((all(&a.start, "--start")?, all(&a.goal, "--goal")?))
+}
+
 fn planner_kind(p: Planner) -> PlannerKind {
     match p {
         Planner::Dijkstra => PlannerKind::Dijkstra,
@@ -167,18 +182,7 @@ fn run_map(
     let show = || format!("--gonogo {}", file.display());
     let grid = read_asc(file).with_context(show)?;
     let map = GoMap::from_grid(&grid).with_context(show)?;
-    let starts: Vec<[f64; 2]> = a
-        .start
-        .iter()
-        .enumerate()
-        .map(|(k, s)| point(s, "--start", k + 1))
-        .collect::<anyhow::Result<_>>()?;
-    let goals: Vec<[f64; 2]> = a
-        .goal
-        .iter()
-        .enumerate()
-        .map(|(k, s)| point(s, "--goal", k + 1))
-        .collect::<anyhow::Result<_>>()?;
+    let (starts, goals) = endpoints(a, point)?;
     let mesh = match a.mesh {
         Mesh::Grid => MeshKind::Grid {
             connectivity: Connectivity::from_count(a.connectivity)?,
@@ -309,18 +313,7 @@ fn run_graph(
         lg.node(id)
             .ok_or_else(|| anyhow::anyhow!("{flag} {k}: node {id} is not in {}", show()))
     };
-    let starts: Vec<usize> = a
-        .start
-        .iter()
-        .enumerate()
-        .map(|(k, s)| node(s, "--start", k + 1))
-        .collect::<anyhow::Result<_>>()?;
-    let goals: Vec<usize> = a
-        .goal
-        .iter()
-        .enumerate()
-        .map(|(k, s)| node(s, "--goal", k + 1))
-        .collect::<anyhow::Result<_>>()?;
+    let (starts, goals) = endpoints(a, node)?;
     let t = std::time::Instant::now();
     let plan = plan_on_graph(
         &lg.graph,

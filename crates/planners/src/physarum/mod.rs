@@ -28,7 +28,7 @@ pub use decompose::plan_multi;
 
 use serde::{Deserialize, Serialize};
 
-use crate::error::{PlanError, Result};
+use crate::error::{PlanError, Result, check_pairs, node_problem};
 use crate::graph::Graph;
 use system::System;
 
@@ -318,23 +318,7 @@ pub(crate) fn outflow(g: &Graph, flow: &[f64], k: usize, v: usize) -> f64 {
 }
 
 fn check_terminals(n: usize, sources: &[usize], sinks: &[usize]) -> Result<()> {
-    if sources.is_empty() || sources.len() != sinks.len() {
-        return Err(PlanError::InvalidOption(format!(
-            "{} sources and {} sinks: give as many sinks as sources (at least one)",
-            sources.len(),
-            sinks.len()
-        )));
-    }
-    for (what, set) in [("start", sources), ("goal", sinks)] {
-        for (i, &v) in set.iter().enumerate() {
-            if v >= n {
-                return Err(PlanError::BadEndpoint {
-                    which: format!("{what} {}", i + 1),
-                    detail: format!("is node {v}, but the graph has {n} nodes"),
-                });
-            }
-        }
-    }
+    check_pairs(sources, sinks, |&v| node_problem(v, n))?;
     for (i, s) in sources.iter().enumerate() {
         if let Some(j) = sinks.iter().position(|t| t == s) {
             return Err(PlanError::BadEndpoint {
