@@ -3,7 +3,10 @@
 //! `cargo test` can run a tiny version of each.
 
 pub mod bench;
+pub mod bench_dpgmm;
+pub mod bench_narx;
 pub mod bench_physarum;
+pub mod ch2;
 pub mod ch3;
 pub mod ch4;
 pub mod figures;
@@ -46,6 +49,14 @@ pub fn run_case_study(
             };
             maps::run(&cfg, &root.join("maps"))
         }
+        "ch2" => {
+            let cfg = if quick {
+                ch2::Ch2Config::quick(seed)
+            } else {
+                ch2::Ch2Config::full(seed)
+            };
+            ch2::run(&cfg, &root.join("ch2"))
+        }
         "ch3" => {
             let cfg = if quick {
                 ch3::Ch3Config::quick(seed)
@@ -69,7 +80,7 @@ pub fn run_case_study(
                 &root.join(cfg.dir_name()),
             )?)?)
         }
-        other => bail!("unknown case study `{other}`; available: maps, ch3, ch4"),
+        other => bail!("unknown case study `{other}`; available: maps, ch2, ch3, ch4"),
     }
 }
 

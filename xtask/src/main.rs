@@ -19,7 +19,8 @@ struct Cli {
 enum Command {
     /// Runs a case study; outputs go to target/case-studies/NAME/.
     CaseStudy {
-        /// Which study: `maps` (the synthetic maps of Chs. 3-5), `ch3` (Sec. 3.3: MMR of a
+        /// Which study: `maps` (the synthetic maps of Chs. 3-5), `ch2` (Sec. 2.3: NARX ensembles
+        /// against GP-NARX, NARX-Net and LSTM, Tables 2.1-2.2, Figs. 2.9-2.20), `ch3` (Sec. 3.3: MMR of a
         /// path, SILK against MCS, during-mission updating, Figs. 3.13-3.18), `ch4` (Sec. 4.3:
         /// AK-MCS, SMR and GO/NO-GO maps, Figs. 4.16-4.18).
         name: String,
@@ -53,9 +54,11 @@ enum Command {
     },
     /// Benchmarks printed and written to target/bench/NAME.json: `akmcs` (AK-MCS time
     /// outside the limit-state calls: per iteration on 10^6 rows, totals of growing runs),
-    /// `physarum` (the Physarum solver against a SciPy implementation of the same update).
+    /// `physarum` (the Physarum solver against a SciPy implementation of the same update),
+    /// `dpgmm` (the Dirichlet-process mixture against scikit-learn's BayesianGaussianMixture),
+    /// `narx` (DENA-GP training on Ch. 2's Scenario 1, recursive prediction of 2000 steps).
     Bench {
-        /// What to measure: `akmcs` or `physarum`.
+        /// What to measure: `akmcs`, `physarum`, `dpgmm` or `narx`.
         name: String,
         /// A small smoke run (not the figures).
         #[arg(long)]
@@ -132,7 +135,17 @@ fn main() -> anyhow::Result<()> {
                     let report = xtask::bench_physarum::run(&dir, quick)?;
                     println!("{}", serde_json::to_string_pretty(&report)?);
                 }
-                _ => anyhow::bail!("unknown benchmark {name:?} (known: akmcs, physarum)"),
+                "dpgmm" => {
+                    let report = xtask::bench_dpgmm::run(quick, &dir)?;
+                    println!("{}", serde_json::to_string_pretty(&report)?);
+                }
+                "narx" => {
+                    let report = xtask::bench_narx::run(&dir, quick)?;
+                    println!("{}", serde_json::to_string_pretty(&report)?);
+                }
+                _ => anyhow::bail!(
+                    "unknown benchmark {name:?} (known: akmcs, physarum, dpgmm, narx)"
+                ),
             }
         }
         Command::Figures { out } => {

@@ -225,6 +225,21 @@ const INF_B: F = ("inf.csv", Text("a,b,y\n0,0,1\n0.5,1,2\n1,-inf,0\n"));
 const RAGGED: F = ("ragged.csv", Text("a,b,y\n0,0,1\n0.5,2\n"));
 const ONE: F = ("one.csv", Text("a,b,y\n0,0,1\n"));
 const THREE: F = ("three.csv", Text("a,b,y\n0,0,1\n0.5,1,2\n1,0.25,0\n"));
+/// NARX data tables: one path of 30 rows, one without `u`, one of text only.
+const NARX_DATA: F = (
+    "d.csv",
+    Gen(|| {
+        (0..30).fold("path,s,u,a\n".into(), |t: String, k| {
+            t + &format!("0,{k},{},{}\n", k % 7, k % 5)
+        })
+    }),
+);
+const NARX_NO_U: F = ("nou.csv", Text("path,a\n0,1\n0,2\n"));
+const TEXT_ONLY: F = ("t.csv", Text("name\nfoo\nbar\n"));
+const NOT_A_MODEL: F = (
+    "m.ron",
+    Text("(format: \"ormp-narx\", version: 1, method: Oops)"),
+);
 const HEADER: F = ("header.csv", Text("a,b,y\n"));
 const FLAT: F = ("flat.csv", Text("a,b,y\n0,0,2\n0.5,1,2\n1,0.25,2\n"));
 const ROWS_40K: F = (
@@ -281,6 +296,17 @@ const EDGES_DUP: F = ("dup.csv", Text("u,v,length\n1,2,1.5\n2,1,3\n"));
 const EDGES_WORD: F = ("word.csv", Text("u,v,length\n1,2,x\n"));
 
 const CASES: &[Case] = &[
+    // narx.
+    c("an unknown NARX method", "narx train --data {dir}/d.csv --method arima --out {dir}/m.ron", &[NARX_DATA], 1, &["unknown method `arima`", "dena-diff-gp"]),
+    c("NARX lags of zero", "narx train --data {dir}/d.csv --method gp-narx --lags 0,3 --out {dir}/m.ron", &[NARX_DATA], 1, &["--lags must be two whole numbers P,Q of at least 1", "`0,3`"]),
+    c("NARX data without heights", "narx train --data {dir}/nou.csv --method gp-narx --out {dir}/m.ron", &[NARX_NO_U], 1, &["nou.csv", "no column `u`"]),
+    c("NARX lags longer than the data", "narx train --data {dir}/d.csv --method dena-gp --lags 40,40 --out {dir}/m.ron", &[NARX_DATA], 1, &["the longest series has 30 samples", "lags 40,40"]),
+    c("clustering a table of text", "narx cluster --data {dir}/t.csv", &[TEXT_ONLY], 1, &["t.csv", "no numeric column"]),
+    c("a mixture of zero components", "narx cluster --data {dir}/d.csv --components 0", &[NARX_DATA], 2, &["--components", "must be at least 1"]),
+    c("a NARX model file that is not one", "narx predict --model {dir}/m.ron --path-data {dir}/d.csv --out {dir}/a.csv", &[NOT_A_MODEL, NARX_DATA], 1, &["m.ron", "Oops"]),
+    c("ride series with a zero spacing", "narx data --height {dir}/h.asc --paths {dir}/p.csv --ds 0 --out {dir}/d2.csv", &[H2X2, PATH], 1, &["--ds must be a positive spacing"]),
+    c("a ride path off the map", "narx data --height {dir}/h.asc --paths {dir}/far.csv --out {dir}/d2.csv", &[H2X2, FAR_PATH], 1, &["riding", "far.csv", "path point 1"]),
+    c("predicting without a path", "narx predict --model {dir}/m.ron --out {dir}/a.csv", &[NOT_A_MODEL], 1, &["m.ron"]),
     // plan.
     c("a malformed edge list (an edge twice)", "plan --graph {dir}/dup.csv --planner dijkstra --start 1 --goal 2 --out {dir}/p", &[EDGES_DUP], 1, &["dup.csv line 3", "repeats line 2"]),
     c("an edge list with a word for a length", "plan --graph {dir}/word.csv --planner physarum --start 1 --goal 2 --out {dir}/p", &[EDGES_WORD], 1, &["word.csv line 2", "length `x` is not a number"]),

@@ -102,4 +102,16 @@ fn tiers_agree(gp: &Gp) {
     // A sub-batch that starts elsewhere gives the same means.
     let sub = gp.predict(&q[100 * 4..700 * 4]).expect("p");
     assert_eq!(sub.mean[..], batch.mean[100..700]);
+    // Mean-only batches of a few points (a recursive prediction asks for one at a time)
+    // take the column path and give the block path's bits.
+    for (start, len) in [(0, 1), (17, 3), (300, 4), (500, 5)] {
+        let mut few = vec![0.0; len];
+        gp.predict_mean_into_with(&q[start * 4..(start + len) * 4], &mut few, &mut s)
+            .expect("p");
+        assert_eq!(
+            few[..],
+            batch.mean[start..start + len],
+            "{len} points at {start}"
+        );
+    }
 }

@@ -5,6 +5,7 @@ mod field;
 mod gp;
 mod map;
 mod mmr;
+mod narx;
 mod plan;
 mod reliability;
 mod sim;
@@ -48,6 +49,11 @@ enum Command {
     /// Shortest paths on a GO/NO-GO map (grid or navigation mesh) or an edge list: Dijkstra,
     /// A* or Physarum, one vehicle or several (with the assignment of goals to starts).
     Plan(plan::PlanArgs),
+    /// NARX surrogates of the vertical acceleration along a path (Ch. 2): ride series,
+    /// Dirichlet-process clustering, GP-NARX / NARX-Net / LSTM / DENA / DENA-DIFF training
+    /// and recursive prediction.
+    #[command(subcommand)]
+    Narx(narx::NarxCmd),
 }
 
 /// Runs the parsed command line.
@@ -62,5 +68,6 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Mmr(a) => mmr::run(a),
         Command::Update(a) => update::run(a),
         Command::Plan(a) => plan::run(a),
+        Command::Narx(c) => narx::run(c),
     }
 }

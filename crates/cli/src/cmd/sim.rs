@@ -153,7 +153,7 @@ pub fn run(cmd: SimCmd) -> anyhow::Result<()> {
 const BUILT_IN_VEHICLES: [&str; 2] = ["hmmwv", "gator"];
 
 /// `--vehicle`: a file of that name if there is one, else a built-in name.
-fn load_vehicle(name: &str) -> anyhow::Result<Vehicle> {
+pub(crate) fn load_vehicle(name: &str) -> anyhow::Result<Vehicle> {
     let path = Path::new(name);
     if path.exists() {
         return Ok(Vehicle::from_ron_file(path)?);
@@ -305,7 +305,7 @@ fn sweep(a: SweepArgs) -> anyhow::Result<()> {
     )
 }
 
-fn read_path_csv(path: &Path) -> anyhow::Result<Vec<[f64; 2]>> {
+pub(crate) fn read_path_csv(path: &Path) -> anyhow::Result<Vec<[f64; 2]>> {
     let mut r =
         csv::Reader::from_path(path).with_context(|| format!("cannot read {}", path.display()))?;
     let headers = r

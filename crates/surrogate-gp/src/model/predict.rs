@@ -54,6 +54,8 @@ pub struct PredictScratch {
     w: Vec<f64>,
     /// Scaled queries of a mean-only chunk, column-major.
     qt: Vec<f64>,
+    /// One correlation column (mean-only chunks of few points).
+    col: Vec<f64>,
 }
 
 impl Default for PredictScratch {
@@ -72,6 +74,7 @@ impl PredictScratch {
             q: Vec::new(),
             w: Vec::new(),
             qt: Vec::new(),
+            col: Vec::new(),
         }
     }
 
@@ -202,7 +205,14 @@ impl Gp {
         }
         super::validate::check_points(x, m, d)
     }
+}
 
+/// Mean-only chunks of at most this many points take the column-by-column path: the
+/// block path pads its queries to a multiple of 16 (a single query, as in a recursive
+/// prediction, would cost 16 columns). Both give the same bits.
+const FEW_QUERIES: usize = 4;
+
+impl Gp {
     /// Predicts one chunk of at most [`CHUNK`] points.
     fn chunk(&self, x: &[f64], mean: &mut [f64], var: Option<&mut [f64]>, s: &mut PredictScratch) {
         let (n, d) = (self.n, self.d);
@@ -210,7 +220,7 @@ impl Gp {
         let m = mean.len();
         s.fit_to(n, d, p, var.is_some());
         let hyp = &self.hyper;
-        if var.is_none() {
+        if var.is_none() && m > FEW_QUERIES {
             // Mean only: the scaled queries column-major, then all correlations and their
             // dot products with alpha in one pass vectorised over the queries (the same bits
             // as the column-by-column path below).
@@ -240,7 +250,12 @@ impl Gp {
             }
             let f = &mut s.fstar[j * p..(j + 1) * p];
             hyp.trend.basis(&s.u, f);
-            let col = s.r.col_as_slice_mut(j);
+            let col = if var.is_some() {
+                s.r.col_as_slice_mut(j)
+            } else {
+                s.col.resize(n, 0.0);
+                &mut s.col[..]
+            };
             let ra = simd::corr_col_dot(hyp.kernel, &self.zt, n, &s.q, col, &self.gls.alpha);
             let fb: f64 = f.iter().zip(&self.gls.beta).map(|(a, b)| a * b).sum();
             mean[j] = (fb + ra) * hyp.output_scaler.std + hyp.output_scaler.mean;
