@@ -90,23 +90,30 @@ fn table_2_2(dir: &Path, trained: &[Trained]) -> anyhow::Result<String> {
 }
 
 fn table_2_1(dir: &Path, t: &Trained) -> anyhow::Result<String> {
-    let mut csv = String::from("method,cluster,lags_p,lags_q,added_lags,validation_errors\n");
+    let mut csv =
+        String::from("method,cluster,lags_p,lags_q,added_lags,one_step_errors,recursive_errors\n");
     for (m, model) in &t.models {
         if let NarxModel::Dena(d) = model {
             if d.report.lag_search.is_empty() {
                 continue;
             }
             for (i, (lags, search)) in d.report.lags.iter().zip(&d.report.lag_search).enumerate() {
-                let errs: Vec<String> = search.errors.iter().map(|e| format!("{e:.4}")).collect();
+                let list = |v: &[f64]| {
+                    v.iter()
+                        .map(|e| format!("{e:.4}"))
+                        .collect::<Vec<_>>()
+                        .join(";")
+                };
                 writeln!(
                     csv,
-                    "{},{},{},{},{},{}",
+                    "{},{},{},{},{},{},{}",
                     m.label(),
                     i + 1,
                     lags.p,
                     lags.q,
                     search.chosen,
-                    errs.join(";")
+                    list(&search.errors),
+                    list(&search.recursive_errors)
                 )?;
             }
         }
@@ -462,6 +469,15 @@ fn summary_text(cfg: &Ch2Config, results: &[&ScenarioResult], seconds: f64) -> S
             r.scores.iter().find_map(|s| s.clusters).unwrap_or(0),
             dissertation::CLUSTERS
         );
+        for (m, theirs) in dissertation::TABLE_2_1 {
+            if let Some(s) = r.scores.iter().find(|s| s.method == m) {
+                let _ = writeln!(
+                    t,
+                    "Table 2.1, {m}: exogenous lags p per cluster {:?} (dissertation, 3 clusters: {theirs:?}).",
+                    s.cluster_lags.clone().unwrap_or_default()
+                );
+            }
+        }
     }
     t.push_str(&comparison(results));
     t.push_str(&discussion(cfg, results));

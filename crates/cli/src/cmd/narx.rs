@@ -100,6 +100,25 @@ pub struct TrainArgs {
     /// GP-NARX: most training rows per GP (a seeded subset beyond).
     #[arg(long, default_value_t = 600, value_parser = super::args::positive_count)]
     max_train: usize,
+    /// NARX-Net: hidden layer sizes, comma separated (default 32,32).
+    #[arg(long, value_delimiter = ',')]
+    hidden: Option<Vec<usize>>,
+    /// NARX-Net and LSTM: most training epochs (defaults 200 and 50; early stopping on a
+    /// validation share).
+    #[arg(long, value_parser = super::args::positive_count)]
+    epochs: Option<usize>,
+    /// NARX-Net and LSTM: Adam's learning rate (default 1e-3).
+    #[arg(long)]
+    learning_rate: Option<f64>,
+    /// LSTM: stacked layers (default 1).
+    #[arg(long, value_parser = super::args::positive_count)]
+    lstm_layers: Option<usize>,
+    /// LSTM: cells per layer (default 32).
+    #[arg(long, value_parser = super::args::positive_count)]
+    lstm_hidden: Option<usize>,
+    /// LSTM: dropout between layers and before the output, in [0, 1) (default 0).
+    #[arg(long)]
+    dropout: Option<f64>,
     /// Seed of every random choice (same seed and data: same model).
     #[arg(long, default_value_t = 0, allow_negative_numbers = true, value_parser = super::args::seed)]
     seed: u64,
@@ -294,6 +313,26 @@ fn train(a: TrainArgs) -> anyhow::Result<()> {
     opts.gp.max_train = a.max_train;
     opts.dena.gmm.components = a.components;
     opts.dena.added_lags = a.added_lags.clone();
+    if let Some(h) = &a.hidden {
+        opts.net.hidden = h.clone();
+    }
+    if let Some(e) = a.epochs {
+        opts.net.epochs = e;
+        opts.lstm.epochs = e;
+    }
+    if let Some(lr) = a.learning_rate {
+        opts.net.learning_rate = lr;
+        opts.lstm.learning_rate = lr;
+    }
+    if let Some(l) = a.lstm_layers {
+        opts.lstm.layers = l;
+    }
+    if let Some(h) = a.lstm_hidden {
+        opts.lstm.hidden = h;
+    }
+    if let Some(d) = a.dropout {
+        opts.lstm.dropout = d;
+    }
     let t = std::time::Instant::now();
     let model = narx_ensemble::train(method, &series, &opts, a.seed)
         .with_context(|| format!("training {}", method.label()))?;
