@@ -301,6 +301,7 @@ const CASES: &[Case] = &[
     c("NARX lags of zero", "narx train --data {dir}/d.csv --method gp-narx --lags 0,3 --out {dir}/m.ron", &[NARX_DATA], 1, &["--lags must be two whole numbers P,Q of at least 1", "`0,3`"]),
     c("NARX data without heights", "narx train --data {dir}/nou.csv --method gp-narx --out {dir}/m.ron", &[NARX_NO_U], 1, &["nou.csv", "no column `u`"]),
     c("NARX lags longer than the data", "narx train --data {dir}/d.csv --method dena-gp --lags 40,40 --out {dir}/m.ron", &[NARX_DATA], 1, &["the longest series has 30 samples", "lags 40,40"]),
+    c("a negative learning rate", "narx train --data {dir}/d.csv --method narx-net --lags 3,3 --learning-rate -1 --out {dir}/m.ron", &[NARX_DATA], 1, &["learning_rate"]),
     c("an LSTM dropout of 1", "narx train --data {dir}/d.csv --method lstm --lags 3,3 --dropout 1 --out {dir}/m.ron", &[NARX_DATA], 1, &["dropout"]),
     c("a zero-width NARX-Net layer", "narx train --data {dir}/d.csv --method narx-net --lags 3,3 --hidden 8,0 --out {dir}/m.ron", &[NARX_DATA], 1, &["hidden"]),
     c("clustering a table of text", "narx cluster --data {dir}/t.csv", &[TEXT_ONLY], 1, &["t.csv", "no numeric column"]),

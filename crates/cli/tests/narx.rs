@@ -173,6 +173,20 @@ fn ride_series_train_and_predict_compose() {
         r1[w..].iter().all(|r| r[3] > 0.0),
         "a GP ensemble has a positive std"
     );
+    // The training table holds four paths: predict takes one and says so.
+    let many = ormp(&[
+        "narx",
+        "predict",
+        "--model",
+        s(&model),
+        "--path-data",
+        s(&data),
+        "--out",
+        s(&d.join("a4.csv")),
+    ]);
+    assert_eq!(many.status.code(), Some(1));
+    let err = String::from_utf8_lossy(&many.stderr);
+    assert!(err.contains("holds 4 paths"), "{err}");
     // A series sampled at another spacing is refused.
     let coarse = d.join("coarse.csv");
     std::fs::write(&coarse, "s,u\n0,0\n1,0\n2,0\n").expect("coarse");

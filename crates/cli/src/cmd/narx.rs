@@ -108,7 +108,7 @@ pub struct TrainArgs {
     #[arg(long, value_parser = super::args::positive_count)]
     epochs: Option<usize>,
     /// NARX-Net and LSTM: Adam's learning rate (default 1e-3).
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     learning_rate: Option<f64>,
     /// LSTM: stacked layers (default 1).
     #[arg(long, value_parser = super::args::positive_count)]
@@ -117,7 +117,7 @@ pub struct TrainArgs {
     #[arg(long, value_parser = super::args::positive_count)]
     lstm_hidden: Option<usize>,
     /// LSTM: dropout between layers and before the output, in [0, 1) (default 0).
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     dropout: Option<f64>,
     /// Seed of every random choice (same seed and data: same model).
     #[arg(long, default_value_t = 0, allow_negative_numbers = true, value_parser = super::args::seed)]
@@ -366,6 +366,16 @@ fn path_input(
     match (&a.path_data, &a.height, &a.path) {
         (Some(p), _, _) => {
             let t = NumTable::read(p)?;
+            if let Ok(c) = t.column("path") {
+                let ids = t.numbers(&[c])?;
+                let runs = 1 + ids.windows(2).filter(|w| w[0] != w[1]).count();
+                if runs > 1 {
+                    bail!(
+                        "{}: the table holds {runs} paths (column `path`); predict one path at a time (keep the rows of one path)",
+                        p.display()
+                    );
+                }
+            }
             let u = t.select(&["u"])?;
             let acc = t.column("a").ok().map(|c| t.numbers(&[c])).transpose()?;
             if let (Ok(c), Some(ds)) = (t.column("s"), file.ds) {
