@@ -511,7 +511,7 @@ fn discussion(cfg: &Ch2Config, results: &[&ScenarioResult]) -> String {
                     .collect();
                 let _ = writeln!(
                     t,
-                    "- {m}'s recursive validation RMSE per lag candidate ({}): {}. Many output lags fit one step better but make the closed loop fragile; the choice is made on the recursion, which is what is scored.",
+                    "- {m}'s recursive validation RMSE per lag candidate ({}): {}. The choice is made on the recursion, which is what is scored; a one-step fit cannot see a closed loop that drifts.",
                     r.scenario.name,
                     v.join(", ")
                 );
@@ -520,9 +520,9 @@ fn discussion(cfg: &Ch2Config, results: &[&ScenarioResult]) -> String {
         let q = r.scores.iter().find_map(|s| s.clusters).unwrap_or(0);
         let _ = writeln!(
             t,
-            "- Clusters: the Dirichlet-process mixture keeps {q} components above weight 0.01 (the dissertation: {}). On rows of {}-plus dimensions of ride data, which are not Gaussian blobs, the variational posterior keeps more components; Eq. 2.18 then tops every cluster up to N_T / Q rows.",
+            "- Clusters: the Dirichlet-process mixture keeps {q} components above weight 0.01 (the dissertation: {}). On DENA-GP's {}-D rows of ride data, which are not Gaussian blobs, the variational posterior keeps more components; Eq. 2.18 then tops every cluster up to N_T / Q rows.",
             dissertation::CLUSTERS,
-            cfg.train.lags.dim()
+            get(r, "DENA-GP").map_or(cfg.train.lags.dim(), |s| s.lags.0 + s.lags.1)
         );
     }
     if let [a, b] = results

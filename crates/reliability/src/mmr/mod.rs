@@ -170,11 +170,12 @@ impl PathMmr {
                 "must hold no points yet (extend adds them and evaluates them)",
             ));
         }
-        let n = fields.samples();
         Ok(PathMmr {
             fields,
             threshold,
-            first_failure: vec![ALIVE; n],
+            // Allocated by the first `extend`, after the fields have checked the memory
+            // budget of all samples (refusing 10^9 samples must not first fill 4 GB).
+            first_failure: Vec::new(),
             passes: Vec::new(),
         })
     }
@@ -206,6 +207,9 @@ impl PathMmr {
         let mut start = self.fields.points().len();
         self.fields.push(segment)?;
         let n = self.fields.samples();
+        if self.first_failure.len() != n {
+            self.first_failure = vec![ALIVE; n];
+        }
         if self.fields.is_kl() {
             // The KL basis changed with the new points: the whole path again.
             start = 0;
@@ -298,9 +302,10 @@ impl PathMmr {
 
     /// Per sample, the index of the first point where it fails (`None`: mobile everywhere).
     pub fn first_failures(&self) -> impl Iterator<Item = Option<usize>> + '_ {
-        self.first_failure
-            .iter()
-            .map(|f| (*f != ALIVE).then_some(*f as usize))
+        (0..self.fields.samples()).map(|k| {
+            let f = self.first_failure.get(k).copied().unwrap_or(ALIVE);
+            (f != ALIVE).then_some(f as usize)
+        })
     }
 
     /// The SMR of each point on the same samples (`Pr{V >= e}` there, Eq. 4.8).
