@@ -466,12 +466,24 @@ fn ensemble_validation(
         .map(|(c, &p)| c[p].clone())
         .collect();
     let d = Dena::from_parts(gmm.clone(), kept.to_vec(), opts.lags, models, opts.rule)?;
+    holdout_rmse(series, holdout, start, |u, a0| d.predict_mean(u, a0))
+}
+
+/// RMSE, pooled over the held-out series' steps from `start` on, of a recursive mean
+/// `predict(u, a_init)` started from the true first `start` accelerations (a non-finite
+/// prediction counts as an infinite error).
+pub(crate) fn holdout_rmse(
+    series: &[Series],
+    holdout: &[bool],
+    start: usize,
+    predict: impl Fn(&[f64], &[f64]) -> Result<Vec<f64>>,
+) -> Result<f64> {
     let (mut sq, mut n) = (0.0, 0usize);
     for (s, _) in series.iter().zip(holdout).filter(|(_, h)| **h) {
         if s.len() <= start {
             continue;
         }
-        let m = d.predict_mean(&s.u, &s.a[..start])?;
+        let m = predict(&s.u, &s.a[..start])?;
         for (x, y) in m[start..].iter().zip(&s.a[start..]) {
             let e = x - y;
             sq += if e.is_finite() { e * e } else { f64::INFINITY };

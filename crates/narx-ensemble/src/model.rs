@@ -247,19 +247,9 @@ pub fn select_lags(
     }
     let start = fitted.iter().map(NarxModel::first_step).max().unwrap_or(0);
     for (&lags, model) in candidates.iter().zip(&fitted) {
-        let (mut sq, mut n) = (0.0, 0usize);
-        for (s, _) in series.iter().zip(&holdout).filter(|(_, h)| **h) {
-            if s.len() <= start {
-                continue;
-            }
-            let m = model.predict_mean(&s.u, &s.a[..start])?;
-            for (x, y) in m[start..].iter().zip(&s.a[start..]) {
-                let e = x - y;
-                sq += if e.is_finite() { e * e } else { f64::INFINITY };
-            }
-            n += s.len() - start;
-        }
-        scored.push((lags, (sq / n.max(1) as f64).sqrt()));
+        let e =
+            crate::dena::holdout_rmse(series, &holdout, start, |u, a0| model.predict_mean(u, a0))?;
+        scored.push((lags, e));
     }
     let best = scored
         .iter()
