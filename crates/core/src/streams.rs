@@ -96,9 +96,12 @@ pub mod domains {
     /// During-mission updating of a path: the fresh normals of a point's prior (stream =
     /// step and field) and of each forecast of the unfinished path.
     pub const PATH_UPDATE: Domain = Domain::new("path-update");
+    /// Map-wide realizations of every field for a tree search (stream = field): the KL
+    /// coefficients of each Monte Carlo sample, drawn sample after sample.
+    pub const MAP_SAMPLES: Domain = Domain::new("map-samples");
 
     /// All of the above.
-    pub const ALL: [Domain; 17] = [
+    pub const ALL: [Domain; 18] = [
         FIELD_REALIZATION,
         SYNTH_MAPS,
         PIECEWISE_FIELD,
@@ -116,6 +119,7 @@ pub mod domains {
         PARTICLE_FILTER,
         SILK,
         PATH_UPDATE,
+        MAP_SAMPLES,
     ];
 }
 

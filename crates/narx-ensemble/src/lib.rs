@@ -29,10 +29,14 @@ pub mod model;
 pub mod net;
 pub mod partition;
 pub mod ride;
+pub mod step;
 
 pub use base::{BaseModel, GpNarxParams, Learner};
 pub use dena::{Dena, DenaOptions, DenaReport, LagCriterion};
 pub use dpgmm::{Concentration, DpGmm, DpGmmParams};
 pub use error::{NarxError, Result};
 pub use lags::{Lags, NarxData, Series, mae, rmse};
-pub use model::{Method, ModelFile, NarxModel, PathPrediction, TrainOptions, select_lags, train};
+pub use model::{
+    Exogenous, Method, ModelFile, NarxModel, PathPrediction, TrainOptions, select_lags, train,
+};
+pub use step::StepWindows;

@@ -484,8 +484,35 @@ pub struct ModelFile {
     pub ds: Option<f64>,
     /// Training series and rows.
     pub training_series: usize,
+    /// What the model's exogenous input is (heights unless recorded otherwise).
+    #[serde(default)]
+    pub input: Exogenous,
     /// The model.
     pub model: NarxModel,
+}
+
+/// What the exogenous input `u` of a model is: what a user must feed it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+pub enum Exogenous {
+    /// The terrain heights along the path (Eqs. 2.20, 5.11).
+    #[default]
+    Heights,
+    /// The height increments `u_k = h_k - h_{k-1}` (`u_0 = 0`): the same information as a
+    /// window of heights relative to its newest one, and invariant to a constant offset of
+    /// the map, which a model of absolute heights is not.
+    Increments,
+}
+
+impl Exogenous {
+    /// The input series of heights `h` along a path.
+    pub fn from_heights(self, h: &[f64]) -> Vec<f64> {
+        match self {
+            Exogenous::Heights => h.to_vec(),
+            Exogenous::Increments => (0..h.len())
+                .map(|k| if k == 0 { 0.0 } else { h[k] - h[k - 1] })
+                .collect(),
+        }
+    }
 }
 
 impl ModelFile {
@@ -504,8 +531,14 @@ impl ModelFile {
             lags,
             ds,
             training_series,
+            input: Exogenous::Heights,
             model,
         }
+    }
+
+    /// The same file recording that the model's input is `input`.
+    pub fn with_input(self, input: Exogenous) -> ModelFile {
+        ModelFile { input, ..self }
     }
 
     /// Writes the file as RON.

@@ -324,3 +324,83 @@ fn a_model_file_round_trips() {
     );
     assert_eq!(a.mean, b.mean);
 }
+
+/// Drives `model` point by point with [`NarxModel::step_batch`] for three copies of a path
+/// and returns their predictions (starting windows from the true first values).
+fn stepped(model: &NarxModel, s: &Series, start: usize) -> Vec<Vec<f64>> {
+    let (hu, ha) = model.step_history().expect("steppable");
+    let n = 3;
+    let mut w = narx_ensemble::StepWindows {
+        n,
+        hu,
+        ha,
+        u: (0..n)
+            .flat_map(|_| s.u[start - hu..start].to_vec())
+            .collect(),
+        a: (0..n)
+            .flat_map(|_| s.a[start - ha..start].to_vec())
+            .collect(),
+    };
+    let mut out = vec![vec![0.0; s.len() - start]; n];
+    let mut step = vec![0.0; n];
+    for k in start..s.len() {
+        model
+            .step_batch(&mut w, &vec![s.u[k]; n], &mut step)
+            .expect("step");
+        for (o, v) in out.iter_mut().zip(&step) {
+            o[k - start] = *v;
+        }
+    }
+    out
+}
+
+#[test]
+fn stepping_samples_point_by_point_reproduces_the_recursion_bit_for_bit() {
+    let lags = Lags::new(3, 4);
+    let series: Vec<Series> = (0..4).map(|s| two_regime_series(400, 60 + s)).collect();
+    let test = two_regime_series(300, 70);
+    let opts = DenaOptions {
+        lags,
+        gmm: DpGmmParams {
+            components: 6,
+            ..DpGmmParams::default()
+        },
+        ..DenaOptions::default()
+    };
+    let learner = Learner::Gp(GpNarxParams {
+        max_train: 150,
+        ..GpNarxParams::default()
+    });
+    let dena = Dena::train(&series, &learner, &opts, 5).expect("dena");
+    assert!(dena.clusters() >= 2);
+    let single = BaseModel::fit(
+        &Learner::Linear,
+        &NarxData::build(&series, lags, lags.first_step()).expect("data"),
+        lags,
+        1,
+    )
+    .expect("linear");
+    for model in [NarxModel::Dena(Box::new(dena)), NarxModel::Single(single)] {
+        let start = model.first_step();
+        assert_eq!(start, 4);
+        let want = model
+            .predict_mean(&test.u, &test.a[..start])
+            .expect("recursion");
+        for got in stepped(&model, &test, start) {
+            assert_eq!(got[..], want[start..], "stepped vs recursive means");
+        }
+    }
+    // A lead or an LSTM cannot be stepped.
+    let lead = Lags { lead: 2, ..lags };
+    let m = BaseModel::fit(
+        &Learner::Linear,
+        &NarxData::build(&series, lead, lead.first_step()).expect("data"),
+        lead,
+        1,
+    )
+    .expect("fit");
+    let e = NarxModel::Single(m)
+        .step_history()
+        .expect_err("a lead cannot be stepped");
+    assert!(e.to_string().contains("lead"), "{e}");
+}

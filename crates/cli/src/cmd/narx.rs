@@ -408,7 +408,9 @@ fn path_input(
 
 fn predict(a: PredictArgs) -> anyhow::Result<()> {
     let file = ModelFile::load(&a.model)?;
-    let (u, truth, ds) = path_input(&a, &file)?;
+    let (heights, truth, ds) = path_input(&a, &file)?;
+    // The model's input may be the increments of the heights (recorded in the file).
+    let u = file.input.from_heights(&heights);
     if u.is_empty() {
         bail!("the path has no samples");
     }
@@ -427,7 +429,7 @@ fn predict(a: PredictArgs) -> anyhow::Result<()> {
     for k in 0..u.len() {
         let mut row = vec![
             format!("{}", k as f64 * ds),
-            format!("{}", u[k]),
+            format!("{}", heights[k]),
             format!("{}", p.mean[k]),
             format!("{}", p.std[k]),
         ];

@@ -24,6 +24,9 @@
 pub(crate) mod kron;
 pub(crate) mod krylov;
 pub(crate) mod linalg;
+mod point;
+
+pub use point::PointKl;
 
 use crate::error::{FieldError, Result};
 use crate::kernel::Kernel;

@@ -1,0 +1,418 @@
+//! Reliability constraints for RRT* (dissertation Sec. 5.2.4): the mission mobility
+//! reliability of the path from the root to a node for the speed, `MMR_v` (Eqs. 5.4, 5.10),
+//! and for the vertical acceleration, `MMR_a` (Eqs. 5.28-5.29), each at least its target.
+//! R-RRT* checks `MMR_v` alone; MC-RRT* (Alg. 5.1) both; MC-RRT*-2 (Alg. 5.2) both after a
+//! GO/NO-GO collision check, which is the workspace's job ([`super::Workspace`] for a
+//! [`crate::GoMap`]).
+//!
+//! *Per-sample survival.* Sample `s` is one terrain everywhere ([`MapSamples`]). A node
+//! keeps, for every sample, whether it is still mobile (`v >= v_e` at every speed point so
+//! far) and whether its acceleration stayed within `a_th`, as bit sets, and each sample's
+//! window of recent heights and predicted accelerations for the NARX recursion
+//! ([`narx_ensemble::StepWindows`]). Extending a node by an edge steps those along the edge
+//! alone: the edge costs its own points whatever the depth of the node. `MMR` is the share
+//! of surviving samples (Eq. 5.10 / 5.29).
+//!
+//! *Points.* Speed points lie every `spacing` of arc length from the root, acceleration
+//! steps every `ds` (the NARX model's sample spacing), so a path's points depend only on
+//! the path, not on how it was cut into edges: a node's state equals the state of its
+//! root path driven afresh (tested).
+//!
+//! *Speed inputs.* At a speed point the slope is the grade along the edge's heading from
+//! the sample's heights at `+-slope_step / 2` (downhill read as level: the surrogate's box
+//! starts at 0 and a level road is the harder case), then the sample's soil parameters of
+//! the point's soil ID, in the table's order. *Acceleration.* The predicted `|a|` must stay
+//! at or below `a_th` (a jolt is a jolt, up or down).
+
+use std::sync::Mutex;
+
+use narx_ensemble::{Exogenous, NarxModel, StepWindows};
+use reliability::mmr::{MapSamples, PointTerms};
+use reliability::smr::model::SpeedModel;
+
+use super::EdgeConstraint;
+
+/// The speed constraint (Eqs. 5.4, 5.10).
+pub struct SpeedCheck<'a> {
+    /// Model of the maximum attainable speed (m/s) on rows `[slope_deg, soil parameters...]`.
+    pub model: &'a dyn SpeedModel,
+    /// Speed threshold `v_e` (m/s).
+    pub threshold: f64,
+    /// Target `R_v`.
+    pub target: f64,
+    /// Arc length between speed points (m).
+    pub spacing: f64,
+    /// Base of the grade's central difference (m).
+    pub slope_step: f64,
+}
+
+/// The vertical-acceleration constraint (Eqs. 5.28-5.29).
+pub struct AccelCheck<'a> {
+    /// A NARX model that can be stepped ([`NarxModel::step_history`]).
+    pub model: &'a NarxModel,
+    /// Threshold `a_th` (m/s^2).
+    pub threshold: f64,
+    /// Target `R_a`.
+    pub target: f64,
+    /// The model's sample spacing (m).
+    pub ds: f64,
+    /// What the model's input is (heights or their increments; the model file records it).
+    pub input: Exogenous,
+}
+
+/// `MMR_v` and / or `MMR_a` as an RRT* edge constraint (module docs).
+pub struct Reliable<'a> {
+    samples: &'a MapSamples,
+    speed: Option<SpeedCheck<'a>>,
+    accel: Option<AccelCheck<'a>>,
+    error: Mutex<Option<String>>,
+}
+
+/// What a node carries (module docs).
+#[derive(Debug, Clone, PartialEq)]
+pub struct NodeReliability {
+    /// Arc length of the root path (m).
+    pub length: f64,
+    /// Arc length of the next speed point.
+    next_v: f64,
+    /// Arc length of the next acceleration step.
+    next_a: f64,
+    /// Samples still mobile, one bit each.
+    alive_v: Vec<u64>,
+    /// Samples whose acceleration stayed within the threshold.
+    alive_a: Vec<u64>,
+    /// Survivors of each.
+    pub survivors_v: usize,
+    /// Survivors of the acceleration check.
+    pub survivors_a: usize,
+    /// Samples.
+    pub n: usize,
+    windows: Option<StepWindows>,
+    /// Each sample's height at the last acceleration step (for an increments model).
+    last_h: Vec<f64>,
+}
+
+impl NodeReliability {
+    /// `MMR_v` of the root path (1 without a speed check).
+    pub fn mmr_v(&self) -> f64 {
+        self.survivors_v as f64 / self.n as f64
+    }
+    /// `MMR_a` of the root path (1 without an acceleration check).
+    pub fn mmr_a(&self) -> f64 {
+        self.survivors_a as f64 / self.n as f64
+    }
+    /// Whether sample `s` is still mobile.
+    pub fn mobile(&self, s: usize) -> bool {
+        self.alive_v[s / 64] >> (s % 64) & 1 == 1
+    }
+    /// Whether sample `s`'s acceleration stayed within the threshold.
+    pub fn smooth(&self, s: usize) -> bool {
+        self.alive_a[s / 64] >> (s % 64) & 1 == 1
+    }
+}
+
+impl<'a> Reliable<'a> {
+    /// A constraint on `samples` with the given checks (at least one).
+    pub fn new(
+        samples: &'a MapSamples,
+        speed: Option<SpeedCheck<'a>>,
+        accel: Option<AccelCheck<'a>>,
+    ) -> crate::Result<Self> {
+        let bad = |m: String| Err(crate::PlanError::InvalidOption(m));
+        if speed.is_none() && accel.is_none() {
+            return bad("a reliability constraint needs a speed or an acceleration check".into());
+        }
+        if let Some(s) = &speed {
+            let dim = 1 + samples.soil_parameters().len();
+            if s.model.dim() != dim {
+                return bad(format!(
+                    "the speed model takes {} inputs, the map gives slope + {} soil parameters",
+                    s.model.dim(),
+                    dim - 1
+                ));
+            }
+            for (name, v) in [("speed spacing", s.spacing), ("slope step", s.slope_step)] {
+                if !(v > 0.0 && v.is_finite()) {
+                    return bad(format!("{name} {v} must be positive"));
+                }
+            }
+            check_target("R_v", s.target)?;
+        }
+        if let Some(a) = &accel {
+            a.model
+                .step_history()
+                .map_err(|e| crate::PlanError::InvalidOption(e.to_string()))?;
+            if !(a.ds > 0.0 && a.ds.is_finite()) {
+                return bad(format!("acceleration step {} must be positive", a.ds));
+            }
+            check_target("R_a", a.target)?;
+        }
+        Ok(Reliable {
+            samples,
+            speed,
+            accel,
+            error: Mutex::new(None),
+        })
+    }
+
+    /// The first model error met while extending (a model that returned an error makes
+    /// [`EdgeConstraint::extend`] refuse the edge); callers report it.
+    pub fn take_error(&self) -> Option<String> {
+        self.error.lock().map_or(None, |mut e| e.take())
+    }
+
+    fn record(&self, e: String) {
+        if let Ok(mut g) = self.error.lock() {
+            g.get_or_insert(e);
+        }
+    }
+
+    /// The state of a path driven afresh from its first point (for checks and for the
+    /// reliability of a final path): `None` when it violates a target.
+    pub fn drive(&self, path: &[[f64; 2]]) -> Option<NodeReliability> {
+        let mut st = self.root(*path.first()?);
+        for w in path.windows(2) {
+            st = self.extend(&st, w[0], w[1])?;
+        }
+        Some(st)
+    }
+
+    /// Like [`Reliable::drive`] but never stops at a target: the survivors of the whole path.
+    pub fn drive_all(&self, path: &[[f64; 2]]) -> Option<NodeReliability> {
+        let mut st = self.root(*path.first()?);
+        for w in path.windows(2) {
+            st = self.step_edge(&st, w[0], w[1], false)?;
+        }
+        Some(st)
+    }
+
+    fn step_edge(
+        &self,
+        parent: &NodeReliability,
+        from: [f64; 2],
+        to: [f64; 2],
+        enforce: bool,
+    ) -> Option<NodeReliability> {
+        let d = [to[0] - from[0], to[1] - from[1]];
+        let len = d[0].hypot(d[1]);
+        let dir = if len > 0.0 {
+            [d[0] / len, d[1] / len]
+        } else {
+            [1.0, 0.0]
+        };
+        let end = parent.length + len;
+        let mut st = parent.clone();
+        st.length = end;
+        let at = |s: f64| {
+            let t = s - parent.length;
+            [from[0] + t * dir[0], from[1] + t * dir[1]]
+        };
+        let n = self.samples.samples();
+        let mut buf = Buffers::new(self.samples);
+        if let Some(sc) = &self.speed {
+            while st.next_v <= end + 1e-9 {
+                let p = at(st.next_v);
+                if let Err(e) = self.speed_point(sc, p, dir, &mut st, &mut buf) {
+                    self.record(e);
+                    return None;
+                }
+                st.next_v += sc.spacing;
+                if enforce && (st.survivors_v as f64) < sc.target * n as f64 {
+                    return None;
+                }
+            }
+        }
+        if let Some(ac) = &self.accel {
+            while st.next_a <= end + 1e-9 {
+                let p = at(st.next_a);
+                if let Err(e) = self.accel_step(ac, p, &mut st, &mut buf) {
+                    self.record(e);
+                    return None;
+                }
+                st.next_a += ac.ds;
+                if enforce && (st.survivors_a as f64) < ac.target * n as f64 {
+                    return None;
+                }
+            }
+        }
+        Some(st)
+    }
+
+    /// Checks every mobile sample at speed point `p` with heading `dir`.
+    fn speed_point(
+        &self,
+        sc: &SpeedCheck<'_>,
+        p: [f64; 2],
+        dir: [f64; 2],
+        st: &mut NodeReliability,
+        b: &mut Buffers,
+    ) -> Result<(), String> {
+        let ms = self.samples;
+        let id = ms.soil_at(p).ok_or_else(|| {
+            format!(
+                "({:.2}, {:.2}) has no soil fields (off the map?)",
+                p[0], p[1]
+            )
+        })?;
+        let h = 0.5 * sc.slope_step;
+        let ahead = [p[0] + h * dir[0], p[1] + h * dir[1]];
+        let behind = [p[0] - h * dir[0], p[1] - h * dir[1]];
+        ms.load(ahead, &mut b.terms);
+        ms.heights(&b.terms, &mut b.h1).map_err(|e| e.to_string())?;
+        ms.load(behind, &mut b.terms);
+        ms.heights(&b.terms, &mut b.h0).map_err(|e| e.to_string())?;
+        ms.load(p, &mut b.terms);
+        let dim = sc.model.dim();
+        let alive: Vec<usize> = (0..st.n).filter(|&s| st.mobile(s)).collect();
+        b.rows.clear();
+        b.rows.resize(alive.len() * dim, 0.0);
+        for (i, &s) in alive.iter().enumerate() {
+            let grade = (b.h1[s] - b.h0[s]) / sc.slope_step;
+            b.rows[i * dim] = grade.max(0.0).atan().to_degrees();
+        }
+        for k in 0..dim - 1 {
+            ms.soil_values(id, k, &b.terms, &mut b.v)
+                .map_err(|e| e.to_string())?;
+            for (i, &s) in alive.iter().enumerate() {
+                b.rows[i * dim + 1 + k] = b.v[s];
+            }
+        }
+        let mut mean = vec![0.0; alive.len()];
+        sc.model
+            .predict(&b.rows, &mut mean, None)
+            .map_err(|e| e.to_string())?;
+        for (&s, &v) in alive.iter().zip(&mean) {
+            if !v.is_finite() {
+                return Err(format!("the speed model returned {v}"));
+            }
+            if v < sc.threshold {
+                st.alive_v[s / 64] &= !(1u64 << (s % 64));
+                st.survivors_v -= 1;
+            }
+        }
+        Ok(())
+    }
+
+    /// Steps every sample's NARX window to `p` and checks the smooth ones.
+    fn accel_step(
+        &self,
+        ac: &AccelCheck<'_>,
+        p: [f64; 2],
+        st: &mut NodeReliability,
+        b: &mut Buffers,
+    ) -> Result<(), String> {
+        let ms = self.samples;
+        ms.load(p, &mut b.terms);
+        ms.heights(&b.terms, &mut b.h0).map_err(|e| e.to_string())?;
+        let w = st
+            .windows
+            .as_mut()
+            .ok_or_else(|| "acceleration windows missing".to_string())?;
+        if ac.input == Exogenous::Increments {
+            for (h, last) in b.h0.iter_mut().zip(st.last_h.iter_mut()) {
+                let d = *h - *last;
+                *last = *h;
+                *h = d;
+            }
+        }
+        ac.model
+            .step_batch(w, &b.h0, &mut b.v)
+            .map_err(|e| e.to_string())?;
+        for s in 0..st.n {
+            if st.smooth(s) && !(b.v[s].abs() <= ac.threshold) {
+                st.alive_a[s / 64] &= !(1u64 << (s % 64));
+                st.survivors_a -= 1;
+            }
+        }
+        Ok(())
+    }
+}
+
+fn check_target(name: &str, t: f64) -> crate::Result<()> {
+    if t > 0.0 && t < 1.0 {
+        Ok(())
+    } else {
+        Err(crate::PlanError::InvalidOption(format!(
+            "reliability target {name} = {t} must lie in (0, 1)"
+        )))
+    }
+}
+
+/// Per-call buffers.
+struct Buffers {
+    terms: PointTerms,
+    h0: Vec<f64>,
+    h1: Vec<f64>,
+    v: Vec<f64>,
+    rows: Vec<f64>,
+}
+
+impl Buffers {
+    fn new(ms: &MapSamples) -> Buffers {
+        let n = ms.samples();
+        Buffers {
+            terms: ms.point_terms(),
+            h0: vec![0.0; n],
+            h1: vec![0.0; n],
+            v: vec![0.0; n],
+            rows: Vec::new(),
+        }
+    }
+}
+
+impl EdgeConstraint for Reliable<'_> {
+    type State = NodeReliability;
+
+    fn root(&self, start: [f64; 2]) -> NodeReliability {
+        let n = self.samples.samples();
+        let words = n.div_ceil(64);
+        let mut full = vec![u64::MAX; words];
+        if n % 64 != 0 {
+            full[words - 1] = (1u64 << (n % 64)) - 1;
+        }
+        let mut last_h = Vec::new();
+        let windows = self.accel.as_ref().and_then(|ac| {
+            let mut t = self.samples.point_terms();
+            let mut h = vec![0.0; n];
+            self.samples.load(start, &mut t);
+            if let Err(e) = self.samples.heights(&t, &mut h) {
+                self.record(e.to_string());
+                return None;
+            }
+            // A history of level ground at the start's height (no increments before it).
+            let u0 = match ac.input {
+                Exogenous::Increments => vec![0.0; n],
+                Exogenous::Heights => h.clone(),
+            };
+            last_h = h;
+            match ac.model.start_windows(&u0) {
+                Ok(w) => Some(w),
+                Err(e) => {
+                    self.record(e.to_string());
+                    None
+                }
+            }
+        });
+        NodeReliability {
+            length: 0.0,
+            next_v: 0.0,
+            next_a: self.accel.as_ref().map_or(f64::INFINITY, |a| a.ds),
+            alive_v: full.clone(),
+            alive_a: full,
+            survivors_v: n,
+            survivors_a: n,
+            n,
+            windows,
+            last_h,
+        }
+    }
+
+    fn extend(
+        &self,
+        parent: &NodeReliability,
+        from: [f64; 2],
+        to: [f64; 2],
+    ) -> Option<NodeReliability> {
+        self.step_edge(parent, from, to, true)
+    }
+}

@@ -1,0 +1,428 @@
+//! Monte Carlo samples of a whole map's random fields, evaluable at any point (Eqs. 5.5-5.6),
+//! for planners that grow a tree of paths (Ch. 5, Algs. 5.1-5.2).
+//!
+//! A tree search asks for the fields at points it invents, and every branch must see the
+//! same realizations: sample `s` is one terrain, everywhere. [`super::PathFields`] samples
+//! the points of one path (a factor in path order), so two branches would get different
+//! terrains. Here every field is a truncated KL expansion over the map's rectangle
+//! ([`terrain_field::kl::PointKl`], the separable shortcut), and sample `s` of field `f` is
+//! the coefficient vector `xi_{f,s}`: its value at `x` is
+//! `mu_f(x) + sigma_f sum_k sqrt(lambda_k) eta_k(x) xi_{f,s,k}`.
+//!
+//! The fields are those of a statistics table: the height (Table 5.1) with a mean function
+//! `mu(x)` given as a raster (the map: Eq. 5.6's `mu(x)`), and one field per soil ID and
+//! parameter, independent across IDs and parameters, each read where the soil map holds its
+//! ID. Fields with equal correlation lengths share one expansion, so the terms at a point
+//! are computed once for all of them ([`PointTerms`]).
+//!
+//! The coefficients of field `f` come from stream `f` of domain
+//! [`ormp_core::streams::domains::MAP_SAMPLES`], drawn sample after sample, so the first `n`
+//! samples are the same whatever `n` and whatever the thread count.
+
+use std::collections::BTreeMap;
+
+use ormp_core::budget;
+use ormp_core::streams::{Streams, domains};
+use rand::Rng;
+use rand_distr::StandardNormal;
+use rayon::prelude::*;
+use terrain_field::Grid;
+use terrain_field::kernel::Kernel;
+use terrain_field::kl::{KlOptions, PointKl};
+use terrain_field::tables::{FieldStat, StatsTable};
+
+use crate::error::{ReliabilityError, Result};
+
+/// Settings of [`MapSamples`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MapSamplesOptions {
+    /// Number of Monte Carlo samples.
+    pub n: usize,
+    /// Seed of the coefficients.
+    pub seed: u64,
+    /// Retained KL energy of every expansion (the dissertation's 95 % is `0.95`).
+    pub energy: f64,
+    /// Spacing of the expansion's nodes (map units); between nodes the 1-D eigenvectors are
+    /// interpolated linearly (see `PointKl` for the variance this loses).
+    pub node_spacing: f64,
+}
+
+impl Default for MapSamplesOptions {
+    fn default() -> Self {
+        MapSamplesOptions {
+            n: 5000,
+            seed: 0,
+            energy: 0.99,
+            node_spacing: 0.5,
+        }
+    }
+}
+
+/// One field's statistics and samples.
+#[derive(Debug, Clone)]
+struct Field {
+    mean: f64,
+    sd: f64,
+    /// Index of its expansion.
+    kl: usize,
+    /// `n x m` coefficients, sample-major.
+    xi: Vec<f64>,
+}
+
+/// Every sample's height and soil fields over a map (module docs).
+#[derive(Debug, Clone)]
+pub struct MapSamples {
+    n: usize,
+    kls: Vec<PointKl>,
+    height_mean: Option<Grid<f64>>,
+    height: Option<Field>,
+    soil_ids: Grid<i32>,
+    /// Per soil ID, its fields in the order of the table's soil parameters.
+    soil: BTreeMap<i32, Vec<Field>>,
+    names: Vec<String>,
+}
+
+/// The KL terms of every expansion at one point, and scratch for computing them.
+#[derive(Debug, Clone, Default)]
+pub struct PointTerms {
+    terms: Vec<Vec<f64>>,
+    scratch: Vec<f64>,
+    p: [f64; 2],
+}
+
+impl MapSamples {
+    /// Samples of `table`'s fields over the extent of `soil_ids` (the soil map), with the
+    /// height's mean function `height_mean` (a raster on any layout covering the map; read
+    /// bilinearly) when the table has height statistics. Errors when a soil ID of the map has
+    /// no statistics, a field has no correlation lengths, or the coefficients would not fit
+    /// in the memory budget.
+    pub fn new(
+        table: &StatsTable,
+        height_mean: Option<&Grid<f64>>,
+        soil_ids: &Grid<i32>,
+        opts: &MapSamplesOptions,
+    ) -> Result<Self> {
+        if opts.n == 0 {
+            return Err(ReliabilityError::invalid(
+                "n",
+                0,
+                "need at least one sample",
+            ));
+        }
+        if !(opts.node_spacing > 0.0 && opts.node_spacing.is_finite()) {
+            return Err(ReliabilityError::invalid(
+                "node_spacing",
+                opts.node_spacing,
+                "must be positive and finite",
+            ));
+        }
+        if table.height.is_some() != height_mean.is_some() {
+            return Err(ReliabilityError::invalid(
+                "height_mean",
+                if height_mean.is_some() {
+                    "given"
+                } else {
+                    "missing"
+                },
+                "a table with height statistics needs the height map as its mean, and only then",
+            ));
+        }
+        let [x0, y0, x1, y1] = soil_ids.extent();
+        let sp = opts.node_spacing;
+        let nodes = |len: f64| (len / sp).ceil() as usize + 1;
+        let (nx, ny) = (nodes(x1 - x0), nodes(y1 - y0));
+        let mut kls: Vec<PointKl> = Vec::new();
+        let mut lengths: Vec<(f64, f64)> = Vec::new();
+        let mut kl_of = |stat: &FieldStat, what: &str| -> Result<usize> {
+            let Some(l) = stat.lengths else {
+                return Err(ReliabilityError::Path {
+                    point: 0,
+                    message: format!(
+                        "{what} has no correlation lengths: a map-wide field needs them"
+                    ),
+                });
+            };
+            if let Some(i) = lengths.iter().position(|&m| m == l) {
+                return Ok(i);
+            }
+            let kernel = Kernel::SquaredExponential { lx: l.0, ly: l.1 };
+            let kl = PointKl::new(
+                [x0, y0],
+                nx,
+                ny,
+                sp,
+                &kernel,
+                &KlOptions::with_energy(opts.energy),
+            )?;
+            kls.push(kl);
+            lengths.push(l);
+            Ok(kls.len() - 1)
+        };
+        let mut specs: Vec<(FieldStat, usize)> = Vec::new();
+        if let Some(h) = &table.height {
+            specs.push((*h, kl_of(h, "the height field")?));
+        }
+        let present: std::collections::BTreeSet<i32> = soil_ids.data().iter().copied().collect();
+        let mut soil_specs: BTreeMap<i32, Vec<usize>> = BTreeMap::new();
+        for &id in &present {
+            if Some(id) == table.water_id {
+                continue;
+            }
+            let Some(stats) = table.soil.ids.iter().find(|s| s.id == id) else {
+                return Err(ReliabilityError::Path {
+                    point: 0,
+                    message: format!(
+                        "soil ID {id} of the soil map has no statistics in {}",
+                        table.table
+                    ),
+                });
+            };
+            let mut idx = Vec::new();
+            for (k, v) in stats.values.iter().enumerate() {
+                let name = &table.soil.parameters[k].name;
+                idx.push(specs.len());
+                specs.push((*v, kl_of(v, &format!("soil {id} {name}"))?));
+            }
+            soil_specs.insert(id, idx);
+        }
+        let total_terms: usize = specs.iter().map(|(_, k)| kls[*k].n_terms()).sum();
+        budget::check(
+            format!(
+                "KL coefficients of {} samples for {} fields ({} terms in all)",
+                opts.n,
+                specs.len(),
+                total_terms
+            ),
+            budget::bytes_for::<f64>(&[opts.n, total_terms.max(1)]),
+        )?;
+        let streams = Streams::new(opts.seed);
+        let fields: Vec<Field> = specs
+            .par_iter()
+            .enumerate()
+            .map(|(f, (stat, kl))| {
+                let m = kls[*kl].n_terms();
+                let mut rng = streams.domain(domains::MAP_SAMPLES).stream(f as u64);
+                let xi = (0..opts.n * m)
+                    .map(|_| rng.sample::<f64, _>(StandardNormal))
+                    .collect();
+                Field {
+                    mean: stat.mean,
+                    sd: stat.std,
+                    kl: *kl,
+                    xi,
+                }
+            })
+            .collect();
+        let height = table.height.map(|_| fields[0].clone());
+        let soil = soil_specs
+            .into_iter()
+            .map(|(id, idx)| (id, idx.iter().map(|&i| fields[i].clone()).collect()))
+            .collect();
+        Ok(MapSamples {
+            n: opts.n,
+            kls,
+            height_mean: height_mean.cloned(),
+            height,
+            soil_ids: soil_ids.clone(),
+            soil,
+            names: table
+                .soil
+                .parameters
+                .iter()
+                .map(|p| p.name.clone())
+                .collect(),
+        })
+    }
+
+    /// Number of samples.
+    pub fn samples(&self) -> usize {
+        self.n
+    }
+
+    /// Names of the soil parameters, in table order.
+    pub fn soil_parameters(&self) -> &[String] {
+        &self.names
+    }
+
+    /// The soil map.
+    pub fn soil_ids(&self) -> &Grid<i32> {
+        &self.soil_ids
+    }
+
+    /// Soil ID at a world point (`None` off the map, or on an ID without fields, e.g.
+    /// water).
+    pub fn soil_at(&self, p: [f64; 2]) -> Option<i32> {
+        let (c, r) = self.soil_ids.world_to_cell(p[0], p[1])?;
+        let id = *self.soil_ids.get(c, r)?;
+        self.soil.contains_key(&id).then_some(id)
+    }
+
+    /// The mean height at `p` (`None` without a height field or off its raster).
+    pub fn height_mean_at(&self, p: [f64; 2]) -> Option<f64> {
+        self.height_mean.as_ref()?.sample_bilinear(p[0], p[1])
+    }
+
+    /// Scratch for [`MapSamples::load`].
+    pub fn point_terms(&self) -> PointTerms {
+        PointTerms {
+            terms: self.kls.iter().map(|k| vec![0.0; k.n_terms()]).collect(),
+            scratch: Vec::new(),
+            p: [f64::NAN; 2],
+        }
+    }
+
+    /// Computes every expansion's terms at `p` into `t`.
+    pub fn load(&self, p: [f64; 2], t: &mut PointTerms) {
+        if t.p == p {
+            return;
+        }
+        for (kl, out) in self.kls.iter().zip(t.terms.iter_mut()) {
+            kl.terms_at(p, out, &mut t.scratch);
+        }
+        t.p = p;
+    }
+
+    /// Every sample's height at the point `t` was loaded at (into `out`, length
+    /// [`MapSamples::samples`]). Errors without a height field or off the mean raster.
+    pub fn heights(&self, t: &PointTerms, out: &mut [f64]) -> Result<()> {
+        let (Some(f), Some(mean)) = (&self.height, self.height_mean_at(t.p)) else {
+            return Err(ReliabilityError::Path {
+                point: 0,
+                message: format!(
+                    "no height at ({}, {}): no height field, or off the height map",
+                    t.p[0], t.p[1]
+                ),
+            });
+        };
+        self.realize(f, mean, t, out);
+        Ok(())
+    }
+
+    /// Every sample's value of soil parameter `param` of soil `id` at the point `t` was
+    /// loaded at. Errors for an ID without fields or a parameter index out of range.
+    pub fn soil_values(
+        &self,
+        id: i32,
+        param: usize,
+        t: &PointTerms,
+        out: &mut [f64],
+    ) -> Result<()> {
+        let Some(f) = self.soil.get(&id).and_then(|v| v.get(param)) else {
+            return Err(ReliabilityError::Path {
+                point: 0,
+                message: format!("no field for soil {id} parameter {param}"),
+            });
+        };
+        self.realize(f, f.mean, t, out);
+        Ok(())
+    }
+
+    /// `out[s] = mean + sd * terms . xi_s`, in fixed chunks (thread-count independent).
+    fn realize(&self, f: &Field, mean: f64, t: &PointTerms, out: &mut [f64]) {
+        let terms = &t.terms[f.kl];
+        let m = terms.len();
+        const CHUNK: usize = 512;
+        out[..self.n]
+            .par_chunks_mut(CHUNK)
+            .enumerate()
+            .for_each(|(c, o)| {
+                for (i, v) in o.iter_mut().enumerate() {
+                    let s = c * CHUNK + i;
+                    let xi = &f.xi[s * m..(s + 1) * m];
+                    let dot: f64 = xi.iter().zip(terms).map(|(a, b)| a * b).sum();
+                    *v = mean + f.sd * dot;
+                }
+            });
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use terrain_field::GeoRef;
+    use terrain_field::tables::builtin::table_5_1;
+
+    fn maps() -> (Grid<f64>, Grid<i32>) {
+        let geo = GeoRef::with_cellsize(2.0);
+        let h = Grid::from_fn(50, 50, geo, |c, r| 0.01 * c as f64 + 0.02 * r as f64).expect("h");
+        let ids = Grid::from_fn(50, 50, geo, |c, _| if c < 25 { 1 } else { 5 }).expect("ids");
+        (h, ids)
+    }
+
+    #[test]
+    fn sample_statistics_match_table_5_1() {
+        let (h, ids) = maps();
+        let opts = MapSamplesOptions {
+            n: 4000,
+            seed: 3,
+            energy: 0.999,
+            node_spacing: 1.0,
+        };
+        let ms = MapSamples::new(&table_5_1(), Some(&h), &ids, &opts).expect("samples");
+        let mut t = ms.point_terms();
+        let (a, b) = ([20.0, 30.0], [35.0, 50.0]);
+        let (mut ha, mut hb) = (vec![0.0; 4000], vec![0.0; 4000]);
+        ms.load(a, &mut t);
+        ms.heights(&t, &mut ha).expect("h");
+        ms.load(b, &mut t);
+        ms.heights(&t, &mut hb).expect("h");
+        let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len() as f64;
+        let (ma, mb) = (mean(&ha), mean(&hb));
+        let want_a = h.sample_bilinear(a[0], a[1]).expect("in");
+        // Mean within 4 standard errors (0.45 / sqrt(4000) = 0.0071).
+        assert!((ma - want_a).abs() < 0.029, "mean {ma} vs {want_a}");
+        let cov: f64 = ha
+            .iter()
+            .zip(&hb)
+            .map(|(x, y)| (x - ma) * (y - mb))
+            .sum::<f64>()
+            / 3999.0;
+        let var: f64 = ha.iter().map(|x| (x - ma).powi(2)).sum::<f64>() / 3999.0;
+        let rho = (-(15.0f64 / 30.0).powi(2) - (20.0f64 / 30.0).powi(2)).exp();
+        // sd of a sample variance ~ sigma^2 sqrt(2/n) = 4.5e-3; of the covariance ~ 5e-3.
+        assert!((var - 0.2025).abs() < 0.02, "variance {var}");
+        assert!(
+            (cov - 0.2025 * rho).abs() < 0.02,
+            "covariance {cov} vs {}",
+            0.2025 * rho
+        );
+        // Soil 5's friction angle: mean 27.5, sd 2.
+        ms.load([80.0, 10.0], &mut t);
+        assert_eq!(ms.soil_at([80.0, 10.0]), Some(5));
+        let mut phi = vec![0.0; 4000];
+        ms.soil_values(5, 4, &t, &mut phi).expect("phi");
+        let (m, v) = (
+            mean(&phi),
+            phi.iter().map(|x| (x - 27.5).powi(2)).sum::<f64>() / 4000.0,
+        );
+        assert!(
+            (m - 27.5).abs() < 0.13 && (v.sqrt() - 2.0).abs() < 0.1,
+            "{m} {}",
+            v.sqrt()
+        );
+    }
+
+    #[test]
+    fn samples_do_not_depend_on_their_count_and_ids_are_checked() {
+        let (h, ids) = maps();
+        let mk = |n| MapSamplesOptions {
+            n,
+            seed: 9,
+            ..MapSamplesOptions::default()
+        };
+        let a = MapSamples::new(&table_5_1(), Some(&h), &ids, &mk(50)).expect("a");
+        let b = MapSamples::new(&table_5_1(), Some(&h), &ids, &mk(80)).expect("b");
+        let (mut ta, mut tb) = (a.point_terms(), b.point_terms());
+        a.load([33.3, 71.9], &mut ta);
+        b.load([33.3, 71.9], &mut tb);
+        let (mut va, mut vb) = (vec![0.0; 50], vec![0.0; 80]);
+        a.heights(&ta, &mut va).expect("a");
+        b.heights(&tb, &mut vb).expect("b");
+        assert_eq!(va[..], vb[..50]);
+        let bad = Grid::from_fn(50, 50, *ids.geo(), |_, _| 7).expect("ids");
+        let e = MapSamples::new(&table_5_1(), Some(&h), &bad, &mk(10)).expect_err("unknown ID");
+        assert!(e.to_string().contains("soil ID 7"), "{e}");
+        let e = MapSamples::new(&table_5_1(), None, &ids, &mk(10)).expect_err("no height");
+        assert!(e.to_string().contains("height"), "{e}");
+    }
+}
