@@ -191,3 +191,82 @@ fn three_vehicles_get_the_best_pairing_of_single_vehicle_runs() {
         }
     }
 }
+
+#[test]
+fn rrt_star_among_discs_stays_free_and_nears_the_exact_optimum() {
+    let dir = tempfile::tempdir().expect("dir");
+    let discs = [
+        ([50.0, 50.0], 15.0),
+        ([100.0, 100.0], 20.0),
+        ([150.0, 150.0], 15.0),
+    ];
+    let mut csv = String::from("cx,cy,r\n");
+    for (c, r) in discs {
+        csv.push_str(&format!("{},{},{r}\n", c[0], c[1]));
+    }
+    let obs = dir.path().join("o.csv");
+    std::fs::write(&obs, csv).expect("write");
+    let out = dir.path().join("rrt");
+    let r = json(&ormp(&[
+        "plan",
+        "--planner",
+        "rrtstar",
+        "--obstacles",
+        &obs.display().to_string(),
+        "--bounds",
+        "0,0,200,200",
+        "--start",
+        "10,10",
+        "--goal",
+        "190,190",
+        "--range",
+        "10",
+        "--iterations",
+        "20000",
+        "--seed",
+        "3",
+        "--out",
+        &out.display().to_string(),
+    ]));
+    let path = read_xy(&out.join("path.csv"));
+    let len = length(&path);
+    assert!((len - r["length"].as_f64().expect("length")).abs() < 1e-6 * len);
+    // Every segment clears every disc, checked at 1 cm.
+    for w in path.windows(2) {
+        let n = ((w[1][0] - w[0][0]).hypot(w[1][1] - w[0][1]) / 0.01).ceil() as usize;
+        for k in 0..=n {
+            let t = k as f64 / n as f64;
+            let p = [
+                w[0][0] + t * (w[1][0] - w[0][0]),
+                w[0][1] + t * (w[1][1] - w[0][1]),
+            ];
+            for (c, rad) in discs {
+                assert!(
+                    (p[0] - c[0]).hypot(p[1] - c[1]) >= rad - 1e-9,
+                    "{p:?} in a disc"
+                );
+            }
+        }
+    }
+    // The exact optimum (tangent graph) and a never-increasing history.
+    let ds: Vec<planners::Disc> = discs
+        .iter()
+        .map(|&(c, r)| planners::Disc { c, r })
+        .collect();
+    let best = planners::rrt::oracle::shortest_path_among_discs(
+        [0.0, 0.0, 200.0, 200.0],
+        &ds,
+        [10.0, 10.0],
+        [190.0, 190.0],
+    )
+    .expect("oracle")
+    .length;
+    assert!(
+        len >= best - 1e-9 && len < best * 1.005,
+        "{len} vs optimum {best}"
+    );
+    let h = r["best_cost_history"].as_array().expect("history");
+    let costs: Vec<f64> = h.iter().map(|p| p[1].as_f64().expect("cost")).collect();
+    assert!(costs.windows(2).all(|w| w[1] <= w[0]), "{costs:?}");
+    assert!(out.join("path.png").is_file());
+}

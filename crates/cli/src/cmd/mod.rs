@@ -7,6 +7,7 @@ mod map;
 mod mmr;
 mod narx;
 mod plan;
+mod plan_rrt;
 mod reliability;
 mod sim;
 mod smr;

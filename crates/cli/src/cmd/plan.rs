@@ -25,13 +25,46 @@ path_smoothed*.csv (the funnel-shortened path), report.json and, for maps, path.
 the report.";
 
 #[derive(Debug, Clone, Copy, ValueEnum)]
-enum Planner {
+pub(crate) enum Planner {
     /// Dijkstra's algorithm.
     Dijkstra,
     /// A* with the straight-line heuristic.
     Astar,
     /// The Physarum solver (Alg. 4.1).
     Physarum,
+    /// RRT* (Sec. 5.1.3) among --obstacles in --bounds, or on a --gonogo raster.
+    Rrtstar,
+    /// RRT* with the MMR_v constraint (R-RRT*, Sec. 5.3.3).
+    #[value(name = "r-rrtstar")]
+    RRrtstar,
+    /// RRT* with MMR_v and MMR_a (MC-RRT*, Alg. 5.1).
+    #[value(name = "mc-rrtstar")]
+    McRrtstar,
+    /// MC-RRT* after a GO/NO-GO check of every edge (MC-RRT*-2, Alg. 5.2).
+    #[value(name = "mc-rrtstar-2")]
+    McRrtstar2,
+}
+
+impl Planner {
+    /// The name the flag takes.
+    pub(crate) fn name(self) -> &'static str {
+        match self {
+            Planner::Dijkstra => "dijkstra",
+            Planner::Astar => "astar",
+            Planner::Physarum => "physarum",
+            Planner::Rrtstar => "rrtstar",
+            Planner::RRrtstar => "r-rrtstar",
+            Planner::McRrtstar => "mc-rrtstar",
+            Planner::McRrtstar2 => "mc-rrtstar-2",
+        }
+    }
+
+    fn is_rrt(self) -> bool {
+        matches!(
+            self,
+            Planner::Rrtstar | Planner::RRrtstar | Planner::McRrtstar | Planner::McRrtstar2
+        )
+    }
 }
 
 #[derive(Debug, Clone, Copy, ValueEnum)]
@@ -47,19 +80,14 @@ enum Mesh {
 #[command(after_help = PLAN_HELP)]
 pub struct PlanArgs {
     /// GO/NO-GO raster (.asc).
-    #[arg(
-        long,
-        value_name = "G.asc",
-        conflicts_with = "graph",
-        required_unless_present = "graph"
-    )]
-    gonogo: Option<PathBuf>,
+    #[arg(long, value_name = "G.asc", conflicts_with = "graph")]
+    pub(crate) gonogo: Option<PathBuf>,
     /// Edge list (CSV with header u,v,length).
     #[arg(long, value_name = "E.csv")]
     graph: Option<PathBuf>,
     /// Planning algorithm.
     #[arg(long, value_enum)]
-    planner: Planner,
+    pub(crate) planner: Planner,
     /// A start: X,Y on a map, a node id on a graph (repeat for several vehicles).
     #[arg(long, required = true, allow_negative_numbers = true)]
     start: Vec<String>,
@@ -85,12 +113,84 @@ pub struct PlanArgs {
     /// Physarum: most iterations.
     #[arg(long, default_value_t = PhysarumOptions::default().max_iterations, value_parser = super::args::positive_count)]
     max_iterations: usize,
-    /// Seed, recorded in the report (these planners are deterministic).
+    /// Seed: of the RRT* samples and of the reliability planners' Monte Carlo samples
+    /// (the graph planners are deterministic and only record it).
     #[arg(long, default_value_t = 0, allow_negative_numbers = true, value_parser = super::args::seed)]
-    seed: u64,
+    pub(crate) seed: u64,
     /// Output directory.
     #[arg(long, value_name = "DIR")]
-    out: PathBuf,
+    pub(crate) out: PathBuf,
+    /// RRT*: disc obstacles, a CSV with the columns cx,cy,r (needs --bounds).
+    #[arg(long, value_name = "O.csv", help_heading = "RRT*")]
+    pub(crate) obstacles: Option<PathBuf>,
+    /// RRT*: the sampling domain XMIN,YMIN,XMAX,YMAX (reliability planners: the soil map's
+    /// extent by default).
+    #[arg(long, allow_negative_numbers = true, help_heading = "RRT*")]
+    pub(crate) bounds: Option<String>,
+    /// RRT*: iterations (samples drawn).
+    #[arg(long, default_value_t = 20_000, value_parser = super::args::positive_count, help_heading = "RRT*")]
+    pub(crate) iterations: usize,
+    /// RRT*: stop after this many seconds (results then depend on the machine's speed).
+    #[arg(long, help_heading = "RRT*")]
+    pub(crate) time_limit: Option<f64>,
+    /// RRT*: longest edge (steering step, map units).
+    #[arg(long, default_value_t = 5.0, help_heading = "RRT*")]
+    pub(crate) range: f64,
+    /// RRT*: probability of sampling the goal itself.
+    #[arg(long, default_value_t = 0.05, help_heading = "RRT*")]
+    pub(crate) goal_bias: f64,
+    /// RRT*: a node this close to the goal ends a path (0: only the goal itself).
+    #[arg(long, default_value_t = 0.0, help_heading = "RRT*")]
+    pub(crate) goal_radius: f64,
+    /// RRT*: once a path is found, sample only where it could still be shortened (informed
+    /// RRT*, beyond the dissertation).
+    #[arg(long, help_heading = "RRT*")]
+    pub(crate) informed: bool,
+    /// Reliability planners: the statistics table of the map's fields (RON, e.g.
+    /// fixtures/tables/table_5_1.ron).
+    #[arg(long, value_name = "T.ron", help_heading = "Reliability planners")]
+    pub(crate) table: Option<PathBuf>,
+    /// Reliability planners: the height map, the mean of the table's height field (.asc).
+    #[arg(long, value_name = "H.asc", help_heading = "Reliability planners")]
+    pub(crate) height: Option<PathBuf>,
+    /// Reliability planners: the soil-ID map (.asc).
+    #[arg(long, value_name = "S.asc", help_heading = "Reliability planners")]
+    pub(crate) soil: Option<PathBuf>,
+    /// Reliability planners: speed surrogate (`ormp gp fit` file) of slope_deg and the
+    /// table's soil parameters, in m/s.
+    #[arg(long, value_name = "M.ron", help_heading = "Reliability planners")]
+    pub(crate) speed_model: Option<PathBuf>,
+    /// MC-RRT*: NARX model of the vertical acceleration (`ormp narx train` file, lead 0).
+    #[arg(long, value_name = "A.ron", help_heading = "Reliability planners")]
+    pub(crate) accel_model: Option<PathBuf>,
+    /// Reliability planners: speed threshold v_e (m/s, Eq. 5.4).
+    #[arg(long, default_value_t = 2.0, help_heading = "Reliability planners")]
+    pub(crate) speed_threshold: f64,
+    /// MC-RRT*: acceleration threshold a_th (m/s^2, Eq. 5.28).
+    #[arg(long, default_value_t = 5.0, help_heading = "Reliability planners")]
+    pub(crate) accel_threshold: f64,
+    /// Reliability planners: target R_v of MMR_v.
+    #[arg(long, default_value_t = 0.95, help_heading = "Reliability planners")]
+    pub(crate) target_v: f64,
+    /// MC-RRT*: target R_a of MMR_a.
+    #[arg(long, default_value_t = 0.95, help_heading = "Reliability planners")]
+    pub(crate) target_a: f64,
+    /// Reliability planners: Monte Carlo samples of the fields.
+    #[arg(long, default_value_t = 5000, value_parser = super::args::positive_count, help_heading = "Reliability planners")]
+    pub(crate) samples: usize,
+    /// Reliability planners: arc length between speed checks (m).
+    #[arg(long, default_value_t = 2.0, help_heading = "Reliability planners")]
+    pub(crate) speed_spacing: f64,
+    /// Reliability planners: base of the grade's central difference (m).
+    #[arg(long, default_value_t = 1.0, help_heading = "Reliability planners")]
+    pub(crate) slope_step: f64,
+}
+
+impl PlanArgs {
+    /// Whether the planner checks MMR_a.
+    pub(crate) fn planner_checks_accel(&self) -> bool {
+        matches!(self.planner, Planner::McRrtstar | Planner::McRrtstar2)
+    }
 }
 
 fn point(text: &str, flag: &str, k: usize) -> anyhow::Result<[f64; 2]> {
@@ -123,7 +223,12 @@ fn planner_kind(p: Planner) -> PlannerKind {
     match p {
         Planner::Dijkstra => PlannerKind::Dijkstra,
         Planner::Astar => PlannerKind::Astar,
-        Planner::Physarum => PlannerKind::Physarum,
+        // Graph code is never reached with an RRT* planner (run() branches first).
+        Planner::Physarum
+        | Planner::Rrtstar
+        | Planner::RRrtstar
+        | Planner::McRrtstar
+        | Planner::McRrtstar2 => PlannerKind::Physarum,
     }
 }
 
@@ -144,10 +249,27 @@ pub fn run(a: PlanArgs) -> anyhow::Result<()> {
         max_iterations: a.max_iterations,
         ..PhysarumOptions::default()
     };
-    let report = match (&a.gonogo, &a.graph) {
-        (Some(g), _) => run_map(&a, g, physarum)?,
-        (None, Some(e)) => run_graph(&a, e, physarum)?,
-        (None, None) => bail!("give --gonogo G.asc or --graph E.csv"),
+    let report = if a.planner.is_rrt() {
+        if a.graph.is_some() {
+            bail!(
+                "{} plans in the plane: give --gonogo or --bounds, not --graph",
+                a.planner.name()
+            );
+        }
+        let (starts, goals) = endpoints(&a, point)?;
+        if starts.len() != 1 {
+            bail!(
+                "{} plans for one vehicle: give one --start and one --goal",
+                a.planner.name()
+            );
+        }
+        super::plan_rrt::run(&a, starts[0], goals[0])?
+    } else {
+        match (&a.gonogo, &a.graph) {
+            (Some(g), _) => run_map(&a, g, physarum)?,
+            (None, Some(e)) => run_graph(&a, e, physarum)?,
+            (None, None) => bail!("give --gonogo G.asc or --graph E.csv"),
+        }
     };
     ormp_core::fsio::write_atomic(
         a.out.join("report.json"),

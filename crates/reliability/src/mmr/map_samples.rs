@@ -164,8 +164,10 @@ impl MapSamples {
         }
         let present: std::collections::BTreeSet<i32> = soil_ids.data().iter().copied().collect();
         let mut soil_specs: BTreeMap<i32, Vec<usize>> = BTreeMap::new();
+        let nodata = soil_ids.geo().nodata;
         for &id in &present {
-            if Some(id) == table.water_id {
+            // Water and NODATA cells have no fields (a point there has no soil).
+            if Some(id) == table.water_id || id as f64 == nodata {
                 continue;
             }
             let Some(stats) = table.soil.ids.iter().find(|s| s.id == id) else {

@@ -1,90 +1,7 @@
-//! The one table of bad inputs (issue #9): every malformed input of `ormp` is a row here,
-//! with its command line, the files it reads, the exit code it must end with (1 for a
-//! refused input, 2 for a usage error) and fragments of the message that names the cause.
-//! A row fails the suite if the run takes over 10 s, panics, aborts (exit 101 / 134 / a
-//! signal), prints something else, shows a backend debug dump, or leaves a file (or a
-//! temporary) at its `--out` path.
-//!
-//! In a command, `{dir}` is the row's scratch directory, `{root}` the workspace root and
-//! `{echo}` the `echo-sim` test model; words are split on spaces, `'...'` keeps one word.
+//! The rows of the bad-input table (see `main.rs` for what a row asserts).
 
-use std::path::{Path, PathBuf};
-use std::process::{Command, Stdio};
-use std::sync::OnceLock;
-use std::time::{Duration, Instant};
-
-/// One bad invocation.
-#[derive(Clone, Copy)]
-struct Case {
-    /// What is wrong, for the failure message.
-    what: &'static str,
-    /// The command line after `ormp`.
-    cmd: &'static str,
-    /// Files to create in the scratch directory first.
-    files: &'static [F],
-    /// Expected exit code.
-    code: i32,
-    /// Fragments stderr must contain (case-sensitive).
-    says: &'static [&'static str],
-    /// Environment variables to set.
-    env: &'static [(&'static str, &'static str)],
-    /// What the row needs beyond the `ormp` binary.
-    needs: Need,
-}
-
-/// A prerequisite of a row; rows whose tool is missing are skipped (and counted).
-#[derive(Clone, Copy, PartialEq, Eq, Debug)]
-enum Need {
-    Nothing,
-    /// The `echo-sim` binary of mobility-sim next to `ormp`.
-    EchoSim,
-    /// `python3` on the PATH.
-    Python3,
-    /// `{dir}/m.ron` (a `gp fit` model of `x0,x1 -> y`) and `{dir}/bare.ron` (its bare GP).
-    Model,
-}
-
-const fn c(
-    what: &'static str,
-    cmd: &'static str,
-    files: &'static [F],
-    code: i32,
-    says: &'static [&'static str],
-) -> Case {
-    Case {
-        what,
-        cmd,
-        files,
-        code,
-        says,
-        env: &[],
-        needs: Need::Nothing,
-    }
-}
-
-impl Case {
-    const fn env(self, env: &'static [(&'static str, &'static str)]) -> Case {
-        Case { env, ..self }
-    }
-    const fn needs(self, needs: Need) -> Case {
-        Case { needs, ..self }
-    }
-}
-
-/// A file of a row: its name and content.
-type F = (&'static str, Body);
-
-/// A file's content.
-#[derive(Clone, Copy)]
-enum Body {
-    /// Literal text.
-    Text(&'static str),
-    /// A CSV with `header` and `rows` numeric rows.
-    Rows { header: &'static str, rows: usize },
-    /// Generated text.
-    Gen(fn() -> String),
-}
-use Body::{Gen, Text};
+use crate::harness::Body::{Gen, Text};
+use crate::harness::{Body, Case, F, Need, c, read_root};
 
 /// An ESRI ASCII grid: the `ncols`/`nrows` lines, the usual corner and cell size, the data.
 macro_rules! asc {
@@ -263,6 +180,8 @@ const NANX: F = ("nanx.csv", Text("x0,x1\n0.1,0.2\nnan,0.4\n"));
 const POP_ABC: F = ("pop.csv", Text("x1,x2\n0.5,1.0\n0.1,abc\n"));
 const WIDE: F = ("wide.csv", Text("a,b,c\n1,2,3\n"));
 const POP7: F = ("pop.csv", Gen(pop7));
+/// One disc obstacle for RRT*.
+const DISC: F = ("o.csv", Text("cx,cy,r\n50,50,10\n"));
 
 /// Twenty points of the seven Table 4.2 inputs that echo-sim evaluates (slope = row).
 fn pop7() -> String {
@@ -295,7 +214,7 @@ const EDGES: F = ("e.csv", Text("u,v,length\n1,2,1.5\n2,3,1\n7,8,1\n"));
 const EDGES_DUP: F = ("dup.csv", Text("u,v,length\n1,2,1.5\n2,1,3\n"));
 const EDGES_WORD: F = ("word.csv", Text("u,v,length\n1,2,x\n"));
 
-const CASES: &[Case] = &[
+pub(crate) const CASES: &[Case] = &[
     // narx.
     c("an unknown NARX method", "narx train --data {dir}/d.csv --method arima --out {dir}/m.ron", &[NARX_DATA], 1, &["unknown method `arima`", "dena-diff-gp"]),
     c("NARX lags of zero", "narx train --data {dir}/d.csv --method gp-narx --lags 0,3 --out {dir}/m.ron", &[NARX_DATA], 1, &["--lags must be two whole numbers P,Q of at least 1", "`0,3`"]),
@@ -499,299 +418,19 @@ const CASES: &[Case] = &[
     c("a reply to a request never sent", "reliability mcs --model-cmd '{echo} --mode wrong-id --after 2' --dim 7 --population-file {dir}/pop.csv", &[POP7], 1, &["not asked for"]).needs(Need::EchoSim),
     c("a model that chatters blank lines", "reliability mcs --model-cmd '{echo} --mode chatter' --timeout 0.5 --dim 7 --population-file {dir}/pop.csv", &[POP7], 1, &["gave no reply to request 0 within 0.5 s"]).needs(Need::EchoSim),
     c("the README model given 3 inputs", "reliability akmcs --model-cmd 'python3 {root}/examples/my_model.py' --dim 3 --dist std-normal --population 1000 --seed 1", &[], 1, &["expected 2 inputs, got 3"]).needs(Need::Python3),
+    // RRT* (`ormp plan --planner rrtstar ...`).
+    c("an RRT* start inside a disc", "plan --planner rrtstar --obstacles {dir}/o.csv --bounds 0,0,100,100 --start 50,50 --goal 90,90 --out {dir}/out", &[DISC], 1, &["start (50, 50) lies inside disc 1"]),
+    c("RRT* bounds that exclude the goal", "plan --planner rrtstar --obstacles {dir}/o.csv --bounds 0,0,100,100 --start 5,5 --goal 150,50 --out {dir}/out", &[DISC], 1, &["goal (150, 50) lies outside the workspace"]),
+    c("an RRT* disc of negative radius", "plan --planner rrtstar --obstacles {dir}/o.csv --bounds 0,0,100,100 --start 5,5 --goal 90,90 --out {dir}/out", &[("o.csv", Text("cx,cy,r\n50,50,-3\n"))], 1, &["disc 1", "radius -3"]),
+    c("an RRT* time limit of zero", "plan --planner rrtstar --bounds 0,0,100,100 --start 5,5 --goal 90,90 --time-limit 0 --out {dir}/out", &[], 1, &["time limit must be a finite number of seconds > 0 (got 0)"]),
+    c("an RRT* range of zero", "plan --planner rrtstar --bounds 0,0,100,100 --start 5,5 --goal 90,90 --range 0 --out {dir}/out", &[], 1, &["range (longest step) must be a finite number > 0"]),
+    c("an RRT* goal bias of one", "plan --planner rrtstar --bounds 0,0,100,100 --start 5,5 --goal 90,90 --goal-bias 1 --out {dir}/out", &[], 1, &["goal bias must lie in [0, 1)"]),
+    c("RRT* obstacles without a radius column", "plan --planner rrtstar --obstacles {dir}/o.csv --bounds 0,0,100,100 --start 5,5 --goal 90,90 --out {dir}/out", &[("o.csv", Text("cx,cy\n50,50\n"))], 1, &["cx,cy,r", "no column `r`"]),
+    c("RRT* bounds of three numbers", "plan --planner rrtstar --bounds 0,0,100 --start 5,5 --goal 90,90 --out {dir}/out", &[], 1, &["expected four finite numbers"]),
+    c("RRT* bounds in the wrong order", "plan --planner rrtstar --bounds 100,0,0,100 --start 5,5 --goal 90,90 --out {dir}/out", &[], 1, &["xmin < xmax"]),
+    c("RRT* without a workspace", "plan --planner rrtstar --start 5,5 --goal 90,90 --out {dir}/out", &[], 1, &["needs a workspace"]),
+    c("RRT* with two vehicles", "plan --planner rrtstar --bounds 0,0,100,100 --start 5,5 --goal 90,90 --start 6,6 --goal 80,80 --out {dir}/out", &[], 1, &["one vehicle"]),
+    c("MC-RRT*-2 without a GO/NO-GO map", "plan --planner mc-rrtstar-2 --bounds 0,0,100,100 --start 5,5 --goal 90,90 --out {dir}/out", &[], 1, &["give --gonogo"]),
+    c("a reliability planner without its table", "plan --planner r-rrtstar --bounds 0,0,100,100 --start 5,5 --goal 90,90 --out {dir}/out", &[], 1, &["need --table"]),
+    c("a reliability target of 1.5", "plan --planner mc-rrtstar --bounds 0,0,100,100 --start 5,5 --goal 90,90 --target-v 1.5 --out {dir}/out", &[], 1, &["--target-v 1.5", "(0, 1)"]),
 ];
-
-/// The workspace root.
-fn root() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .ancestors()
-        .nth(2)
-        .expect("the workspace root")
-        .to_path_buf()
-}
-
-fn read_root(rel: &str) -> String {
-    std::fs::read_to_string(root().join(rel)).expect("fixture")
-}
-
-/// The `echo-sim` test binary of mobility-sim, when it was built next to `ormp`.
-fn echo_sim() -> Option<PathBuf> {
-    let dir = Path::new(env!("CARGO_BIN_EXE_ormp")).parent()?;
-    let p = dir.join(format!("echo-sim{}", std::env::consts::EXE_SUFFIX));
-    p.is_file().then_some(p)
-}
-
-fn have_python3() -> bool {
-    Command::new("python3")
-        .arg("--version")
-        .output()
-        .is_ok_and(|o| o.status.success())
-}
-
-/// A directory holding `m.ron` (`gp fit` of a smooth `y(x0, x1)` on 40 points) and
-/// `bare.ron` (its GP saved without the surrogate wrapper), made once per test run.
-fn model_dir() -> &'static Path {
-    static DIR: OnceLock<tempfile::TempDir> = OnceLock::new();
-    DIR.get_or_init(|| {
-        let tmp = tempfile::tempdir().expect("tmp");
-        let mut text = String::from("x0,x1,y\n");
-        for i in 0..40 {
-            let j = (17 * i + 5) % 40;
-            let x0 = (i as f64 + 0.5 + 0.3 * (i as f64 * 1.7).sin()) / 40.0;
-            let x1 = (j as f64 + 0.5 + 0.3 * (i as f64 * 2.3).cos()) / 40.0;
-            text.push_str(&format!("{x0},{x1},{}\n", (3.0 * x0).sin() + x1 * x1));
-        }
-        let train = tmp.path().join("train.csv");
-        std::fs::write(&train, text).expect("write");
-        let model = tmp.path().join("m.ron");
-        let out = Command::new(env!("CARGO_BIN_EXE_ormp"))
-            .args(["gp", "fit", "--train"])
-            .arg(&train)
-            .args(["--target", "y", "--restarts", "2", "--seed", "7", "--out"])
-            .arg(&model)
-            .output()
-            .expect("run ormp gp fit");
-        assert!(
-            out.status.success(),
-            "{}",
-            String::from_utf8_lossy(&out.stderr)
-        );
-        let m = surrogate_gp::Surrogate::load(&model).expect("model");
-        m.gp()
-            .save(&tmp.path().join("bare.ron"))
-            .expect("save bare");
-        tmp
-    })
-    .path()
-}
-
-/// Splits a command on spaces, keeping `'...'` as one word.
-fn split_words(cmd: &str) -> Vec<String> {
-    let mut words = Vec::new();
-    let mut rest = cmd.trim();
-    while !rest.is_empty() {
-        let (word, tail) = match rest.strip_prefix('\'') {
-            Some(q) => q.split_once('\'').expect("closing quote"),
-            None => rest.split_once(' ').unwrap_or((rest, "")),
-        };
-        words.push(word.to_string());
-        rest = tail.trim_start();
-    }
-    words
-}
-
-fn write_files(dir: &Path, files: &[F]) {
-    for (name, body) in files {
-        let text = match *body {
-            Body::Text(t) => t.to_string(),
-            Body::Gen(f) => f(),
-            Body::Rows { header, rows } => {
-                let cols = header.split(',').count();
-                let mut s = format!("{header}\n");
-                for i in 0..rows {
-                    let v = i as f64 / rows as f64;
-                    let row: Vec<String> = (0..cols).map(|c| format!("{}", v + c as f64)).collect();
-                    s.push_str(&row.join(","));
-                    s.push('\n');
-                }
-                s
-            }
-        };
-        std::fs::write(dir.join(name), text).expect("write input");
-    }
-}
-
-/// Runs `ormp` with a deadline; `None` if it had to be killed.
-fn run(args: &[String], env: &[(&str, &str)], deadline: Duration) -> Option<(i32, String)> {
-    let mut cmd = Command::new(env!("CARGO_BIN_EXE_ormp"));
-    cmd.args(args)
-        .stdout(Stdio::null())
-        .stderr(Stdio::piped())
-        .stdin(Stdio::null());
-    for (k, v) in env {
-        cmd.env(k, v);
-    }
-    let mut child = cmd.spawn().expect("spawn ormp");
-    // Read stderr on a thread, so that a long message cannot block the child.
-    let mut pipe = child.stderr.take().expect("stderr");
-    let reader = std::thread::spawn(move || {
-        let mut err = String::new();
-        use std::io::Read as _;
-        let _ = pipe.read_to_string(&mut err);
-        err
-    });
-    let start = Instant::now();
-    loop {
-        if let Some(status) = child.try_wait().expect("wait") {
-            let err = reader.join().unwrap_or_default();
-            // A signal (abort, out-of-memory kill) has no code: report it as -1.
-            return Some((status.code().unwrap_or(-1), err));
-        }
-        if start.elapsed() > deadline {
-            let _ = child.kill();
-            let _ = child.wait();
-            return None;
-        }
-        std::thread::sleep(Duration::from_millis(5));
-    }
-}
-
-/// What a failed run must not leave behind: a file at its `--out` (an empty directory is
-/// fine) or a temporary file in the scratch directory.
-fn leftovers(dir: &Path, args: &[String]) -> Option<String> {
-    let out = args
-        .iter()
-        .position(|a| a == "--out")
-        .and_then(|k| args.get(k + 1));
-    if let Some(out) = out
-        .map(Path::new)
-        .filter(|p| p.starts_with(dir) && p != &dir)
-    {
-        let empty_dir = std::fs::read_dir(out).is_ok_and(|mut d| d.next().is_none());
-        if out.exists() && !empty_dir {
-            return Some(format!("{} was written", out.display()));
-        }
-    }
-    let names: Vec<String> = std::fs::read_dir(dir)
-        .expect("scratch dir")
-        .map(|e| e.expect("entry").file_name().to_string_lossy().into_owned())
-        .filter(|n| n.contains(".tmp"))
-        .collect();
-    (!names.is_empty()).then(|| format!("temporary files left: {names:?}"))
-}
-
-/// Runs one row; `Ok(None)` when skipped, else `Ok(Some(seconds))`; `Err` with the reason
-/// when it fails.
-fn check(case: &Case) -> Result<Option<f64>, String> {
-    let echo = echo_sim();
-    match case.needs {
-        Need::EchoSim if echo.is_none() => return Ok(None),
-        Need::Python3 if !have_python3() => return Ok(None),
-        _ => {}
-    }
-    let tmp = tempfile::tempdir().expect("tmp");
-    let dir = tmp.path();
-    if case.needs == Need::Model {
-        for f in ["m.ron", "bare.ron"] {
-            std::fs::copy(model_dir().join(f), dir.join(f)).expect("copy model");
-        }
-    }
-    write_files(dir, case.files);
-    let subst = |w: String| {
-        let echo = echo
-            .as_deref()
-            .map_or(String::new(), |p| p.display().to_string());
-        w.replace("{dir}", &dir.display().to_string())
-            .replace("{root}", &root().display().to_string())
-            .replace("{echo}", &echo)
-    };
-    let args: Vec<String> = split_words(case.cmd).into_iter().map(subst).collect();
-    let t = Instant::now();
-    let Some((code, err)) = run(&args, case.env, Duration::from_secs(10)) else {
-        return Err("still running after 10 s".into());
-    };
-    let secs = t.elapsed().as_secs_f64();
-    let bad = [
-        "panicked",
-        "RUST_BACKTRACE",
-        "Os {",
-        "IoError",
-        "DrawingError",
-    ];
-    let missing: Vec<&&str> = case.says.iter().filter(|s| !err.contains(**s)).collect();
-    if code != case.code
-        || !missing.is_empty()
-        || bad.iter().any(|b| err.contains(b))
-        || !(err.starts_with("error: ") || err.contains("\nerror: "))
-    {
-        return Err(format!(
-            "exit {code} (want {}) after {secs:.1} s, missing {missing:?}, stderr:\n{err}",
-            case.code
-        ));
-    }
-    leftovers(dir, &args).map_or(Ok(Some(secs)), Err)
-}
-
-#[test]
-fn every_bad_input_ends_quickly_with_its_cause() {
-    // Two workers: rows are independent processes.
-    let next = std::sync::atomic::AtomicUsize::new(0);
-    let results: Vec<(usize, Result<Option<f64>, String>)> = std::thread::scope(|s| {
-        let workers: Vec<_> = (0..2)
-            .map(|_| {
-                s.spawn(|| {
-                    let mut out = Vec::new();
-                    loop {
-                        let k = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
-                        let Some(case) = CASES.get(k) else { break out };
-                        out.push((k, check(case)));
-                    }
-                })
-            })
-            .collect();
-        workers
-            .into_iter()
-            .flat_map(|w| w.join().expect("worker"))
-            .collect()
-    });
-    let skipped = results
-        .iter()
-        .filter(|(_, r)| matches!(r, Ok(None)))
-        .count();
-    let failures: Vec<String> = results
-        .iter()
-        .filter_map(|(k, r)| {
-            r.as_ref()
-                .err()
-                .map(|e| format!("[{k}] {}: {e}", CASES[*k].what))
-        })
-        .collect();
-    let slowest = results
-        .iter()
-        .filter_map(|(k, r)| r.as_ref().ok().copied().flatten().map(|t| (t, *k)))
-        .fold((0.0, 0), |a, b| if b.0 > a.0 { b } else { a });
-    eprintln!(
-        "{} bad-input cases, {skipped} skipped (tool missing); slowest {:.2} s: [{}] {}",
-        CASES.len(),
-        slowest.0,
-        slowest.1,
-        CASES[slowest.1].what
-    );
-    assert!(
-        failures.is_empty(),
-        "{} of {} cases failed:\n{}",
-        failures.len(),
-        CASES.len(),
-        failures.join("\n")
-    );
-}
-
-#[test]
-fn the_table_is_well_formed() {
-    assert_eq!(split_words("a 'b c' d"), ["a", "b c", "d"]);
-    assert_eq!(split_words("x  y "), ["x", "y"]);
-    let mut keys = std::collections::HashSet::new();
-    for (k, case) in CASES.iter().enumerate() {
-        assert!(
-            !case.says.is_empty(),
-            "[{k}] {}: no message fragment",
-            case.what
-        );
-        assert!(
-            matches!(case.code, 1 | 2),
-            "[{k}] {}: exit code {}",
-            case.what,
-            case.code
-        );
-        let files: Vec<String> = case
-            .files
-            .iter()
-            .map(|(name, body)| match body {
-                Body::Text(t) => format!("{name}={t}"),
-                _ => name.to_string(),
-            })
-            .collect();
-        let key = format!("{} {files:?} {:?}", case.cmd, case.env);
-        assert!(keys.insert(key), "[{k}] {}: the same row twice", case.what);
-    }
-}
