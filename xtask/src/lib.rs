@@ -9,6 +9,7 @@ pub mod bench_physarum;
 pub mod ch2;
 pub mod ch3;
 pub mod ch4;
+pub mod ch5;
 pub mod figures;
 pub mod maps;
 pub mod synth;
@@ -80,7 +81,15 @@ pub fn run_case_study(
                 &root.join(cfg.dir_name()),
             )?)?)
         }
-        other => bail!("unknown case study `{other}`; available: maps, ch2, ch3, ch4"),
+        "ch5" => {
+            let cfg = if quick {
+                ch5::Ch5Config::quick(seed)
+            } else {
+                ch5::Ch5Config::full(seed)
+            };
+            Ok(serde_json::to_value(ch5::run(&cfg, &root.join("ch5"))?)?)
+        }
+        other => bail!("unknown case study `{other}`; available: maps, ch2, ch3, ch4, ch5"),
     }
 }
 

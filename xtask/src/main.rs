@@ -22,7 +22,8 @@ enum Command {
         /// Which study: `maps` (the synthetic maps of Chs. 3-5), `ch2` (Sec. 2.3: NARX ensembles
         /// against GP-NARX, NARX-Net and LSTM, Tables 2.1-2.2, Figs. 2.9-2.20), `ch3` (Sec. 3.3: MMR of a
         /// path, SILK against MCS, during-mission updating, Figs. 3.13-3.18), `ch4` (Sec. 4.3:
-        /// AK-MCS, SMR and GO/NO-GO maps, Figs. 4.16-4.18).
+        /// AK-MCS, SMR and GO/NO-GO maps, Figs. 4.16-4.18), `ch5` (Sec. 5.3, data half: the map
+        /// of Fig. 5.8, the adaptive speed GP of Fig. 5.9, DENA of Figs. 5.10-5.11).
         name: String,
         /// A small, fast version (CI).
         #[arg(long)]

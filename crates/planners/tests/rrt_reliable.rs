@@ -2,7 +2,9 @@
 //! a planned tree carries exactly the per-sample survival its root path gives when driven
 //! afresh (so rewiring kept the descendants right), every node meets both targets, and the
 //! goal path's `MMR_v` and `MMR_a` equal a direct count over the samples written here without
-//! the planner's code (the speed at every speed point, the ARX recursion at every step).
+//! the planner's code (the speed at every speed point, the ARX recursion at every step),
+//! with rewires bounded to 8 descendants (the default with an acceleration check) and
+//! unbounded.
 
 use narx_ensemble::base::{BaseModel, Learner};
 use narx_ensemble::{Exogenous, Lags, NarxData, NarxModel, Series};
@@ -81,74 +83,79 @@ fn every_node_carries_what_its_path_gives_and_the_goal_path_matches_a_direct_cou
     )
     .expect("samples");
     let model = arx();
-    let speed = SpeedCheck {
+    let speed = || SpeedCheck {
         model: &Linear,
         threshold: 4.5,
         target: 0.9,
         spacing: 2.0,
         slope_step: 1.0,
     };
-    let accel = AccelCheck {
+    let accel = || AccelCheck {
         model: &model,
         threshold: 1.2,
         target: 0.9,
         ds: 1.0,
         input: Exogenous::Increments,
     };
-    let rel = Reliable::new(&ms, Some(speed), Some(accel)).expect("constraint");
-    let ws = Obstacles::new([0.5, 0.5, 119.5, 119.5], vec![], vec![]).expect("ws");
-    let opts = RrtOptions {
-        iterations: 600,
-        range: 8.0,
-        goal_bias: 0.1,
-        seed: 2,
-        ..RrtOptions::default()
-    };
-    let (start, goal) = ([10.0, 60.0], [110.0, 60.0]);
-    let res = rrt_star(&ws, &rel, start, goal, &opts).expect("plan");
-    assert!(rel.take_error().is_none());
-    let probe = rel.drive_all(&[start, goal]).expect("drive");
-    let probe2 = rel.drive_all(&[start, [60.0, 110.0], goal]).expect("drive");
-    assert!(
-        res.found(),
-        "no path in {} iterations, {} nodes; straight {} {}; around {} {}",
-        res.iterations,
-        res.nodes,
-        probe.mmr_v(),
-        probe.mmr_a(),
-        probe2.mmr_v(),
-        probe2.mmr_a()
-    );
-    // Every node: its state is its root path driven afresh, bit for bit, and meets both targets.
-    for (i, st) in res.states.iter().enumerate() {
-        let mut path = vec![res.tree[i].p];
-        let mut k = i;
-        while let Some(p) = res.tree[k].parent {
-            path.push(res.tree[p].p);
-            k = p;
+    for cap in [Some(8), None] {
+        let rel = Reliable::new(&ms, Some(speed()), Some(accel()))
+            .expect("constraint")
+            .with_rewire_cap(cap);
+        let ws = Obstacles::new([0.5, 0.5, 119.5, 119.5], vec![], vec![]).expect("ws");
+        let opts = RrtOptions {
+            iterations: 600,
+            range: 8.0,
+            goal_bias: 0.1,
+            seed: 2,
+            ..RrtOptions::default()
+        };
+        let (start, goal) = ([10.0, 60.0], [110.0, 60.0]);
+        let res = rrt_star(&ws, &rel, start, goal, &opts).expect("plan");
+        assert!(rel.take_error().is_none());
+        let probe = rel.drive_all(&[start, goal]).expect("drive");
+        let probe2 = rel.drive_all(&[start, [60.0, 110.0], goal]).expect("drive");
+        assert!(
+            res.found(),
+            "no path in {} iterations, {} nodes; straight {} {}; around {} {}",
+            res.iterations,
+            res.nodes,
+            probe.mmr_v(),
+            probe.mmr_a(),
+            probe2.mmr_v(),
+            probe2.mmr_a()
+        );
+        // Every node: its state is its root path driven afresh, bit for bit, and meets both targets.
+        for (i, st) in res.states.iter().enumerate() {
+            let mut path = vec![res.tree[i].p];
+            let mut k = i;
+            while let Some(p) = res.tree[k].parent {
+                path.push(res.tree[p].p);
+                k = p;
+            }
+            path.reverse();
+            let fresh = rel
+                .drive(&path)
+                .expect("a tree node's path meets the targets");
+            assert_eq!(&fresh, st, "node {i}");
+            assert!(st.mmr_v() >= 0.9 && st.mmr_a() >= 0.9);
         }
-        path.reverse();
-        let fresh = rel
-            .drive(&path)
-            .expect("a tree node's path meets the targets");
-        assert_eq!(&fresh, st, "node {i}");
-        assert!(st.mmr_v() >= 0.9 && st.mmr_a() >= 0.9);
+        // The straight line crosses the hill's steep flanks: the planner must have gone round.
+        let straight = rel.drive_all(&[start, goal]).expect("drive");
+        let goal_state = res.goal_state.clone().expect("state");
+        assert!(
+            straight.mmr_v() < 0.9,
+            "straight MMR_v {}",
+            straight.mmr_v()
+        );
+        assert!(res.cost > 100.0);
+        // A direct count on the goal path.
+        let (mv, ma) = direct_count(&ms, &model, &res.path);
+        assert_eq!(mv, goal_state.survivors_v, "MMR_v");
+        assert_eq!(ma, goal_state.survivors_a, "MMR_a");
     }
-    // The straight line crosses the hill's steep flanks: the planner must have gone round.
-    let straight = rel.drive_all(&[start, goal]).expect("drive");
-    let goal_state = res.goal_state.clone().expect("state");
-    assert!(
-        straight.mmr_v() < 0.9,
-        "straight MMR_v {}",
-        straight.mmr_v()
-    );
-    assert!(res.cost > 100.0);
-    // A direct count on the goal path.
-    let (mv, ma) = direct_count(&ms, &model, &res.path);
-    assert_eq!(mv, goal_state.survivors_v, "MMR_v");
-    assert_eq!(ma, goal_state.survivors_a, "MMR_a");
+    let rel = Reliable::new(&ms, Some(speed()), Some(accel())).expect("constraint");
     // Root state of an acceleration check starts every sample alive.
-    let root = rel.root(start);
+    let root = rel.root([10.0, 60.0]);
     assert_eq!((root.survivors_v, root.survivors_a), (200, 200));
 }
 
@@ -163,7 +170,7 @@ fn direct_count(ms: &MapSamples, model: &NarxModel, path: &[[f64; 2]]) -> (usize
         ms.heights(&t, &mut buf).expect("h");
         buf
     };
-    let mut t = ms.point_terms();
+    let mut t_terms = ms.point_terms();
     // Points by arc length, with the heading of the segment each lies on.
     let total: f64 = path
         .windows(2)
@@ -182,23 +189,28 @@ fn direct_count(ms: &MapSamples, model: &NarxModel, path: &[[f64; 2]]) -> (usize
         }
         (path[path.len() - 1], [1.0, 0.0])
     };
+    // Speed: on every edge of length L, ceil(L / 2) points equally spaced, the end included.
     let mut mobile = vec![true; n];
-    let mut s = 0.0;
-    while s <= total + 1e-9 {
-        let (p, d) = locate(s);
-        let hi = heights_at([p[0] + 0.5 * d[0], p[1] + 0.5 * d[1]]);
-        let lo = heights_at([p[0] - 0.5 * d[0], p[1] - 0.5 * d[1]]);
-        let id = ms.soil_at(p).expect("soil");
-        ms.load(p, &mut t);
-        let mut phi = vec![0.0; n];
-        ms.soil_values(id, 4, &t, &mut phi).expect("phi");
-        for j in 0..n {
-            let slope = (hi[j] - lo[j]).max(0.0).atan().to_degrees();
-            if 12.0 - 0.5 * slope + 0.05 * (phi[j] - 30.0) < 4.5 {
-                mobile[j] = false;
+    for w in path.windows(2) {
+        let l = (w[1][0] - w[0][0]).hypot(w[1][1] - w[0][1]);
+        let d = [(w[1][0] - w[0][0]) / l, (w[1][1] - w[0][1]) / l];
+        let m = (l / 2.0).ceil().max(1.0) as usize;
+        for j in 1..=m {
+            let t = l * j as f64 / m as f64;
+            let p = [w[0][0] + t * d[0], w[0][1] + t * d[1]];
+            let hi = heights_at([p[0] + 0.5 * d[0], p[1] + 0.5 * d[1]]);
+            let lo = heights_at([p[0] - 0.5 * d[0], p[1] - 0.5 * d[1]]);
+            let id = ms.soil_at(p).expect("soil");
+            ms.load(p, &mut t_terms);
+            let mut phi = vec![0.0; n];
+            ms.soil_values(id, 4, &t_terms, &mut phi).expect("phi");
+            for k in 0..n {
+                let slope = (hi[k] - lo[k]).max(0.0).atan().to_degrees();
+                if 12.0 - 0.5 * slope + 0.05 * (phi[k] - 30.0) < 4.5 {
+                    mobile[k] = false;
+                }
             }
         }
-        s += 2.0;
     }
     // The ARX recursion per sample from rest on level ground.
     let mut smooth = vec![true; n];

@@ -55,6 +55,29 @@ pub trait EdgeConstraint: Sync {
     /// State after driving from `from` (whose state is `parent`) straight to `to`; `None` when
     /// the path to `to` violates the constraint.
     fn extend(&self, parent: &Self::State, from: [f64; 2], to: [f64; 2]) -> Option<Self::State>;
+
+    /// The state of a node after a rewire upstream changed its parent's state to `parent`;
+    /// `old` is the node's state before (its edge `from -> to` is unchanged). Must equal
+    /// `extend(parent, from, to)`; a constraint may use `old` to skip work that depends on
+    /// the edge alone. The default calls `extend`.
+    fn reextend(
+        &self,
+        parent: &Self::State,
+        from: [f64; 2],
+        to: [f64; 2],
+        old: &Self::State,
+    ) -> Option<Self::State> {
+        let _ = old;
+        self.extend(parent, from, to)
+    }
+
+    /// The most descendants a rewire may re-check (`None`: any number). A constraint whose
+    /// states depend on the whole path (a NARX recursion) bounds the cost of one rewire this
+    /// way: rewires of larger subtrees are skipped, so every state stays exact and only
+    /// some improvements are given up.
+    fn max_rewire_subtree(&self) -> Option<usize> {
+        None
+    }
 }
 
 /// Plain RRT*: no state, every edge is accepted.

@@ -13,10 +13,16 @@
 //! alone: the edge costs its own points whatever the depth of the node. `MMR` is the share
 //! of surviving samples (Eq. 5.10 / 5.29).
 //!
-//! *Points.* Speed points lie every `spacing` of arc length from the root, acceleration
-//! steps every `ds` (the NARX model's sample spacing), so a path's points depend only on
-//! the path, not on how it was cut into edges: a node's state equals the state of its
-//! root path driven afresh (tested).
+//! *Points.* An edge of length `L` is checked for speed at `m = ceil(L / spacing)` points
+//! equally spaced along it, its end included (the start is its parent's end; the root's own
+//! point is not checked), so an edge's speed survival depends on the edge alone and is kept
+//! with the node ([`NodeReliability`]): after a rewire upstream a descendant's speed
+//! survival is its new parent's AND its own edge's, with no model call
+//! ([`EdgeConstraint::reextend`]). Acceleration steps lie every `ds` of arc length from the
+//! root (the NARX model's sample spacing), so they and the NARX windows depend on the whole
+//! path and are driven again; a rewire may re-drive at most [`Reliable::with_rewire_cap`]
+//! descendants (default 8 when the acceleration is checked). Either way a node's state
+//! equals the state of its root path driven afresh (tested).
 //!
 //! *Speed inputs.* At a speed point the slope is the grade along the edge's heading from
 //! the sample's heights at `+-slope_step / 2` (downhill read as level: the surrogate's box
@@ -66,6 +72,9 @@ pub struct Reliable<'a> {
     speed: Option<SpeedCheck<'a>>,
     accel: Option<AccelCheck<'a>>,
     error: Mutex<Option<String>>,
+    rewire_cap: Option<usize>,
+    /// Edges driven (new edges, and edges re-driven after a rewire upstream).
+    edges: std::sync::atomic::AtomicUsize,
 }
 
 /// What a node carries (module docs).
@@ -73,8 +82,8 @@ pub struct Reliable<'a> {
 pub struct NodeReliability {
     /// Arc length of the root path (m).
     pub length: f64,
-    /// Arc length of the next speed point.
-    next_v: f64,
+    /// Samples mobile at every speed point of the node's own edge (all samples evaluated).
+    edge_v: Vec<u64>,
     /// Arc length of the next acceleration step.
     next_a: f64,
     /// Samples still mobile, one bit each.
@@ -147,12 +156,29 @@ impl<'a> Reliable<'a> {
             }
             check_target("R_a", a.target)?;
         }
+        let rewire_cap = accel.as_ref().map(|_| 8);
         Ok(Reliable {
             samples,
             speed,
             accel,
             error: Mutex::new(None),
+            rewire_cap,
+            edges: std::sync::atomic::AtomicUsize::new(0),
         })
+    }
+
+    /// The most descendants one rewire may re-drive (`None`: any number). Without an
+    /// acceleration check a rewire costs no model call and the default is `None`.
+    pub fn with_rewire_cap(self, cap: Option<usize>) -> Self {
+        Reliable {
+            rewire_cap: cap,
+            ..self
+        }
+    }
+
+    /// Edges driven so far (new and re-driven): the unit of a reliability planner's cost.
+    pub fn edges_driven(&self) -> usize {
+        self.edges.load(std::sync::atomic::Ordering::Relaxed)
     }
 
     /// The first model error met while extending (a model that returned an error makes
@@ -181,7 +207,7 @@ impl<'a> Reliable<'a> {
     pub fn drive_all(&self, path: &[[f64; 2]]) -> Option<NodeReliability> {
         let mut st = self.root(*path.first()?);
         for w in path.windows(2) {
-            st = self.step_edge(&st, w[0], w[1], false)?;
+            st = self.step_edge(&st, w[0], w[1], false, None)?;
         }
         Some(st)
     }
@@ -192,7 +218,10 @@ impl<'a> Reliable<'a> {
         from: [f64; 2],
         to: [f64; 2],
         enforce: bool,
+        old: Option<&NodeReliability>,
     ) -> Option<NodeReliability> {
+        self.edges
+            .fetch_add(1, std::sync::atomic::Ordering::Relaxed);
         let d = [to[0] - from[0], to[1] - from[1]];
         let len = d[0].hypot(d[1]);
         let dir = if len > 0.0 {
@@ -210,16 +239,34 @@ impl<'a> Reliable<'a> {
         let n = self.samples.samples();
         let mut buf = Buffers::new(self.samples);
         if let Some(sc) = &self.speed {
-            while st.next_v <= end + 1e-9 {
-                let p = at(st.next_v);
-                if let Err(e) = self.speed_point(sc, p, dir, &mut st, &mut buf) {
-                    self.record(e);
-                    return None;
+            match old {
+                Some(o) => st.edge_v.clone_from(&o.edge_v),
+                None => {
+                    st.edge_v.fill(u64::MAX);
+                    let m = (len / sc.spacing).ceil().max(1.0) as usize;
+                    for j in 1..=m {
+                        let p = at(parent.length + len * j as f64 / m as f64);
+                        if let Err(e) = self.speed_point(sc, p, dir, &mut st.edge_v, &mut buf) {
+                            self.record(e);
+                            return None;
+                        }
+                        let alive = and_count(&parent.alive_v, &st.edge_v);
+                        if enforce && (alive as f64) < sc.target * n as f64 {
+                            return None;
+                        }
+                    }
                 }
-                st.next_v += sc.spacing;
-                if enforce && (st.survivors_v as f64) < sc.target * n as f64 {
-                    return None;
-                }
+            }
+            for (a, (&p, &e)) in st
+                .alive_v
+                .iter_mut()
+                .zip(parent.alive_v.iter().zip(&st.edge_v))
+            {
+                *a = p & e;
+            }
+            st.survivors_v = st.alive_v.iter().map(|w| w.count_ones() as usize).sum();
+            if enforce && (st.survivors_v as f64) < sc.target * n as f64 {
+                return None;
             }
         }
         if let Some(ac) = &self.accel {
@@ -238,13 +285,14 @@ impl<'a> Reliable<'a> {
         Some(st)
     }
 
-    /// Checks every mobile sample at speed point `p` with heading `dir`.
+    /// Clears in `bits` the samples that are not mobile at speed point `p` with heading
+    /// `dir` (every sample still set is evaluated).
     fn speed_point(
         &self,
         sc: &SpeedCheck<'_>,
         p: [f64; 2],
         dir: [f64; 2],
-        st: &mut NodeReliability,
+        bits: &mut [u64],
         b: &mut Buffers,
     ) -> Result<(), String> {
         let ms = self.samples;
@@ -263,7 +311,9 @@ impl<'a> Reliable<'a> {
         ms.heights(&b.terms, &mut b.h0).map_err(|e| e.to_string())?;
         ms.load(p, &mut b.terms);
         let dim = sc.model.dim();
-        let alive: Vec<usize> = (0..st.n).filter(|&s| st.mobile(s)).collect();
+        let alive: Vec<usize> = (0..ms.samples())
+            .filter(|&s| bits[s / 64] >> (s % 64) & 1 == 1)
+            .collect();
         b.rows.clear();
         b.rows.resize(alive.len() * dim, 0.0);
         for (i, &s) in alive.iter().enumerate() {
@@ -286,8 +336,7 @@ impl<'a> Reliable<'a> {
                 return Err(format!("the speed model returned {v}"));
             }
             if v < sc.threshold {
-                st.alive_v[s / 64] &= !(1u64 << (s % 64));
-                st.survivors_v -= 1;
+                bits[s / 64] &= !(1u64 << (s % 64));
             }
         }
         Ok(())
@@ -326,6 +375,14 @@ impl<'a> Reliable<'a> {
         }
         Ok(())
     }
+}
+
+/// Samples set in both bit sets.
+fn and_count(a: &[u64], b: &[u64]) -> usize {
+    a.iter()
+        .zip(b)
+        .map(|(x, y)| (x & y).count_ones() as usize)
+        .sum()
 }
 
 fn check_target(name: &str, t: f64) -> crate::Result<()> {
@@ -395,7 +452,7 @@ impl EdgeConstraint for Reliable<'_> {
         });
         NodeReliability {
             length: 0.0,
-            next_v: 0.0,
+            edge_v: full.clone(),
             next_a: self.accel.as_ref().map_or(f64::INFINITY, |a| a.ds),
             alive_v: full.clone(),
             alive_a: full,
@@ -413,6 +470,20 @@ impl EdgeConstraint for Reliable<'_> {
         from: [f64; 2],
         to: [f64; 2],
     ) -> Option<NodeReliability> {
-        self.step_edge(parent, from, to, true)
+        self.step_edge(parent, from, to, true, None)
+    }
+
+    fn reextend(
+        &self,
+        parent: &NodeReliability,
+        from: [f64; 2],
+        to: [f64; 2],
+        old: &NodeReliability,
+    ) -> Option<NodeReliability> {
+        self.step_edge(parent, from, to, true, Some(old))
+    }
+
+    fn max_rewire_subtree(&self) -> Option<usize> {
+        self.rewire_cap
     }
 }

@@ -163,22 +163,34 @@ impl<S: Clone> Tree<S> {
         } else {
             self.tmp.push(sx);
         }
-        // Breadth-first over the subtree of x (its children do not change).
+        // Breadth-first over the subtree of x (its children do not change): first its size
+        // against the constraint's bound, then the states.
+        let mut at = vec![0usize];
         let mut k = 0;
         while k < self.order.len() {
-            let u = self.order[k];
-            let mut ch = self.first_child[u];
+            let mut ch = self.first_child[self.order[k]];
             while ch != NONE {
-                if !stateless {
-                    match c.extend(&self.tmp[k], self.pos[u], self.pos[ch]) {
-                        Some(s) => self.tmp.push(s),
-                        None => return false,
-                    }
-                }
                 self.order.push(ch);
+                at.push(k);
                 ch = self.next_sib[ch];
             }
             k += 1;
+        }
+        if c.max_rewire_subtree()
+            .is_some_and(|m| self.order.len() - 1 > m)
+        {
+            return false;
+        }
+        if !stateless {
+            for (k, &pk) in at.iter().enumerate().skip(1) {
+                let ch = self.order[k];
+                // The parent's new state is in `tmp` at its place in `order`.
+                let u = self.order[pk];
+                match c.reextend(&self.tmp[pk], self.pos[u], self.pos[ch], &self.states[ch]) {
+                    Some(s) => self.tmp.push(s),
+                    None => return false,
+                }
+            }
         }
         self.unlink(x);
         self.link(x, p);
