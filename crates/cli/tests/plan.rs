@@ -270,3 +270,224 @@ fn rrt_star_among_discs_stays_free_and_nears_the_exact_optimum() {
     assert!(costs.windows(2).all(|w| w[1] <= w[0]), "{costs:?}");
     assert!(out.join("path.png").is_file());
 }
+
+/// A 60 m x 60 m height map with a hill, a soil map of IDs 1 and 5, as `.asc`.
+fn reliability_maps(dir: &Path) -> (String, String) {
+    let mut h = String::from(
+        "ncols 60\nnrows 60\nxllcorner 0\nyllcorner 0\ncellsize 1\nNODATA_value -9999\n",
+    );
+    let mut s = h.clone();
+    for r in 0..60 {
+        let y = 59.5 - r as f64;
+        let hs: Vec<String> = (0..60)
+            .map(|c| {
+                let x = c as f64 + 0.5;
+                let d2 = (x - 30.0).powi(2) + (y - 30.0).powi(2);
+                format!("{:.4}", 6.0 * (-d2 / (2.0 * 8.0 * 8.0)).exp())
+            })
+            .collect();
+        h.push_str(&hs.join(" "));
+        h.push('\n');
+        let ids: Vec<&str> = (0..60).map(|c| if c < 30 { "1" } else { "5" }).collect();
+        s.push_str(&ids.join(" "));
+        s.push('\n');
+    }
+    let (hp, sp) = (dir.join("h.asc"), dir.join("s.asc"));
+    std::fs::write(&hp, h).expect("write");
+    std::fs::write(&sp, s).expect("write");
+    (hp.display().to_string(), sp.display().to_string())
+}
+
+/// A `gp fit` speed surrogate of the Table 5.1 inputs (`V = 14 - 0.6 slope`, m/s) and a
+/// `narx train` GP-NARX of two rides over `h` (lags 2, 2, lead 0): their files and the series.
+fn reliability_models(d: &Path, h: &str) -> (String, String, String) {
+    // A speed surrogate of the Table 5.1 inputs: V = 14 - 0.6 slope (m/s), soils irrelevant.
+    let mut train =
+        String::from("slope_deg,k_phi,k_c,n,cohesion,friction_angle,janosi_k,max_speed\n");
+    for k in 0..40 {
+        let slope = 30.0 * k as f64 / 39.0;
+        let f = (k * 7 % 11) as f64 / 10.0;
+        train.push_str(&format!(
+            "{slope},{},{},{},{},{},{},{}\n",
+            1e7 + 9.9e8 * f,
+            5e6 + 4.95e8 * f,
+            2.0 + 0.8 * f,
+            450.0 + 500.0 * f,
+            27.5 + 10.0 * f,
+            0.029 + 0.019 * f,
+            14.0 - 0.6 * slope
+        ));
+    }
+    std::fs::write(d.join("train.csv"), train).expect("write");
+    let m = d.join("m.ron").display().to_string();
+    json(&ormp(&[
+        "gp",
+        "fit",
+        "--train",
+        &d.join("train.csv").display().to_string(),
+        "--target",
+        "max_speed",
+        "--inputs",
+        "slope_deg,k_phi,k_c,n,cohesion,friction_angle,janosi_k",
+        "--target-unit",
+        "m/s",
+        "--seed",
+        "1",
+        "--out",
+        &m,
+    ]));
+    // A NARX model of the ride over this map, lead 0, from two rides.
+    let (p1, p2) = (d.join("p1.csv"), d.join("p2.csv"));
+    std::fs::write(&p1, "x,y\n2,10\n58,20\n").expect("write");
+    std::fs::write(&p2, "x,y\n2,50\n58,35\n").expect("write");
+    let series = d.join("series.csv").display().to_string();
+    json(&ormp(&[
+        "narx",
+        "data",
+        "--height",
+        h,
+        "--paths",
+        &format!("{},{}", p1.display(), p2.display()),
+        "--ds",
+        "1",
+        "--out",
+        &series,
+    ]));
+    let a = d.join("a.ron").display().to_string();
+    json(&ormp(&[
+        "narx",
+        "train",
+        "--data",
+        &series,
+        "--method",
+        "gp-narx",
+        "--lags",
+        "2,2",
+        "--lead",
+        "0",
+        "--max-train",
+        "150",
+        "--seed",
+        "1",
+        "--out",
+        &a,
+    ]));
+    (m, a, series)
+}
+
+#[test]
+fn reliability_planners_compose_with_gp_fit_and_narx_train_files() {
+    let dir = tempfile::tempdir().expect("dir");
+    let d = dir.path();
+    let (h, s) = reliability_maps(d);
+    let (m, a, series) = reliability_models(d, &h);
+    let table = root_fixture("fixtures/tables/table_5_1.ron");
+    for planner in ["r-rrtstar", "mc-rrtstar"] {
+        let out = d.join(planner);
+        let r = json(&ormp(&[
+            "plan",
+            "--planner",
+            planner,
+            "--table",
+            &table,
+            "--height",
+            &h,
+            "--soil",
+            &s,
+            "--speed-model",
+            &m,
+            "--accel-model",
+            &a,
+            "--speed-threshold",
+            "6",
+            "--accel-threshold",
+            "50",
+            "--samples",
+            "300",
+            "--iterations",
+            "400",
+            "--range",
+            "6",
+            "--goal-bias",
+            "0.1",
+            "--start",
+            "5,30",
+            "--goal",
+            "55,30",
+            "--seed",
+            "2",
+            "--out",
+            &out.display().to_string(),
+        ]));
+        let rel = &r["reliability"];
+        let mv = rel["mmr_v"]["value"].as_f64().expect("mmr_v");
+        assert!(mv >= 0.95, "{planner}: MMR_v {mv} below its target: {r}");
+        let ci = rel["mmr_v"]["ci95"].as_array().expect("ci");
+        assert!(ci[0].as_f64().expect("lo") <= mv && mv <= ci[1].as_f64().expect("hi"));
+        if planner == "mc-rrtstar" {
+            assert!(
+                rel["mmr_a"]["value"].as_f64().expect("mmr_a") >= 0.95,
+                "{r}"
+            );
+        } else {
+            assert!(rel["mmr_a"].is_null(), "{r}");
+        }
+        // The hill's flanks are steeper than 6 m/s allows (14 - 0.6 slope < 6 above 13.3 deg):
+        // the path goes round, longer than the straight 50 m.
+        let path = read_xy(&out.join("path.csv"));
+        assert!(length(&path) > 50.5, "{planner}: {}", length(&path));
+    }
+    // A model with a lead cannot be stepped on a tree.
+    let lead = d.join("lead.ron").display().to_string();
+    json(&ormp(&[
+        "narx",
+        "train",
+        "--data",
+        &series,
+        "--method",
+        "gp-narx",
+        "--lags",
+        "2,2",
+        "--lead",
+        "1",
+        "--max-train",
+        "100",
+        "--out",
+        &lead,
+    ]));
+    let bad = ormp(&[
+        "plan",
+        "--planner",
+        "mc-rrtstar",
+        "--table",
+        &table,
+        "--height",
+        &h,
+        "--soil",
+        &s,
+        "--speed-model",
+        &m,
+        "--accel-model",
+        &lead,
+        "--samples",
+        "50",
+        "--start",
+        "5,30",
+        "--goal",
+        "55,30",
+        "--out",
+        &d.join("bad").display().to_string(),
+    ]);
+    assert_eq!(bad.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&bad.stderr).contains("lead"));
+}
+
+fn root_fixture(rel: &str) -> String {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .ancestors()
+        .nth(2)
+        .expect("root")
+        .join(rel)
+        .display()
+        .to_string()
+}

@@ -189,7 +189,7 @@ impl Ch5Config {
             pop_samples: 40,
             sim_check_rows: 200_000,
             slope_step_m: 2.0,
-            kl_energy: 0.99,
+            kl_energy: 0.999,
             kl_node_spacing: 0.5,
             ds: 1.0,
             throttle: 1.0,

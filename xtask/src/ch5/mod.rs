@@ -26,6 +26,7 @@ pub mod accel;
 pub mod config;
 mod figures;
 pub mod map;
+pub mod physics;
 pub mod planning;
 pub mod report;
 pub mod rides;
@@ -137,6 +138,28 @@ pub fn run(cfg: &Ch5Config, dir: &Path) -> anyhow::Result<DataSummary> {
     let text = planning::write_planning(&plan, dir, &mut data.outputs)?;
     data.outputs
         .push(planning::draw_fig_5_12(&data, &plan, dir)?);
+    let k = match cfg.size.as_str() {
+        "full" => 20,
+        "quick" => 6,
+        _ => 2,
+    };
+    let paths: Vec<(String, Vec<[f64; 2]>)> = plan
+        .rows
+        .iter()
+        .map(|r| (r.planner.clone(), r.path.clone()))
+        .collect();
+    let sp = crate::ch4::output::spinner("ch5: physics re-check of the paths");
+    let phys = physics::physics_check(cfg, &data, &paths, k, plan.settings.speed_spacing)?;
+    sp.finish_and_clear();
+    let text = format!(
+        "{text}\n{}",
+        physics::physics_text(&phys, cfg.a_th, cfg.v_e)
+    );
+    std::fs::write(
+        dir.join("physics_check.json"),
+        serde_json::to_string_pretty(&phys)? + "\n",
+    )?;
+    data.outputs.push("physics_check.json".into());
     eprintln!("{text}");
     write_reports(cfg, dir, &data.summary, &text)?;
     Ok(data.summary)

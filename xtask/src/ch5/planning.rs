@@ -12,10 +12,17 @@
 //!
 //! All four use the same iterations, step, goal bias and seed. The reliability planners'
 //! samples are map-wide realizations ([`reliability::mmr::MapSamples`], seed = the study
-//! seed), so each node keeps every sample's survival and an edge costs its own points.
+//! seed), so each node keeps every sample's survival and an edge costs its own points. A
+//! path meets a target when the Wilson 95 % lower bound of its MMR on the planning samples
+//! does (`Reliable::with_lower_bound`): a search that keeps the best of many paths
+//! otherwise exploits the planning samples' error (a first run planned MC-RRT*-2 to 0.950
+//! on them and measured 0.943 on fresh ones). MC-RRT*'s rewires re-drive no descendant
+//! (`with_rewire_cap(Some(0))`: only leaves are rewired), since each re-driven edge costs a
+//! NARX recursion of every sample.
 //!
 //! *Verification.* Each path is driven again on `verification_samples` fresh realizations
-//! (another seed, a finer KL: 99.9 % energy on 0.5 m nodes) with the same surrogates; the
+//! (another seed; the KL at 99.9 % energy on 0.5 m nodes, as the planning samples) with the
+//! same surrogates; the
 //! table reports these `MMR_v` and `MMR_a` with Wilson 95 % intervals beside the planning
 //! samples' values.
 
@@ -227,8 +234,10 @@ pub fn run_planning(cfg: &Ch5Config, data: &Ch5Data) -> anyhow::Result<Planning>
         ds: cfg.ds,
         input: data.accel.input,
     };
-    let r_v = Reliable::new(&ms, Some(speed()), None)?;
-    let r_va = Reliable::new(&ms, Some(speed()), Some(accel()))?.with_rewire_cap(Some(0));
+    let r_v = Reliable::new(&ms, Some(speed()), None)?.with_lower_bound(true);
+    let r_va = Reliable::new(&ms, Some(speed()), Some(accel()))?
+        .with_rewire_cap(Some(0))
+        .with_lower_bound(true);
     // The verification samples: a fresh seed, a finer expansion.
     let sp = crate::ch4::output::spinner("ch5: verification samples");
     let fresh = MapSamples::new(

@@ -73,6 +73,8 @@ pub struct Reliable<'a> {
     accel: Option<AccelCheck<'a>>,
     error: Mutex<Option<String>>,
     rewire_cap: Option<usize>,
+    /// Require the Wilson 95 % lower bound of an MMR (not its estimate) to reach the target.
+    lower_bound: bool,
     /// Edges driven (new edges, and edges re-driven after a rewire upstream).
     edges: std::sync::atomic::AtomicUsize,
 }
@@ -163,6 +165,7 @@ impl<'a> Reliable<'a> {
             accel,
             error: Mutex::new(None),
             rewire_cap,
+            lower_bound: false,
             edges: std::sync::atomic::AtomicUsize::new(0),
         })
     }
@@ -174,6 +177,31 @@ impl<'a> Reliable<'a> {
             rewire_cap: cap,
             ..self
         }
+    }
+
+    /// With `on`, a path meets a target `R` only when the Wilson 95 % lower bound of its MMR
+    /// on the samples is at least `R` (a margin for the sampling error of the planning
+    /// samples, which a search that picks the best of many paths otherwise exploits).
+    pub fn with_lower_bound(self, on: bool) -> Self {
+        Reliable {
+            lower_bound: on,
+            ..self
+        }
+    }
+
+    /// The fewest survivors of `n` samples that meet `target`.
+    fn needed(&self, target: f64) -> usize {
+        let n = self.samples.samples();
+        let est = (target * n as f64).ceil() as usize;
+        if !self.lower_bound {
+            return est;
+        }
+        (est..=n)
+            .find(|&s| {
+                let e = reliability::mc::Estimate::from_counts((n - s) as u64, n as u64);
+                1.0 - e.ci95.1 >= target
+            })
+            .unwrap_or(n + 1)
     }
 
     /// Edges driven so far (new and re-driven): the unit of a reliability planner's cost.
@@ -236,7 +264,6 @@ impl<'a> Reliable<'a> {
             let t = s - parent.length;
             [from[0] + t * dir[0], from[1] + t * dir[1]]
         };
-        let n = self.samples.samples();
         let mut buf = Buffers::new(self.samples);
         if let Some(sc) = &self.speed {
             match old {
@@ -251,7 +278,7 @@ impl<'a> Reliable<'a> {
                             return None;
                         }
                         let alive = and_count(&parent.alive_v, &st.edge_v);
-                        if enforce && (alive as f64) < sc.target * n as f64 {
+                        if enforce && alive < self.needed(sc.target) {
                             return None;
                         }
                     }
@@ -265,7 +292,7 @@ impl<'a> Reliable<'a> {
                 *a = p & e;
             }
             st.survivors_v = st.alive_v.iter().map(|w| w.count_ones() as usize).sum();
-            if enforce && (st.survivors_v as f64) < sc.target * n as f64 {
+            if enforce && st.survivors_v < self.needed(sc.target) {
                 return None;
             }
         }
@@ -277,7 +304,7 @@ impl<'a> Reliable<'a> {
                     return None;
                 }
                 st.next_a += ac.ds;
-                if enforce && (st.survivors_a as f64) < ac.target * n as f64 {
+                if enforce && st.survivors_a < self.needed(ac.target) {
                     return None;
                 }
             }
