@@ -8,7 +8,8 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 
 use planners::rrt::oracle::shortest_path;
 use planners::{
-    Disc, EdgeConstraint, Obstacles, PlanError, RrtOptions, RrtResult, Unconstrained, rrt_star,
+    Disc, EdgeConstraint, Obstacles, PlanError, RrtOptions, RrtResult, Unconstrained, Workspace,
+    rrt_star,
 };
 use proptest::prelude::*;
 
@@ -475,4 +476,39 @@ fn axis_aligned_runs_with_many_shared_coordinates_work() {
     eprintln!("{on_line} of {} nodes at y = 100 exactly", res.nodes);
     assert!(on_line > 32, "more than a kd bucket's worth");
     assert!(res.found() && res.cost < 202.0, "{}", res.cost);
+}
+
+#[test]
+fn shortcutting_keeps_the_path_free_never_longer_and_within_the_constraint() {
+    let ws = Obstacles::new([0.0, 0.0, 200.0, 200.0], ten_discs(), vec![]).expect("ws");
+    let opts = RrtOptions {
+        iterations: 3000,
+        seed: 5,
+        ..RrtOptions::default()
+    };
+    let res = rrt_star(&ws, &Unconstrained, [10.0, 10.0], [190.0, 190.0], &opts).expect("plan");
+    assert!(res.found());
+    let (short, state) = planners::rrt::shortcut(&ws, &Unconstrained, &res.path);
+    assert!(state.is_some());
+    let len = |p: &[[f64; 2]]| -> f64 {
+        p.windows(2)
+            .map(|w| (w[1][0] - w[0][0]).hypot(w[1][1] - w[0][1]))
+            .sum()
+    };
+    assert_eq!(short.first(), res.path.first());
+    assert_eq!(short.last(), res.path.last());
+    assert!(
+        len(&short) <= res.cost + 1e-9,
+        "{} vs {}",
+        len(&short),
+        res.cost
+    );
+    assert!(short.len() <= res.path.len());
+    let best = shortest_path(&ws, [10.0, 10.0], [190.0, 190.0])
+        .expect("oracle")
+        .length;
+    assert!(len(&short) >= best - 1e-9);
+    for w in short.windows(2) {
+        assert!(ws.segment_free(w[0], w[1]));
+    }
 }

@@ -140,6 +140,16 @@ fn every_node_carries_what_its_path_gives_and_the_goal_path_matches_a_direct_cou
             assert!(st.mmr_v() >= 0.9 && st.mmr_a() >= 0.9);
         }
         // The straight line crosses the hill's steep flanks: the planner must have gone round.
+        // Shortcutting keeps both targets, and its end state is its path driven afresh.
+        let (short, st) = planners::rrt::shortcut(&ws, &rel, &res.path);
+        let st = st.expect("the planned path itself is accepted");
+        assert_eq!(rel.drive(&short).as_ref(), Some(&st));
+        assert!(st.mmr_v() >= 0.9 && st.mmr_a() >= 0.9);
+        let short_len: f64 = short
+            .windows(2)
+            .map(|w| (w[1][0] - w[0][0]).hypot(w[1][1] - w[0][1]))
+            .sum();
+        assert!(short_len <= res.cost + 1e-9);
         let straight = rel.drive_all(&[start, goal]).expect("drive");
         let goal_state = res.goal_state.clone().expect("state");
         assert!(

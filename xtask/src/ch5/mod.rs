@@ -24,6 +24,7 @@
 
 pub mod accel;
 pub mod config;
+pub mod fig515;
 mod figures;
 pub mod map;
 pub mod physics;
@@ -138,6 +139,10 @@ pub fn run(cfg: &Ch5Config, dir: &Path) -> anyhow::Result<DataSummary> {
     let text = planning::write_planning(&plan, dir, &mut data.outputs)?;
     data.outputs
         .push(planning::draw_fig_5_12(&data, &plan, dir)?);
+    if !plan.rrt_extremes.0.is_empty() {
+        let (v, a) = &plan.rrt_extremes;
+        data.outputs.extend(fig515::draw(cfg, v, a, "RRT*", dir)?);
+    }
     let k = match cfg.size.as_str() {
         "full" => 20,
         "quick" => 6,
@@ -146,7 +151,12 @@ pub fn run(cfg: &Ch5Config, dir: &Path) -> anyhow::Result<DataSummary> {
     let paths: Vec<(String, Vec<[f64; 2]>)> = plan
         .rows
         .iter()
-        .map(|r| (r.planner.clone(), r.path.clone()))
+        .flat_map(|r| {
+            [
+                (r.planner.clone(), r.path.clone()),
+                (format!("{} (shortcut)", r.planner), r.shortcut.clone()),
+            ]
+        })
         .collect();
     let sp = crate::ch4::output::spinner("ch5: physics re-check of the paths");
     let phys = physics::physics_check(cfg, &data, &paths, k, plan.settings.speed_spacing)?;

@@ -87,7 +87,7 @@ fn terrains(
 
 /// Speed points of a path as the planners place them: `ceil(L / spacing)` per edge, the
 /// end included, with the edge's heading.
-fn speed_points(path: &[[f64; 2]], spacing: f64) -> Vec<([f64; 2], [f64; 2])> {
+pub(crate) fn speed_points(path: &[[f64; 2]], spacing: f64) -> Vec<([f64; 2], [f64; 2])> {
     let mut pts = Vec::new();
     for w in path.windows(2) {
         let l = (w[1][0] - w[0][0]).hypot(w[1][1] - w[0][1]);
@@ -219,7 +219,7 @@ pub fn physics_check(
 pub fn physics_text(rows: &[PhysicsRow], a_th: f64, v_e: f64) -> String {
     let mut s = format!(
         "physics re-check on fresh terrains (grid sampler; simulator / surrogate / agree):\n\
-         {:<10} {:>9} {:>22} {:>20} {:>22} {:>12}\n",
+         {:<22} {:>9} {:>22} {:>20} {:>22} {:>12}\n",
         "method",
         "terrains",
         format!("ride max|a| <= {a_th}"),
@@ -229,7 +229,7 @@ pub fn physics_text(rows: &[PhysicsRow], a_th: f64, v_e: f64) -> String {
     );
     for r in rows {
         s.push_str(&format!(
-            "{:<10} {:>9} {:>10} / {:>3} / {:>3} {:>9.1} / {:>6.1} {:>10} / {:>3} / {:>3} {:>11.4}\n",
+            "{:<22} {:>9} {:>10} / {:>3} / {:>3} {:>9.1} / {:>6.1} {:>10} / {:>3} / {:>3} {:>11.4}\n",
             r.planner,
             r.terrains,
             r.accel_pass.0,

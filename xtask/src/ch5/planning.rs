@@ -35,7 +35,7 @@ use reliability::mc::Estimate;
 use reliability::mmr::{MapSamples, MapSamplesOptions};
 use reliability::smr::model::SpeedModel;
 use serde::Serialize;
-use terrain_field::{GeoRef, Grid};
+use terrain_field::GeoRef;
 
 use super::Ch5Data;
 use super::config::Ch5Config;
@@ -97,6 +97,13 @@ pub struct PlanRow {
     pub edges_driven: usize,
     /// The path.
     pub path: Vec<[f64; 2]>,
+    /// The path shortcut under the same workspace and constraint
+    /// ([`planners::rrt::shortcut`]), its length and verification `MMR_v`, `MMR_a`.
+    pub shortcut: Vec<[f64; 2]>,
+    /// Length of the shortcut path (m).
+    pub shortcut_length: f64,
+    /// Its `MMR_v` and `MMR_a` on the verification samples.
+    pub shortcut_mmr: [f64; 2],
     /// `(iteration, best cost)` history.
     pub history: Vec<(usize, f64)>,
 }
@@ -115,9 +122,20 @@ pub struct Planning {
     /// Two-leg paths bent `offset` m south-east of the straight line at its middle:
     /// `(offset, length, MMR_v, MMR_a)` on the verification samples.
     pub corridor: Vec<(f64, f64, f64, f64)>,
+    /// Per verification sample, RRT*'s lowest speed and largest `|a|` along its path (Fig.
+    /// 5.15; not serialized).
+    #[serde(skip)]
+    pub rrt_extremes: (Vec<f64>, Vec<f64>),
     /// The GO/NO-GO map (not serialized).
     #[serde(skip)]
     pub gonogo: Option<GoMap>,
+}
+
+/// Length of a polyline.
+fn polyline_length(p: &[[f64; 2]]) -> f64 {
+    p.windows(2)
+        .map(|w| (w[1][0] - w[0][0]).hypot(w[1][1] - w[0][1]))
+        .sum()
 }
 
 /// The GO/NO-GO map of Eqs. 5.33-5.36: a cell is GO when at least `R_v` of the samples are
@@ -274,7 +292,7 @@ pub fn run_planning(cfg: &Ch5Config, data: &Ch5Data) -> anyhow::Result<Planning>
         let pb = crate::ch4::output::spinner(&format!("ch5: {name}"));
         let t = Instant::now();
         let before = r_v.edges_driven() + r_va.edges_driven();
-        let (path, cost, nodes, history, plan_state) = match k {
+        let (path, cost, nodes, history) = match k {
             0 => summarize(rrt_star(
                 &gonogo,
                 &Unconstrained,
@@ -288,6 +306,14 @@ pub fn run_planning(cfg: &Ch5Config, data: &Ch5Data) -> anyhow::Result<Planning>
         };
         let time_s = t.elapsed().as_secs_f64();
         let edges_driven = r_v.edges_driven() + r_va.edges_driven() - before;
+        // The path shortcut under the planner's own workspace and constraint.
+        let short = match k {
+            0 => planners::rrt::shortcut(&gonogo, &Unconstrained, &path).0,
+            1 => planners::rrt::shortcut(&open, &r_v, &path).0,
+            2 => planners::rrt::shortcut(&open, &r_va, &path).0,
+            _ => planners::rrt::shortcut(&gonogo, &r_va, &path).0,
+        };
+        let short_v = verify.drive_all(&short);
         pb.finish_and_clear();
         for c in [&r_v, &r_va] {
             if let Some(e) = c.take_error() {
@@ -295,7 +321,6 @@ pub fn run_planning(cfg: &Ch5Config, data: &Ch5Data) -> anyhow::Result<Planning>
             }
         }
         // Driven afresh on the planning samples with both checks (not read from the tree).
-        let _ = plan_state;
         let planned: Option<NodeReliability> = r_va.drive_all(&path);
         let planning_mmr = planned.map_or([f64::NAN; 2], |s| [s.mmr_v(), s.mmr_a()]);
         let v = verify.drive_all(&path);
@@ -312,11 +337,21 @@ pub fn run_planning(cfg: &Ch5Config, data: &Ch5Data) -> anyhow::Result<Planning>
             time_s,
             nodes,
             edges_driven,
+            shortcut_length: polyline_length(&short),
+            shortcut_mmr: short_v.map_or([f64::NAN; 2], |s| [s.mmr_v(), s.mmr_a()]),
+            shortcut: short,
             path,
             history,
         });
     }
+    let rrt_extremes = match rows.first() {
+        Some(r) if r.path.len() >= 2 => {
+            super::fig515::extremes(cfg, data, &fresh, &r.path, set.speed_spacing)?
+        }
+        _ => (Vec::new(), Vec::new()),
+    };
     Ok(Planning {
+        rrt_extremes,
         settings: set,
         go_cells: (gonogo.go_count(), gonogo.mask().len()),
         gonogo_s,
@@ -326,27 +361,11 @@ pub fn run_planning(cfg: &Ch5Config, data: &Ch5Data) -> anyhow::Result<Planning>
     })
 }
 
-type Summary = (
-    Vec<[f64; 2]>,
-    f64,
-    usize,
-    Vec<(usize, f64)>,
-    Option<NodeReliability>,
-);
+type Summary = (Vec<[f64; 2]>, f64, usize, Vec<(usize, f64)>);
 
-/// The path, cost, nodes, history and (for a reliability planner) the goal's state.
-fn summarize<S: Clone + 'static>(r: RrtResult<S>) -> Summary {
-    let state = r.goal_state.clone().and_then(|s| {
-        (&s as &dyn std::any::Any)
-            .downcast_ref::<NodeReliability>()
-            .cloned()
-    });
-    (r.path, r.cost, r.nodes, r.best_cost_history, state)
-}
-
-/// A grid of the mean height for figures (the map itself).
-pub fn height_grid(data: &Ch5Data) -> &Grid<f64> {
-    &data.map.height_mean
+/// The path, cost, nodes and history of a run.
+fn summarize<S>(r: RrtResult<S>) -> Summary {
+    (r.path, r.cost, r.nodes, r.best_cost_history)
 }
 
 /// The dissertation's Table 5.2: length (m), `MMR_v`, `MMR_a`, time (h).
@@ -391,6 +410,17 @@ pub fn table_text(p: &Planning) -> String {
             .collect::<Vec<_>>()
             .join(", ")
     ));
+    s.push_str("after shortcutting (same workspace and constraint; fresh-sample MMR):\n");
+    for r in &p.rows {
+        s.push_str(&format!(
+            "  {:<10} {:>7.2} m ({} vertices), MMR_v {:.4}, MMR_a {:.4}\n",
+            r.planner,
+            r.shortcut_length,
+            r.shortcut.len(),
+            r.shortcut_mmr[0],
+            r.shortcut_mmr[1]
+        ));
+    }
     s.push_str("two-leg paths bent south-east of the straight line (verification samples):\n");
     for (off, len, v, a) in &p.corridor {
         s.push_str(&format!(

@@ -237,6 +237,19 @@ fn tiny_planners_keep_their_constraints_and_their_paths_join_start_and_goal() {
     let data = super::run_data(&cfg, dir.path()).expect("data");
     let plan = super::planning::run_planning(&cfg, &data).expect("planning");
     let gonogo = plan.gonogo.as_ref().expect("GO/NO-GO map");
+    // Fig. 5.15's per-sample extremes count the same failures as the table's MMRs.
+    let (v, a) = &plan.rrt_extremes;
+    let n = v.len() as f64;
+    let share_v = v.iter().filter(|&&x| x < cfg.v_e).count() as f64 / n;
+    let share_a = a.iter().filter(|&&x| !(x <= cfg.a_th)).count() as f64 / n;
+    assert!(
+        (share_v - (1.0 - plan.rows[0].mmr_v.0)).abs() < 1e-12,
+        "{share_v}"
+    );
+    assert!(
+        (share_a - (1.0 - plan.rows[0].mmr_a.0)).abs() < 1e-12,
+        "{share_a}"
+    );
     assert_eq!(plan.rows.len(), 4);
     eprintln!("{}", super::planning::table_text(&plan));
     for (k, r) in plan.rows.iter().enumerate() {

@@ -32,6 +32,7 @@ pub mod oracle;
 mod planner;
 pub mod reliable;
 mod sample;
+pub mod shortcut;
 mod tree;
 pub mod workspace;
 
@@ -40,6 +41,7 @@ mod tests;
 
 pub use planner::rrt_star;
 pub use reliable::{AccelCheck, NodeReliability, Reliable, SpeedCheck};
+pub use shortcut::shortcut;
 pub use workspace::{Disc, Obstacles, Polygon, Workspace};
 
 /// What a node carries besides its position and cost, e.g. the per-sample survival of the
