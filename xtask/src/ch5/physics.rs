@@ -19,9 +19,6 @@ use rayon::prelude::*;
 use reliability::smr::model::SpeedModel;
 use serde::Serialize;
 use terrain_field::Grid;
-use terrain_field::kernel::Kernel;
-use terrain_field::sampler::GridMethod;
-use terrain_field::spec::{FieldSpec, GridSpec};
 
 use super::Ch5Data;
 use super::config::Ch5Config;
@@ -48,34 +45,10 @@ pub struct PhysicsRow {
 }
 
 /// Fresh terrains: the mean height plus `k` realizations of Table 5.1's height uncertainty.
-fn terrains(
-    cfg: &Ch5Config,
-    data: &Ch5Data,
-    k: usize,
-    seed: u64,
-) -> anyhow::Result<Vec<Grid<f64>>> {
+fn terrains(data: &Ch5Data, k: usize, seed: u64) -> anyhow::Result<Vec<Grid<f64>>> {
     let h = &data.map.height_mean;
-    let stat = data
-        .map
-        .table()
-        .height
-        .context("Table 5.1 has no height statistics")?;
-    let (lx, ly) = stat.lengths.unwrap_or((30.0, 30.0));
-    let spec = FieldSpec {
-        grid: GridSpec {
-            ncols: h.ncols(),
-            nrows: h.nrows(),
-            cellsize: h.cellsize(),
-            xll: h.geo().xll,
-            yll: h.geo().yll,
-        },
-        mean: 0.0,
-        std: stat.std,
-        kernel: Kernel::SquaredExponential { lx, ly },
-        method: GridMethod::Auto,
-    };
-    let _ = cfg;
-    spec.sample(k, seed)
+    super::rides::uncertainty_spec(&data.map)?
+        .sample(k, seed)
         .context("sampling fresh terrains")?
         .into_iter()
         .map(|z| {
@@ -113,7 +86,7 @@ pub fn physics_check(
     spacing: f64,
 ) -> anyhow::Result<Vec<PhysicsRow>> {
     let seed = cfg.seed ^ 0x00f1_51c5;
-    let grids = terrains(cfg, data, k, seed)?;
+    let grids = terrains(data, k, seed)?;
     let soils = data.map.map_samples(cfg, k, seed ^ 0x5011)?;
     let sim = MaxSpeedSimulator::new(Vehicle::hmmwv()?, SpeedMethod::QuasiStatic)?;
     let vehicle = Vehicle::hmmwv()?;

@@ -41,12 +41,23 @@ use super::map::{Ch5Map, Region};
 /// The mean map plus one realization of Table 5.1's height uncertainty (module docs).
 pub fn realization(cfg: &Ch5Config, map: &Ch5Map) -> anyhow::Result<Grid<f64>> {
     let h = &map.height_mean;
+    let z = uncertainty_spec(map)?
+        .sample(1, cfg.seed)
+        .context("sampling the height uncertainty")?
+        .remove(0);
+    let data = h.data().iter().zip(z.data()).map(|(m, d)| m + d).collect();
+    Ok(h.with_data(data)?)
+}
+
+/// Table 5.1's height uncertainty (zero mean) on the mean height's grid.
+pub(crate) fn uncertainty_spec(map: &Ch5Map) -> anyhow::Result<FieldSpec> {
+    let h = &map.height_mean;
     let stat = map
         .table()
         .height
         .context("Table 5.1 has no height statistics")?;
     let (lx, ly) = stat.lengths.unwrap_or((30.0, 30.0));
-    let spec = FieldSpec {
+    Ok(FieldSpec {
         grid: GridSpec {
             ncols: h.ncols(),
             nrows: h.nrows(),
@@ -58,13 +69,7 @@ pub fn realization(cfg: &Ch5Config, map: &Ch5Map) -> anyhow::Result<Grid<f64>> {
         std: stat.std,
         kernel: Kernel::SquaredExponential { lx, ly },
         method: GridMethod::Auto,
-    };
-    let z = spec
-        .sample(1, cfg.seed)
-        .context("sampling the height uncertainty")?
-        .remove(0);
-    let data = h.data().iter().zip(z.data()).map(|(m, d)| m + d).collect();
-    Ok(h.with_data(data)?)
+    })
 }
 
 /// One path of Fig. 5.10.
