@@ -482,6 +482,62 @@ fn reliability_planners_compose_with_gp_fit_and_narx_train_files() {
     assert!(String::from_utf8_lossy(&bad.stderr).contains("lead"));
 }
 
+#[test]
+fn a_shortcut_path_planned_to_the_lower_bound_keeps_its_targets() {
+    let dir = tempfile::tempdir().expect("dir");
+    let d = dir.path();
+    let (h, s) = reliability_maps(d);
+    let (m, a, _) = reliability_models(d, &h);
+    let table = root_fixture("fixtures/tables/table_5_1.ron");
+    // Shortcut and planned to the lower bound: never longer, and the lower bound meets R.
+    let out = d.join("short");
+    let r = json(&ormp(&[
+        "plan",
+        "--planner",
+        "mc-rrtstar",
+        "--table",
+        &table,
+        "--height",
+        &h,
+        "--soil",
+        &s,
+        "--speed-model",
+        &m,
+        "--accel-model",
+        &a,
+        "--speed-threshold",
+        "6",
+        "--accel-threshold",
+        "50",
+        "--samples",
+        "300",
+        "--iterations",
+        "400",
+        "--range",
+        "6",
+        "--goal-bias",
+        "0.1",
+        "--start",
+        "5,30",
+        "--goal",
+        "55,30",
+        "--seed",
+        "2",
+        "--shortcut",
+        "--lower-bound",
+        "--out",
+        &out.display().to_string(),
+    ]));
+    let (len, planned) = (
+        r["length"].as_f64().expect("len"),
+        r["planned_length"].as_f64().expect("planned"),
+    );
+    assert!(len <= planned + 1e-9 && len > 50.5, "{len} vs {planned}");
+    assert!((length(&read_xy(&out.join("path.csv"))) - len).abs() < 1e-6);
+    let lo = r["reliability"]["mmr_v"]["ci95"][0].as_f64().expect("lo");
+    assert!(lo >= 0.95, "lower bound {lo}: {r}");
+}
+
 fn root_fixture(rel: &str) -> String {
     Path::new(env!("CARGO_MANIFEST_DIR"))
         .ancestors()

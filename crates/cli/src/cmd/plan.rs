@@ -146,6 +146,14 @@ pub struct PlanArgs {
     /// RRT*, beyond the dissertation).
     #[arg(long, help_heading = "RRT*")]
     pub(crate) informed: bool,
+    /// RRT*: shortcut the planned path (the farthest accepted jump from each vertex, under the
+    /// same workspace and constraint); report.json keeps the planned length.
+    #[arg(long, help_heading = "RRT*")]
+    pub(crate) shortcut: bool,
+    /// Reliability planners: a path meets a target only when the Wilson 95 % lower bound of
+    /// its MMR on the samples does (a margin for the samples' error).
+    #[arg(long, help_heading = "Reliability planners")]
+    pub(crate) lower_bound: bool,
     /// Reliability planners: the statistics table of the map's fields (RON, e.g.
     /// fixtures/tables/table_5_1.ron).
     #[arg(long, value_name = "T.ron", help_heading = "Reliability planners")]

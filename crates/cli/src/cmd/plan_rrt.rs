@@ -133,8 +133,11 @@ pub fn run(a: &PlanArgs, start: [f64; 2], goal: [f64; 2]) -> anyhow::Result<serd
     }
     if matches!(a.planner, Planner::Rrtstar) {
         let sp = space(a, None)?;
-        let res = rrt_star(sp.ws(), &planners::Unconstrained, start, goal, &opts)?;
-        return finish(a, &sp, start, goal, &res, None);
+        let mut res = rrt_star(sp.ws(), &planners::Unconstrained, start, goal, &opts)?;
+        let raw = shorten(a, &mut res, |p| {
+            planners::rrt::shortcut(sp.ws(), &planners::Unconstrained, p).0
+        });
+        return finish(a, &sp, start, goal, &res, None, raw);
     }
     let rel = ReliabilityInputs::load(a)?;
     let sp = space(a, Some(inset(rel.samples.soil_ids().extent())))?;
@@ -156,12 +159,33 @@ pub fn run(a: &PlanArgs, start: [f64; 2], goal: [f64; 2]) -> anyhow::Result<serd
         }),
         (None, _) => bail!("mc-rrtstar and mc-rrtstar-2 check MMR_a too: give --accel-model A.ron"),
     };
-    let c = Reliable::new(&rel.samples, Some(speed), accel)?;
-    let res = rrt_star(sp.ws(), &c, start, goal, &opts)?;
+    let c = Reliable::new(&rel.samples, Some(speed), accel)?.with_lower_bound(a.lower_bound);
+    let mut res = rrt_star(sp.ws(), &c, start, goal, &opts)?;
+    let raw = shorten(a, &mut res, |p| planners::rrt::shortcut(sp.ws(), &c, p).0);
     if let Some(e) = c.take_error() {
         bail!("a model failed while planning: {e}");
     }
-    finish(a, &sp, start, goal, &res, Some(&c))
+    finish(a, &sp, start, goal, &res, Some(&c), raw)
+}
+
+/// With `--shortcut`, replaces the result's path by its shortcut and returns the planned
+/// path's length.
+fn shorten<S>(
+    a: &PlanArgs,
+    res: &mut RrtResult<S>,
+    cut: impl Fn(&[[f64; 2]]) -> Vec<[f64; 2]>,
+) -> Option<f64> {
+    if !a.shortcut || !res.found() {
+        return None;
+    }
+    let raw = res.cost;
+    res.path = cut(&res.path);
+    res.cost = res
+        .path
+        .windows(2)
+        .map(|w| (w[1][0] - w[0][0]).hypot(w[1][1] - w[0][1]))
+        .sum();
+    Some(raw)
 }
 
 /// The soil map's extent less half a metre on each side (heights are read either side of a
@@ -245,6 +269,7 @@ fn finish<S>(
     goal: [f64; 2],
     res: &RrtResult<S>,
     rel: Option<&Reliable<'_>>,
+    planned_length: Option<f64>,
 ) -> anyhow::Result<serde_json::Value> {
     if !res.found() {
         bail!(
@@ -283,6 +308,7 @@ fn finish<S>(
             "speed_threshold": a.speed_threshold,
             "accel_threshold": a.planner_checks_accel().then_some(a.accel_threshold),
             "targets": { "r_v": a.target_v, "r_a": a.planner_checks_accel().then_some(a.target_a) },
+            "lower_bound": a.lower_bound,
             "note": "on the planning samples (seed --seed); verify on fresh samples for an independent estimate",
         })
     });
@@ -291,6 +317,8 @@ fn finish<S>(
         "start": start,
         "goal": goal,
         "length": res.cost,
+        "planned_length": planned_length.unwrap_or(res.cost),
+        "shortcut": planned_length.is_some(),
         "points": res.path.len(),
         "iterations": res.iterations,
         "nodes": res.nodes,
