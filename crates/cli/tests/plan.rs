@@ -375,29 +375,38 @@ fn reliability_models(d: &Path, h: &str) -> (String, String, String) {
     (m, a, series)
 }
 
-#[test]
-fn reliability_planners_compose_with_gp_fit_and_narx_train_files() {
-    let dir = tempfile::tempdir().expect("dir");
-    let d = dir.path();
-    let (h, s) = reliability_maps(d);
-    let (m, a, series) = reliability_models(d, &h);
-    let table = root_fixture("fixtures/tables/table_5_1.ron");
-    for planner in ["r-rrtstar", "mc-rrtstar"] {
-        let out = d.join(planner);
-        let r = json(&ormp(&[
+/// `ormp` with owned arguments.
+fn run(args: &[String]) -> std::process::Output {
+    ormp(&args.iter().map(String::as_str).collect::<Vec<_>>())
+}
+
+/// The inputs of a reliability planner on the test map, and its command line.
+struct ReliabilityFiles<'a> {
+    table: &'a str,
+    h: &'a str,
+    s: &'a str,
+    m: &'a str,
+    a: &'a str,
+}
+
+impl ReliabilityFiles<'_> {
+    /// `ormp plan --planner P` from (5, 30) to (55, 30) with thresholds 6 m/s and 50 m/s^2,
+    /// 300 samples, 400 iterations, then `extra`.
+    fn plan_args<'b>(&'b self, planner: &'b str, out: &Path, extra: &[&'b str]) -> Vec<String> {
+        let mut v: Vec<String> = [
             "plan",
             "--planner",
             planner,
             "--table",
-            &table,
+            self.table,
             "--height",
-            &h,
+            self.h,
             "--soil",
-            &s,
+            self.s,
             "--speed-model",
-            &m,
+            self.m,
             "--accel-model",
-            &a,
+            self.a,
             "--speed-threshold",
             "6",
             "--accel-threshold",
@@ -416,9 +425,33 @@ fn reliability_planners_compose_with_gp_fit_and_narx_train_files() {
             "55,30",
             "--seed",
             "2",
-            "--out",
-            &out.display().to_string(),
-        ]));
+        ]
+        .iter()
+        .chain(extra)
+        .map(|x| x.to_string())
+        .collect();
+        v.extend(["--out".to_string(), out.display().to_string()]);
+        v
+    }
+}
+
+#[test]
+fn reliability_planners_compose_with_gp_fit_and_narx_train_files() {
+    let dir = tempfile::tempdir().expect("dir");
+    let d = dir.path();
+    let (h, s) = reliability_maps(d);
+    let (m, a, series) = reliability_models(d, &h);
+    let table = root_fixture("fixtures/tables/table_5_1.ron");
+    for planner in ["r-rrtstar", "mc-rrtstar"] {
+        let out = d.join(planner);
+        let files = ReliabilityFiles {
+            table: &table,
+            h: &h,
+            s: &s,
+            m: &m,
+            a: &a,
+        };
+        let r = json(&run(&files.plan_args(planner, &out, &[])));
         let rel = &r["reliability"];
         let mv = rel["mmr_v"]["value"].as_f64().expect("mmr_v");
         assert!(mv >= 0.95, "{planner}: MMR_v {mv} below its target: {r}");
@@ -491,43 +524,18 @@ fn a_shortcut_path_planned_to_the_lower_bound_keeps_its_targets() {
     let table = root_fixture("fixtures/tables/table_5_1.ron");
     // Shortcut and planned to the lower bound: never longer, and the lower bound meets R.
     let out = d.join("short");
-    let r = json(&ormp(&[
-        "plan",
-        "--planner",
+    let files = ReliabilityFiles {
+        table: &table,
+        h: &h,
+        s: &s,
+        m: &m,
+        a: &a,
+    };
+    let r = json(&run(&files.plan_args(
         "mc-rrtstar",
-        "--table",
-        &table,
-        "--height",
-        &h,
-        "--soil",
-        &s,
-        "--speed-model",
-        &m,
-        "--accel-model",
-        &a,
-        "--speed-threshold",
-        "6",
-        "--accel-threshold",
-        "50",
-        "--samples",
-        "300",
-        "--iterations",
-        "400",
-        "--range",
-        "6",
-        "--goal-bias",
-        "0.1",
-        "--start",
-        "5,30",
-        "--goal",
-        "55,30",
-        "--seed",
-        "2",
-        "--shortcut",
-        "--lower-bound",
-        "--out",
-        &out.display().to_string(),
-    ]));
+        &out,
+        &["--shortcut", "--lower-bound"],
+    )));
     let (len, planned) = (
         r["length"].as_f64().expect("len"),
         r["planned_length"].as_f64().expect("planned"),

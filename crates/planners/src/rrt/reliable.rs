@@ -75,6 +75,8 @@ pub struct Reliable<'a> {
     rewire_cap: Option<usize>,
     /// Require the Wilson 95 % lower bound of an MMR (not its estimate) to reach the target.
     lower_bound: bool,
+    /// The fewest survivors that meet `R_v` and `R_a` (from the targets and `lower_bound`).
+    need: (usize, usize),
     /// Edges driven (new edges, and edges re-driven after a rewire upstream).
     edges: std::sync::atomic::AtomicUsize,
 }
@@ -166,8 +168,10 @@ impl<'a> Reliable<'a> {
             error: Mutex::new(None),
             rewire_cap,
             lower_bound: false,
+            need: (0, 0),
             edges: std::sync::atomic::AtomicUsize::new(0),
-        })
+        }
+        .with_needs())
     }
 
     /// The most descendants one rewire may re-drive (`None`: any number). Without an
@@ -187,6 +191,16 @@ impl<'a> Reliable<'a> {
             lower_bound: on,
             ..self
         }
+        .with_needs()
+    }
+
+    /// Computes the survivor counts the targets need once, outside the edge loops.
+    fn with_needs(self) -> Self {
+        let need = (
+            self.speed.as_ref().map_or(0, |s| self.needed(s.target)),
+            self.accel.as_ref().map_or(0, |a| self.needed(a.target)),
+        );
+        Reliable { need, ..self }
     }
 
     /// The fewest survivors of `n` samples that meet `target`.
@@ -278,7 +292,7 @@ impl<'a> Reliable<'a> {
                             return None;
                         }
                         let alive = and_count(&parent.alive_v, &st.edge_v);
-                        if enforce && alive < self.needed(sc.target) {
+                        if enforce && alive < self.need.0 {
                             return None;
                         }
                     }
@@ -292,7 +306,7 @@ impl<'a> Reliable<'a> {
                 *a = p & e;
             }
             st.survivors_v = st.alive_v.iter().map(|w| w.count_ones() as usize).sum();
-            if enforce && st.survivors_v < self.needed(sc.target) {
+            if enforce && st.survivors_v < self.need.0 {
                 return None;
             }
         }
@@ -304,7 +318,7 @@ impl<'a> Reliable<'a> {
                     return None;
                 }
                 st.next_a += ac.ds;
-                if enforce && st.survivors_a < self.needed(ac.target) {
+                if enforce && st.survivors_a < self.need.1 {
                     return None;
                 }
             }
