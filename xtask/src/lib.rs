@@ -6,6 +6,7 @@ pub mod bench;
 pub mod bench_dpgmm;
 pub mod bench_narx;
 pub mod bench_physarum;
+pub mod bench_rrt;
 pub mod ch2;
 pub mod ch3;
 pub mod ch4;

@@ -57,9 +57,10 @@ enum Command {
     /// outside the limit-state calls: per iteration on 10^6 rows, totals of growing runs),
     /// `physarum` (the Physarum solver against a SciPy implementation of the same update),
     /// `dpgmm` (the Dirichlet-process mixture against scikit-learn's BayesianGaussianMixture),
-    /// `narx` (DENA-GP training on Ch. 2's Scenario 1, recursive prediction of 2000 steps).
+    /// `narx` (DENA-GP training on Ch. 2's Scenario 1, recursive prediction of 2000 steps),
+    /// `mc-rrtstar` (the four Ch. 5 planners with 5000 samples; MC-RRT* target 60 s).
     Bench {
-        /// What to measure: `akmcs`, `physarum`, `dpgmm` or `narx`.
+        /// What to measure: `akmcs`, `physarum`, `dpgmm`, `narx` or `mc-rrtstar`.
         name: String,
         /// A small smoke run (not the figures).
         #[arg(long)]
@@ -144,8 +145,12 @@ fn main() -> anyhow::Result<()> {
                     let report = xtask::bench_narx::run(&dir, quick)?;
                     println!("{}", serde_json::to_string_pretty(&report)?);
                 }
+                "mc-rrtstar" => {
+                    let report = xtask::bench_rrt::run(&dir, quick)?;
+                    println!("{}", serde_json::to_string_pretty(&report)?);
+                }
                 _ => anyhow::bail!(
-                    "unknown benchmark {name:?} (known: akmcs, physarum, dpgmm, narx)"
+                    "unknown benchmark {name:?} (known: akmcs, physarum, dpgmm, narx, mc-rrtstar)"
                 ),
             }
         }

@@ -8,7 +8,8 @@ use common::geo;
 
 use mobility_sim::ride::linear::modal_parameters;
 use mobility_sim::ride::{
-    Complex, Drive, LinearRide, Path, RideOptions, RideParams, RideSim, TyreContact, simulate_ride,
+    Complex, CorneringLimit, Drive, LinearRide, Path, PurePursuit, RideOptions, RideParams,
+    RideSim, TyreContact, cornering_profile, simulate_ride,
 };
 use mobility_sim::{SimError, Vehicle};
 use terrain_field::Grid;
@@ -344,6 +345,57 @@ fn pure_pursuit_tracks_a_line_and_an_arc() {
     );
     assert!(line_err < 0.3 && arc_err < 0.3 && radius_err < 0.3);
     assert!(laps > 1.2);
+}
+
+/// Largest lateral acceleration `v^2 kappa` of a ride, with the curvature of the circle
+/// through three CoM positions 50 ms apart (Menger curvature).
+fn max_lateral_acceleration(rec: &[mobility_sim::ride::RideRecord]) -> f64 {
+    let pts: Vec<_> = rec.iter().step_by(50).collect();
+    pts.windows(3)
+        .map(|w| {
+            let (a, b, c) = ([w[0].x, w[0].y], [w[1].x, w[1].y], [w[2].x, w[2].y]);
+            let cross = (b[0] - a[0]) * (c[1] - a[1]) - (b[1] - a[1]) * (c[0] - a[0]);
+            let d = |p: [f64; 2], q: [f64; 2]| (p[0] - q[0]).hypot(p[1] - q[1]);
+            let den = d(a, b) * d(b, c) * d(a, c);
+            let kappa = if den > 1e-9 {
+                2.0 * cross.abs() / den
+            } else {
+                0.0
+            };
+            w[1].speed * w[1].speed * kappa
+        })
+        .fold(0.0, f64::max)
+}
+
+#[test]
+fn a_cornering_profile_keeps_the_lateral_acceleration_near_its_limit() {
+    let v = Vehicle::hmmwv().expect("fixture");
+    let ground = flat(0.0, 0.0, 200.0, 200.0);
+    let lim = CorneringLimit::default();
+    let mut worst = Vec::new();
+    // A right angle and a 45 deg bend.
+    for end in [[150.0f64, 150.0], [185.0, 55.0]] {
+        let path = Path::new(&[[10.0, 20.0], [150.0, 20.0], end]).expect("path");
+        let profile = cornering_profile(&path, &PurePursuit::default(), &lim).expect("profile");
+        let mut o = RideOptions::new(Drive::SpeedProfile {
+            profile,
+            kp: 4.0,
+            ki: 0.4,
+        });
+        o.t_end = 120.0;
+        let slow = max_lateral_acceleration(&simulate_ride(&v, &ground, &path, o).expect("ride"));
+        let mut full = RideOptions::new(Drive::FixedThrottle(1.0));
+        full.t_end = 120.0;
+        let fast =
+            max_lateral_acceleration(&simulate_ride(&v, &ground, &path, full).expect("ride"));
+        worst.push((slow, fast));
+    }
+    for (slow, fast) in worst {
+        // The arc estimate of the module docs, within 20 % (3.03 and 2.54 m/s^2 measured);
+        // full throttle is far beyond it (56 and 21 m/s^2).
+        assert!(slow <= 1.2 * lim.lateral, "profile: {slow} m/s^2");
+        assert!(fast >= 3.0 * lim.lateral, "full throttle: {fast} m/s^2");
+    }
 }
 
 #[test]

@@ -1,10 +1,14 @@
 //! Criterion benchmarks of the neural regressors at the sizes of the dissertation's ride
 //! study (Ch. 2): a [32, 32] NARX-Net on 40 lagged inputs predicting one row and running a
 //! 2000-step recursive prediction, a 32-unit LSTM predicting a 2000-step path, and one
-//! training epoch of each on a moderate set.
+//! training epoch of each on a moderate set; and one `NarxModel::step_batch` of 5000
+//! Monte Carlo samples for a DENA-Net of the planners' size (Ch. 5: lags `p = q = 5`, a
+//! 10-component mixture, [32, 32] tanh networks), trained here on ride-like series.
 
 use criterion::{Criterion, criterion_group, criterion_main};
+use narx_ensemble::dpgmm::DpGmmParams;
 use narx_ensemble::net::{Lstm, LstmParams, Mlp, MlpParams};
+use narx_ensemble::{Dena, DenaOptions, Lags, Learner, NarxModel, Series};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use std::hint::black_box;
@@ -108,5 +112,60 @@ fn bench_lstm(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, bench_mlp, bench_lstm);
+/// A DENA-Net as the Ch. 5 planners use it: lags `p = q = 5` (no lead), a 10-component
+/// mixture, [32, 32] tanh networks (a few epochs: the step's cost does not depend on how
+/// well they are trained).
+fn dena_net() -> NarxModel {
+    let mut rng = ChaCha8Rng::seed_from_u64(5);
+    let series: Vec<Series> = (0..8)
+        .map(|_| {
+            let (u, a) = series(1500, &mut rng);
+            Series { u, a }
+        })
+        .collect();
+    let opts = DenaOptions {
+        lags: Lags::new(5, 5),
+        gmm: DpGmmParams {
+            components: 10,
+            ..DpGmmParams::default()
+        },
+        ..DenaOptions::default()
+    };
+    let net = MlpParams {
+        epochs: 5,
+        ..MlpParams::default()
+    };
+    let d = Dena::train(&series, &Learner::Net(net), &opts, 7).expect("dena");
+    NarxModel::Dena(Box::new(d))
+}
+
+fn bench_step(c: &mut Criterion) {
+    const SAMPLES: usize = 5000;
+    let model = dena_net();
+    // Heights along a path at a different offset per sample, as the planners' samples
+    // drive over their own terrain; the windows are warmed up over a few points first.
+    let (u, _) = series(4000, &mut ChaCha8Rng::seed_from_u64(6));
+    let heights: Vec<Vec<f64>> = (0..64)
+        .map(|k| (0..SAMPLES).map(|s| u[(s * 7 + k) % u.len()]).collect())
+        .collect();
+    let mut w = model.start_windows(&vec![0.0; SAMPLES]).expect("windows");
+    let mut out = vec![0.0; SAMPLES];
+    for h in &heights[..16] {
+        model.step_batch(&mut w, h, &mut out).expect("step");
+    }
+    let mut g = c.benchmark_group("step_batch");
+    let mut k = 0;
+    g.bench_function("dena_net_5000_samples_p5_q5_k10_h32x32", |b| {
+        b.iter(|| {
+            k = (k + 1) % heights.len();
+            model
+                .step_batch(&mut w, &heights[k], &mut out)
+                .expect("step");
+            black_box(out[0])
+        })
+    });
+    g.finish();
+}
+
+criterion_group!(benches, bench_mlp, bench_lstm, bench_step);
 criterion_main!(benches);

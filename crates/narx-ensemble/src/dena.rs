@@ -21,10 +21,10 @@ use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
 use crate::base::{BaseModel, Learner, Scratch};
-use crate::dpgmm::{DpGmm, DpGmmParams};
+use crate::dpgmm::{DpGmm, DpGmmParams, KeptWeights};
 use crate::error::{NarxError, Result};
 use crate::lags::{Lags, NarxData, Series};
-use crate::partition::{PartitionRule, cut_weights, effective_components, partition, restrict};
+use crate::partition::{PartitionRule, effective_components, partition, restrict};
 
 /// How DENA-DIFF scores a cluster's lag counts.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
@@ -291,7 +291,10 @@ impl Dena {
     }
 
     /// The ensemble weights of Eqs. 2.21-2.23 for the input at step `k` (into `w`, length
-    /// `Q`), using `buf` (lengths `K` and the mixture's row) as scratch.
+    /// `Q`), using `buf` (from [`Dena::scratch`]) as scratch: the responsibilities of the
+    /// clusters (the kept components, renormalised over them), cut at the threshold of
+    /// Eq. 2.23 and renormalised. [`crate::NarxModel::step_batch`] computes the same bits
+    /// for many samples at once.
     pub fn weights_into(
         &self,
         u: &[f64],
@@ -300,19 +303,18 @@ impl Dena {
         w: &mut [f64],
         buf: &mut DenaScratch,
     ) {
-        let row = &mut buf.row[..self.gmm_lags.dim()];
+        let kw = self.kept_weights();
+        let row = &mut buf.row[..kw.dim()];
         self.gmm_lags.row_into(u, a, k, row);
-        self.gmm.predict_proba(row, &mut buf.proba);
-        let s: f64 = self.kept.iter().map(|&c| buf.proba[c]).sum();
-        let q = self.kept.len();
-        for (wi, &c) in w.iter_mut().zip(&self.kept) {
-            *wi = if s > 0.0 {
-                buf.proba[c] / s
-            } else {
-                1.0 / q as f64
-            };
-        }
-        cut_weights(w, self.rule.threshold(q));
+        buf.lane.resize(kw.scratch_len(), 0.0);
+        kw.weights::<_, 1>(faer::traits::pulp::Scalar, row, &mut buf.lane, w);
+    }
+
+    /// The mixture's view for the weights of [`Dena::weights_into`].
+    pub(crate) fn kept_weights(&self) -> KeptWeights<'_> {
+        let threshold = self.rule.threshold(self.kept.len());
+        self.gmm
+            .kept_weights(&self.kept, threshold, self.gmm_lags.dim())
     }
 
     /// Scratch buffers sized for this model.
@@ -328,6 +330,7 @@ impl Dena {
             row: vec![0.0; d],
             proba: vec![0.0; self.gmm.components()],
             base: Scratch::default(),
+            lane: vec![0.0; self.gmm.dim()],
         }
     }
 }
@@ -337,10 +340,13 @@ impl Dena {
 pub struct DenaScratch {
     /// A row of the largest lags.
     pub row: Vec<f64>,
-    /// Probabilities of all `K` components.
+    /// Probabilities of all `K` components (not used by [`Dena::weights_into`] any more;
+    /// kept for callers that compute them with [`DpGmm::predict_proba`]).
     pub proba: Vec<f64>,
     /// Base-model buffers.
     pub base: Scratch,
+    /// Scratch of the weights (a row less a component mean).
+    lane: Vec<f64>,
 }
 
 /// The mixture on at most `gmm_max_rows` rows (a seeded subset, in row order).

@@ -10,18 +10,32 @@
 //! same rows, the same weights, the same model calls), so driving a path point by point
 //! gives the recursion's values bit for bit (tested).
 //!
+//! The samples of a step are processed in fixed chunks of 256 in parallel, and within
+//! a chunk in blocks of 8 samples whose arithmetic vectorises across the samples
+//! (`dpgmm::lanes`, `net::mlp_lanes`): the DENA weights of every sample, then each network
+//! on the samples that give it a nonzero weight, then the weighted sums in model order.
+//! Every sample gets the operations of the one-row code in the same order, so the values
+//! do not depend on the block, the lane, the chunking or the number of threads.
+//!
 //! Only models whose window ends at the current point can step this way: a lead (heights
 //! ahead of the current point) would need the path beyond a tree node, and the LSTM's state
 //! is not a window.
 
+use faer::traits::pulp::{Arch, Simd, WithSimd};
 use rayon::prelude::*;
 
-use crate::base::Scratch;
+use crate::base::{BaseModel, Scratch};
+use crate::dena::Dena;
+use crate::dpgmm::KeptWeights;
 use crate::error::{NarxError, Result};
+use crate::lags::Lags;
 use crate::model::NarxModel;
 
-/// Samples per parallel chunk of a step (fixed, so results do not depend on threads).
+/// Samples per parallel chunk of a step.
 const CHUNK: usize = 256;
+
+/// Samples per block of the vectorised kernels (one AVX-512 or two AVX2 registers).
+const LANES: usize = 8;
 
 /// Per-sample windows of heights and accelerations (module docs).
 #[derive(Debug, Clone, PartialEq)]
@@ -114,92 +128,253 @@ impl NarxModel {
                 heights[s]
             )));
         }
-        // Local series with the current step at index k: u[0..=k], a[0..k].
-        let k = (hu - 1).max(ha);
-        let results: Vec<Result<()>> =
-            w.u.par_chunks_mut(CHUNK * hu)
-                .zip(w.a.par_chunks_mut(CHUNK * ha))
-                .zip(heights.par_chunks(CHUNK))
-                .zip(out.par_chunks_mut(CHUNK))
-                .map(|(((uc, ac), hc), oc)| {
-                    let mut lu = vec![0.0; k + 1];
-                    let mut la = vec![0.0; k];
-                    let mut step = Stepper::new(self);
-                    for (i, (&h, o)) in hc.iter().zip(oc.iter_mut()).enumerate() {
-                        let us = &mut uc[i * hu..(i + 1) * hu];
-                        let as_ = &mut ac[i * ha..(i + 1) * ha];
-                        us.rotate_left(1);
-                        us[hu - 1] = h;
-                        lu[k + 1 - hu..].copy_from_slice(us);
-                        la[k - ha..].copy_from_slice(as_);
-                        let v = step.mean(self, &lu, &la, k)?;
-                        as_.rotate_left(1);
-                        as_[ha - 1] = v;
-                        *o = v;
-                    }
-                    Ok(())
-                })
-                .collect();
+        let kw = match self {
+            NarxModel::Dena(d) => Some(d.kept_weights()),
+            _ => None,
+        };
+        let results: Vec<Result<()>> = w
+            .u
+            .par_chunks_mut(CHUNK * hu)
+            .zip(w.a.par_chunks_mut(CHUNK * ha))
+            .zip(heights.par_chunks(CHUNK))
+            .zip(out.par_chunks_mut(CHUNK))
+            .map_init(Buffers::default, |b, (((uc, ac), hc), oc)| {
+                for (us, &h) in uc.chunks_exact_mut(hu).zip(hc) {
+                    push(us, h);
+                }
+                let c = Chunk { hu, ha, uc, ac, oc };
+                match (self, kw) {
+                    (NarxModel::Dena(d), Some(kw)) => Arch::new().dispatch(DenaOp { d, kw, c, b }),
+                    (NarxModel::Single(m), _) => Arch::new().dispatch(SingleOp { m, c, b }),
+                    _ => Err(NarxError::InvalidInput(
+                        "an LSTM cannot be stepped sample by sample".into(),
+                    )),
+                }
+            })
+            .collect();
         results.into_iter().collect()
     }
 }
 
-/// Buffers of one chunk's steps.
-struct Stepper {
-    row: Vec<f64>,
-    w: Vec<f64>,
-    dena: Option<crate::dena::DenaScratch>,
-    base: Scratch,
+/// One chunk of a step: the windows (heights already shifted to the new point) and the
+/// outputs of its samples.
+struct Chunk<'a> {
+    hu: usize,
+    ha: usize,
+    /// `n x hu` heights, the newest the current point's.
+    uc: &'a mut [f64],
+    /// `n x ha` accelerations.
+    ac: &'a mut [f64],
+    /// `n` outputs.
+    oc: &'a mut [f64],
 }
 
-impl Stepper {
-    fn new(m: &NarxModel) -> Stepper {
-        match m {
-            NarxModel::Dena(d) => Stepper {
-                row: vec![0.0; d.scratch().row.len()],
-                w: vec![0.0; d.clusters()],
-                dena: Some(d.scratch()),
-                base: Scratch::default(),
-            },
-            _ => Stepper {
-                row: Vec::new(),
-                w: Vec::new(),
-                dena: None,
-                base: Scratch::default(),
-            },
+impl Chunk<'_> {
+    fn len(&self) -> usize {
+        self.oc.len()
+    }
+
+    /// The row at `lags` of sample `s` (as `Lags::row_into` makes it from the sample's
+    /// series) into `out`.
+    #[inline(always)]
+    fn row(&self, lags: Lags, s: usize, out: &mut [f64]) {
+        let (p, q) = (lags.p, lags.q);
+        let us = &self.uc[s * self.hu..(s + 1) * self.hu];
+        let as_ = &self.ac[s * self.ha..(s + 1) * self.ha];
+        out[..p].copy_from_slice(&us[self.hu - p..]);
+        out[p..p + q].copy_from_slice(&as_[self.ha - q..]);
+    }
+
+    /// The rows at `lags` of the samples `ss` (at most `L`) into `x`, transposed (`dim x L`,
+    /// lane-minor); lanes without a sample are 0.
+    #[inline(always)]
+    fn rows_t<const L: usize>(&self, lags: Lags, ss: impl Iterator<Item = usize>, x: &mut [f64]) {
+        let (p, dim) = (lags.p, lags.dim());
+        let x = &mut x[..dim * L];
+        x.fill(0.0);
+        for (l, s) in ss.enumerate() {
+            let us = &self.uc[s * self.hu + self.hu - p..(s + 1) * self.hu];
+            let as_ = &self.ac[(s + 1) * self.ha - lags.q..(s + 1) * self.ha];
+            for (j, &v) in us.iter().chain(as_).enumerate() {
+                x[j * L + l] = v;
+            }
         }
     }
 
-    /// The mean at step `k` of the local series, as the recursion computes it.
-    fn mean(&mut self, m: &NarxModel, u: &[f64], a: &[f64], k: usize) -> Result<f64> {
-        match m {
-            NarxModel::Single(b) => {
-                let lags = b.lags();
-                self.row.resize(lags.dim(), 0.0);
-                lags.row_into(u, a, k, &mut self.row);
-                b.mean(&self.row, &mut self.base)
-            }
-            NarxModel::Dena(d) => {
-                let buf = self
-                    .dena
-                    .as_mut()
-                    .ok_or_else(|| NarxError::InvalidInput("DENA scratch missing".into()))?;
-                d.weights_into(u, a, k, &mut self.w, buf);
-                let mut acc = 0.0;
-                for (i, b) in d.models.iter().enumerate() {
-                    if self.w[i] == 0.0 {
-                        continue;
-                    }
-                    let lags = b.lags();
-                    let r = &mut self.row[..lags.dim()];
-                    lags.row_into(u, a, k, r);
-                    acc += self.w[i] * b.mean(r, &mut buf.base)?;
-                }
-                Ok(acc)
-            }
-            NarxModel::Lstm { .. } => Err(NarxError::InvalidInput(
-                "an LSTM cannot be stepped sample by sample".into(),
-            )),
+    /// Writes sample `s`'s prediction `v` to its output and shifts it into its window.
+    #[inline(always)]
+    fn put(&mut self, s: usize, v: f64) {
+        push(&mut self.ac[s * self.ha..(s + 1) * self.ha], v);
+        self.oc[s] = v;
+    }
+}
+
+/// Shifts the window `w` one place towards its start and puts `v` last (`rotate_left(1)`
+/// and a store, without the call to `memmove` that costs more than the move of a few
+/// values).
+#[inline(always)]
+fn push(w: &mut [f64], v: f64) {
+    let mut carry = v;
+    for x in w.iter_mut().rev() {
+        carry = std::mem::replace(x, carry);
+    }
+}
+
+/// Buffers of one worker's chunks.
+#[derive(Default)]
+struct Buffers {
+    /// Transposed rows of a block.
+    x: Vec<f64>,
+    /// Scratch of the weights of a block.
+    v: Vec<f64>,
+    /// Weights of a block (`Q x LANES`).
+    wl: Vec<f64>,
+    /// Weights of the chunk's samples (`n x Q`).
+    w: Vec<f64>,
+    /// Model means of the chunk's samples (`n x Q`, set where the weight is nonzero).
+    m: Vec<f64>,
+    /// Samples of the chunk that use each model (`Q x n`, the first `count[i]` of row `i`).
+    idx: Vec<usize>,
+    count: Vec<usize>,
+    /// Layer outputs of a network on a block.
+    acts: Vec<f64>,
+    /// One row.
+    row: Vec<f64>,
+    base: Scratch,
+}
+
+impl Buffers {
+    fn fit(&mut self, dim: usize) {
+        if self.x.len() < dim * LANES {
+            self.x.resize(dim * LANES, 0.0);
         }
+        if self.row.len() < dim {
+            self.row.resize(dim, 0.0);
+        }
+    }
+}
+
+/// A DENA step of one chunk, under SIMD dispatch.
+struct DenaOp<'a> {
+    d: &'a Dena,
+    kw: KeptWeights<'a>,
+    c: Chunk<'a>,
+    b: &'a mut Buffers,
+}
+
+impl WithSimd for DenaOp<'_> {
+    type Output = Result<()>;
+    #[inline(always)]
+    fn with_simd<S: Simd>(self, simd: S) -> Result<()> {
+        let DenaOp { d, kw, mut c, b } = self;
+        let (n, q) = (c.len(), d.clusters());
+        let dim = d.models.iter().map(|m| m.lags().dim()).chain([kw.dim()]);
+        b.fit(dim.max().unwrap_or(0));
+        b.v.resize(kw.scratch_len() * LANES, 0.0);
+        b.wl.resize(q * LANES, 0.0);
+        b.w.resize(n * q, 0.0);
+        b.m.resize(n * q, 0.0);
+        // The weights of every sample (Eqs. 2.21-2.23).
+        for s0 in (0..n).step_by(LANES) {
+            let s1 = (s0 + LANES).min(n);
+            c.rows_t::<LANES>(d.gmm_lags, s0..s1, &mut b.x);
+            kw.weights::<S, LANES>(simd, &b.x, &mut b.v, &mut b.wl);
+            for (s, ws) in (s0..s1).zip(b.w[s0 * q..s1 * q].chunks_exact_mut(q)) {
+                for (i, o) in ws.iter_mut().enumerate() {
+                    *o = b.wl[i * LANES + s - s0];
+                }
+            }
+        }
+        // The samples that weight each model (without branches: every sample is written,
+        // the count advances where the weight is nonzero).
+        b.idx.resize(q * n, 0);
+        b.count.clear();
+        b.count.resize(q, 0);
+        for (s, ws) in b.w[..n * q].chunks_exact(q).enumerate() {
+            for (i, (&w, c)) in ws.iter().zip(b.count.iter_mut()).enumerate() {
+                b.idx[i * n + *c] = s;
+                *c += usize::from(w != 0.0);
+            }
+        }
+        // Each model on those samples. Means of unused models stay 0, so that the sums
+        // below can add `w m = 0` for them: adding +0 leaves a sum started at +0 unchanged.
+        b.m.fill(0.0);
+        for (i, model) in d.models.iter().enumerate() {
+            let ids = &b.idx[i * n..i * n + b.count[i]];
+            match model {
+                BaseModel::Net { lags, mlp } if mlp.dim() == lags.dim() => {
+                    b.acts.resize(mlp.lanes_scratch_len() * LANES, 0.0);
+                    for blk in ids.chunks(LANES) {
+                        // A short last block goes in half the lanes (the same values).
+                        let m: &[f64] = if blk.len() <= LANES / 2 {
+                            c.rows_t::<{ LANES / 2 }>(*lags, blk.iter().copied(), &mut b.x);
+                            &mlp.predict_lanes::<{ LANES / 2 }>(&mut b.x, &mut b.acts)
+                        } else {
+                            c.rows_t::<LANES>(*lags, blk.iter().copied(), &mut b.x);
+                            &mlp.predict_lanes::<LANES>(&mut b.x, &mut b.acts)
+                        };
+                        for (&s, &v) in blk.iter().zip(m) {
+                            b.m[s * q + i] = v;
+                        }
+                    }
+                }
+                _ => {
+                    let lags = model.lags();
+                    for &s in ids {
+                        let r = &mut b.row[..lags.dim()];
+                        c.row(lags, s, r);
+                        b.m[s * q + i] = model.mean(r, &mut b.base)?;
+                    }
+                }
+            }
+        }
+        // The weighted sums (Eq. 2.24), in model order as the recursion adds them.
+        for s in 0..n {
+            let mut acc = 0.0;
+            for (&w, &m) in b.w[s * q..(s + 1) * q].iter().zip(&b.m[s * q..(s + 1) * q]) {
+                acc += w * m;
+            }
+            c.put(s, acc);
+        }
+        Ok(())
+    }
+}
+
+/// A step of one chunk for a single model, under SIMD dispatch.
+struct SingleOp<'a> {
+    m: &'a BaseModel,
+    c: Chunk<'a>,
+    b: &'a mut Buffers,
+}
+
+impl WithSimd for SingleOp<'_> {
+    type Output = Result<()>;
+    #[inline(always)]
+    fn with_simd<S: Simd>(self, _: S) -> Result<()> {
+        let SingleOp { m, mut c, b } = self;
+        let (n, lags) = (c.len(), m.lags());
+        b.fit(lags.dim());
+        match m {
+            BaseModel::Net { mlp, .. } if mlp.dim() == lags.dim() => {
+                b.acts.resize(mlp.lanes_scratch_len() * LANES, 0.0);
+                for s0 in (0..n).step_by(LANES) {
+                    let s1 = (s0 + LANES).min(n);
+                    c.rows_t::<LANES>(lags, s0..s1, &mut b.x);
+                    let v = mlp.predict_lanes::<LANES>(&mut b.x, &mut b.acts);
+                    for (s, &v) in (s0..s1).zip(&v) {
+                        c.put(s, v);
+                    }
+                }
+            }
+            _ => {
+                for s in 0..n {
+                    let r = &mut b.row[..lags.dim()];
+                    c.row(lags, s, r);
+                    let v = m.mean(r, &mut b.base)?;
+                    c.put(s, v);
+                }
+            }
+        }
+        Ok(())
     }
 }

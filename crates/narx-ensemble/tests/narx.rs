@@ -404,3 +404,95 @@ fn stepping_samples_point_by_point_reproduces_the_recursion_bit_for_bit() {
         .expect_err("a lead cannot be stepped");
     assert!(e.to_string().contains("lead"), "{e}");
 }
+
+/// Drives `model` point by point with [`NarxModel::step_batch`], one sample per path (the
+/// windows started from each path's true first values), and returns each sample's
+/// predictions from `start` on.
+fn stepped_paths(model: &NarxModel, paths: &[Series], start: usize) -> Vec<Vec<f64>> {
+    let (hu, ha) = model.step_history().expect("steppable");
+    let n = paths.len();
+    let mut w = narx_ensemble::StepWindows {
+        n,
+        hu,
+        ha,
+        u: paths
+            .iter()
+            .flat_map(|s| s.u[start - hu..start].to_vec())
+            .collect(),
+        a: paths
+            .iter()
+            .flat_map(|s| s.a[start - ha..start].to_vec())
+            .collect(),
+    };
+    let len = paths.iter().map(Series::len).min().expect("paths");
+    let mut out = vec![Vec::with_capacity(len - start); n];
+    let mut step = vec![0.0; n];
+    for k in start..len {
+        let h: Vec<f64> = paths.iter().map(|s| s.u[k]).collect();
+        model.step_batch(&mut w, &h, &mut step).expect("step");
+        for (o, v) in out.iter_mut().zip(&step) {
+            o.push(*v);
+        }
+    }
+    out
+}
+
+#[test]
+fn stepping_dena_net_samples_on_their_own_paths_reproduces_the_recursion_bit_for_bit() {
+    let lags = Lags::new(3, 4);
+    let series: Vec<Series> = (0..4).map(|s| two_regime_series(400, 160 + s)).collect();
+    let opts = DenaOptions {
+        lags,
+        gmm: DpGmmParams {
+            components: 6,
+            ..DpGmmParams::default()
+        },
+        ..DenaOptions::default()
+    };
+    let net = narx_ensemble::net::MlpParams {
+        hidden: vec![16, 8],
+        epochs: 20,
+        ..narx_ensemble::net::MlpParams::default()
+    };
+    let dena = Dena::train(&series, &Learner::Net(net.clone()), &opts, 9).expect("dena");
+    assert!(dena.clusters() >= 2);
+    let single = BaseModel::fit(
+        &Learner::Net(net),
+        &NarxData::build(&series, lags, lags.first_step()).expect("data"),
+        lags,
+        3,
+    )
+    .expect("net");
+    // 19 samples: two full blocks of the vectorised kernels and a partial one, each on its
+    // own path, so that the lanes of a block differ and use different models.
+    let paths: Vec<Series> = (0..19).map(|s| two_regime_series(250, 300 + s)).collect();
+    for model in [NarxModel::Dena(Box::new(dena)), NarxModel::Single(single)] {
+        let start = model.first_step();
+        let got = stepped_paths(&model, &paths, start);
+        let mut mixed = 0;
+        for (p, g) in paths.iter().zip(&got) {
+            let want = model.predict_mean(&p.u, &p.a[..start]).expect("recursion");
+            let want = &want[start..p.len()];
+            assert_eq!(g.len(), want.len());
+            for (k, (x, y)) in g.iter().zip(want).enumerate() {
+                assert_eq!(
+                    x.to_bits(),
+                    y.to_bits(),
+                    "step {k}: stepped {x} vs recursive {y}"
+                );
+            }
+            if let NarxModel::Dena(d) = &model {
+                let w = model.predict_path(&p.u, &p.a[..start]).expect("path");
+                let q = d.clusters();
+                let w = w.weights.expect("weights");
+                mixed += w
+                    .chunks_exact(q)
+                    .filter(|wk| wk.iter().filter(|x| **x > 0.0).count() > 1)
+                    .count();
+            }
+        }
+        if matches!(model, NarxModel::Dena(_)) {
+            assert!(mixed > 0, "no step mixed two models");
+        }
+    }
+}

@@ -31,6 +31,7 @@ pub mod physics;
 pub mod planning;
 pub mod report;
 pub mod rides;
+pub mod setup;
 pub mod speed;
 #[cfg(test)]
 mod tests;

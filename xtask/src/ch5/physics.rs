@@ -6,6 +6,14 @@
 //! at every speed point the quasi-static maximum attainable speed on the terrain's grade and
 //! the soil of a fresh Monte Carlo sample is compared with `v_e`, beside the speed GP's.
 //!
+//! Full throttle is how the models' training rides were driven, but through a planned
+//! polyline's corners it turns at up to 19 m/s on the pursuit's tightest arc, with lateral
+//! accelerations of several g whose roll moments lift wheels: the vertical accelerations
+//! that follow are the corners', not the terrain's. Each terrain is therefore ridden a
+//! second time as a driver would, with the target speed of
+//! [`mobility_sim::ride::cornering_profile`] (lateral acceleration within 3 m/s^2, the top
+//! speed elsewhere), and both rides are reported.
+//!
 //! A terrain *passes* for a failure mode when no point fails. The table gives, per path,
 //! how many terrains pass by the physics and by the surrogate, and on how many the two
 //! agree.
@@ -13,6 +21,9 @@
 use anyhow::Context as _;
 use mobility_sim::Vehicle;
 use mobility_sim::ride::Path as RidePath;
+use mobility_sim::ride::{
+    CorneringLimit, Drive, PurePursuit, RideOptions, cornering_profile, simulate_ride,
+};
 use mobility_sim::simulator::{MaxSpeedSimulator, SpeedMethod};
 use narx_ensemble::ride::{SeriesOptions, path_heights, simulate_series};
 use rayon::prelude::*;
@@ -35,6 +46,11 @@ pub struct PhysicsRow {
     pub accel_pass: (usize, usize, usize),
     /// Median over terrains of the simulator's and DENA's maximum `|a|` (m/s^2).
     pub median_max_a: (f64, f64),
+    /// Terrains whose ride with the cornering speed profile stays within `a_th`: by the
+    /// simulator, and agreeing with DENA.
+    pub cornering_pass: (usize, usize),
+    /// Median over terrains of that ride's maximum `|a|` (m/s^2) and time (s).
+    pub cornering_median: (f64, f64),
     /// Terrains mobile at every speed point: by the simulator, by the GP, both agreeing.
     pub speed_pass: (usize, usize, usize),
     /// Speed points checked per terrain, and the share of (point, terrain) pairs where the
@@ -104,18 +120,21 @@ pub fn physics_check(
     let mut rows = Vec::new();
     for (name, path) in paths.iter().filter(|(_, p)| p.len() >= 2) {
         let ride = RidePath::new(path)?;
-        // Acceleration: the simulator's ride and DENA's recursion on the same terrain.
-        let accel: Vec<(f64, f64)> = grids
+        let profile =
+            cornering_profile(&ride, &PurePursuit::default(), &CorneringLimit::default())?;
+        // Acceleration: the simulator's rides and DENA's recursion on the same terrain.
+        let accel: Vec<(f64, f64, f64, f64)> = grids
             .par_iter()
-            .map(|g| -> anyhow::Result<(f64, f64)> {
+            .map(|g| -> anyhow::Result<(f64, f64, f64, f64)> {
                 let (s, _) = simulate_series(&vehicle, g, &ride, &opts)?;
                 let max_sim = s.a.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+                let (max_corner, t_corner) = cornering_ride(&vehicle, g, &ride, &profile, cfg)?;
                 let h = path_heights(g, &ride, cfg.ds, ride.length())?;
                 let u = increments(&h);
                 let init = vec![0.0; model.first_step().min(u.len())];
                 let pred = aligned(&model.predict_mean(&u, &init)?, delay);
                 let max_pred = pred.iter().fold(0.0f64, |m, v| m.max(v.abs()));
-                Ok((max_sim, max_pred))
+                Ok((max_sim, max_pred, max_corner, t_corner))
             })
             .collect::<anyhow::Result<_>>()?;
         // Speed: every speed point on every terrain, physics against the GP.
@@ -180,12 +199,60 @@ pub fn physics_check(
                 median(accel.iter().map(|x| x.0).collect()),
                 median(accel.iter().map(|x| x.1).collect()),
             ),
+            cornering_pass: (
+                accel.iter().filter(|x| x.2 <= cfg.a_th).count(),
+                accel
+                    .iter()
+                    .filter(|x| (x.2 <= cfg.a_th) == (x.1 <= cfg.a_th))
+                    .count(),
+            ),
+            cornering_median: (
+                median(accel.iter().map(|x| x.2).collect()),
+                median(accel.iter().map(|x| x.3).collect()),
+            ),
             speed_pass: (count(&pass.0), count(&pass.1), both),
             speed_points: pts.len(),
             speed_point_agreement: agree as f64 / n.max(1) as f64,
         });
     }
     Ok(rows)
+}
+
+/// The largest `|a|` of a ride tracking `profile` (averaged per `ds` of arc length, as the
+/// training series are) and its time; a ride that stops short of the end fails (infinite).
+fn cornering_ride(
+    vehicle: &Vehicle,
+    g: &Grid<f64>,
+    ride: &RidePath,
+    profile: &[(f64, f64)],
+    cfg: &Ch5Config,
+) -> anyhow::Result<(f64, f64)> {
+    let mut o = RideOptions::new(Drive::SpeedProfile {
+        profile: profile.to_vec(),
+        kp: 4.0,
+        ki: 0.4,
+    });
+    o.t_end = 4.0 * cfg.ride_t_end;
+    let rec = simulate_ride(vehicle, g, ride, o)?;
+    let Some(last) = rec.last() else {
+        anyhow::bail!("the cornering ride produced no record");
+    };
+    if last.s < ride.length() - cfg.ds {
+        return Ok((f64::INFINITY, last.t));
+    }
+    let bins = (ride.length() / cfg.ds).ceil() as usize + 1;
+    let (mut sum, mut cnt) = (vec![0.0; bins], vec![0usize; bins]);
+    for r in &rec {
+        let k = ((r.s.max(0.0) / cfg.ds).ceil() as usize).min(bins - 1);
+        sum[k] += r.vertical_acceleration;
+        cnt[k] += 1;
+    }
+    let max = sum
+        .iter()
+        .zip(&cnt)
+        .filter(|(_, c)| **c > 0)
+        .fold(0.0f64, |m, (s, &c)| m.max((s / c as f64).abs()));
+    Ok((max, last.t))
 }
 
 /// The re-check as text.
@@ -202,7 +269,9 @@ pub fn physics_text(rows: &[PhysicsRow], a_th: f64, v_e: f64) -> String {
     );
     for r in rows {
         s.push_str(&format!(
-            "{:<22} {:>9} {:>10} / {:>3} / {:>3} {:>9.1} / {:>6.1} {:>10} / {:>3} / {:>3} {:>11.4}\n",
+            "{:<22} {:>9} {:>10} / {:>3} / {:>3} {:>9.1} / {:>6.1} {:>10} / {:>3} / {:>3} {:>11.4}\n  \
+             {:<20} cornering ride (lateral <= 3 m/s^2): max|a| <= {a_th} on {} (agree with DENA \
+             {}), median max|a| {:.1}, median time {:.1} s\n",
             r.planner,
             r.terrains,
             r.accel_pass.0,
@@ -213,7 +282,12 @@ pub fn physics_text(rows: &[PhysicsRow], a_th: f64, v_e: f64) -> String {
             r.speed_pass.0,
             r.speed_pass.1,
             r.speed_pass.2,
-            r.speed_point_agreement
+            r.speed_point_agreement,
+            "",
+            r.cornering_pass.0,
+            r.cornering_pass.1,
+            r.cornering_median.0,
+            r.cornering_median.1
         ));
     }
     s

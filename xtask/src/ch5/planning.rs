@@ -26,55 +26,16 @@
 //! table reports these `MMR_v` and `MMR_a` with Wilson 95 % intervals beside the planning
 //! samples' values.
 
-use std::time::Instant;
-
-use anyhow::Context as _;
-use planners::rrt::{AccelCheck, NodeReliability, Reliable, SpeedCheck};
-use planners::{GoMap, Obstacles, RrtOptions, RrtResult, Unconstrained, rrt_star};
+use planners::GoMap;
+use planners::rrt::{NodeReliability, Reliable};
 use reliability::mc::Estimate;
 use reliability::mmr::{MapSamples, MapSamplesOptions};
-use reliability::smr::model::SpeedModel;
 use serde::Serialize;
-use terrain_field::GeoRef;
 
 use super::Ch5Data;
 use super::config::Ch5Config;
-
-/// Settings of the planning half.
-#[derive(Debug, Clone, Serialize)]
-pub struct PlanSettings {
-    /// RRT* iterations of every planner.
-    pub iterations: usize,
-    /// Longest edge (m).
-    pub range: f64,
-    /// Goal bias.
-    pub goal_bias: f64,
-    /// Arc length between speed checks (m).
-    pub speed_spacing: f64,
-    /// GO/NO-GO cell (m).
-    pub gonogo_cell: f64,
-    /// Samples per GO/NO-GO cell (Eq. 5.36).
-    pub gonogo_samples: usize,
-}
-
-impl PlanSettings {
-    /// The settings for a study size.
-    pub fn for_config(cfg: &Ch5Config) -> PlanSettings {
-        let (iterations, gonogo_cell, gonogo_samples) = match cfg.size.as_str() {
-            "full" => (3000, 2.0, 1000),
-            "quick" => (1500, 4.0, 300),
-            _ => (150, 8.0, 100),
-        };
-        PlanSettings {
-            iterations,
-            range: 10.0,
-            goal_bias: 0.1,
-            speed_spacing: 2.0,
-            gonogo_cell,
-            gonogo_samples,
-        }
-    }
-}
+use super::setup::Setup;
+pub use super::setup::{PLANNERS, PlanSettings, gonogo_map};
 
 /// One row of Table 5.2.
 #[derive(Debug, Clone, Serialize)]
@@ -138,74 +99,6 @@ fn polyline_length(p: &[[f64; 2]]) -> f64 {
         .sum()
 }
 
-/// The GO/NO-GO map of Eqs. 5.33-5.36: a cell is GO when at least `R_v` of the samples are
-/// mobile at its centre on its steepest grade (central differences over `slope_step` along
-/// x and y of the sample's heights).
-pub fn gonogo_map(
-    cfg: &Ch5Config,
-    ms: &MapSamples,
-    model: &dyn SpeedModel,
-    cell: f64,
-    n: usize,
-) -> anyhow::Result<GoMap> {
-    let [x0, y0, x1, y1] = ms.soil_ids().extent();
-    let (nc, nr) = (
-        ((x1 - x0) / cell).floor() as usize,
-        ((y1 - y0) / cell).floor() as usize,
-    );
-    let n = n.min(ms.samples());
-    let h = 0.5 * cfg.slope_step_m;
-    let dim = model.dim();
-    let mut go = Vec::with_capacity(nc * nr);
-    let (mut t, mut v) = (ms.point_terms(), vec![0.0; ms.samples()]);
-    let mut read =
-        |p: [f64; 2], t: &mut reliability::mmr::PointTerms| -> anyhow::Result<Vec<f64>> {
-            ms.load(p, t);
-            ms.heights(t, &mut v)?;
-            Ok(v[..n].to_vec())
-        };
-    let mut rows = vec![0.0; n * dim];
-    let mut mean = vec![0.0; n];
-    for r in 0..nr {
-        for c in 0..nc {
-            let p = [x0 + (c as f64 + 0.5) * cell, y0 + (r as f64 + 0.5) * cell];
-            // The border ring is NO-GO: a grade needs heights on both sides of a point.
-            let border = r == 0 || c == 0 || r + 1 == nr || c + 1 == nc;
-            let Some(id) = ms.soil_at(p).filter(|_| !border) else {
-                go.push(false);
-                continue;
-            };
-            let ex = read([p[0] + h, p[1]], &mut t)?;
-            let wx = read([p[0] - h, p[1]], &mut t)?;
-            let ny = read([p[0], p[1] + h], &mut t)?;
-            let sy = read([p[0], p[1] - h], &mut t)?;
-            for s in 0..n {
-                let g =
-                    ((ex[s] - wx[s]) / cfg.slope_step_m).hypot((ny[s] - sy[s]) / cfg.slope_step_m);
-                rows[s * dim] = g.atan().to_degrees();
-            }
-            ms.load(p, &mut t);
-            let mut vals = vec![0.0; ms.samples()];
-            for k in 0..dim - 1 {
-                ms.soil_values(id, k, &t, &mut vals)?;
-                for s in 0..n {
-                    rows[s * dim + 1 + k] = vals[s];
-                }
-            }
-            model.predict(&rows, &mut mean, None)?;
-            let mobile = mean.iter().filter(|&&m| m >= cfg.v_e).count();
-            go.push(mobile as f64 >= cfg.r_v * n as f64);
-        }
-    }
-    let geo = GeoRef {
-        xll: x0,
-        yll: y0,
-        cellsize: cell,
-        nodata: -9999.0,
-    };
-    Ok(GoMap::from_mask(nc, nr, geo, go)?)
-}
-
 /// The MMR of a state with its Wilson interval, `(value, low, high)`.
 fn mmr_ci(survivors: usize, n: usize) -> (f64, f64, f64) {
     let e = Estimate::from_counts((n - survivors) as u64, n as u64);
@@ -214,48 +107,9 @@ fn mmr_ci(survivors: usize, n: usize) -> (f64, f64, f64) {
 
 /// Runs the four planners and verifies their paths.
 pub fn run_planning(cfg: &Ch5Config, data: &Ch5Data) -> anyhow::Result<Planning> {
-    let set = PlanSettings::for_config(cfg);
+    let setup = Setup::new(cfg, data)?;
     let map = &data.map;
-    let sp = crate::ch4::output::spinner("ch5: planning samples");
-    let ms = map.map_samples(cfg, cfg.planning_samples, cfg.seed)?;
-    sp.finish_and_clear();
-    let speed_model = &data.speed.model;
-    let accel_model = data
-        .accel
-        .model(narx_ensemble::Method::DenaNet)
-        .context("the DENA-Net acceleration model")?;
-    let t = Instant::now();
-    let sp = crate::ch4::output::spinner("ch5: GO/NO-GO map (Eqs. 5.33-5.36)");
-    let gonogo = gonogo_map(cfg, &ms, speed_model, set.gonogo_cell, set.gonogo_samples)?;
-    sp.finish_and_clear();
-    let gonogo_s = t.elapsed().as_secs_f64();
-    let [x0, y0, x1, y1] = map.soil_ids.extent();
-    let open = Obstacles::new([x0 + 1.0, y0 + 1.0, x1 - 1.0, y1 - 1.0], vec![], vec![])?;
-    let opts = RrtOptions {
-        iterations: set.iterations,
-        range: set.range,
-        goal_bias: set.goal_bias,
-        seed: cfg.seed,
-        ..RrtOptions::default()
-    };
-    let speed = || SpeedCheck {
-        model: speed_model,
-        threshold: cfg.v_e,
-        target: cfg.r_v,
-        spacing: set.speed_spacing,
-        slope_step: cfg.slope_step_m,
-    };
-    let accel = || AccelCheck {
-        model: accel_model,
-        threshold: cfg.a_th,
-        target: cfg.r_a,
-        ds: cfg.ds,
-        input: data.accel.input,
-    };
-    let r_v = Reliable::new(&ms, Some(speed()), None)?.with_lower_bound(true);
-    let r_va = Reliable::new(&ms, Some(speed()), Some(accel()))?
-        .with_rewire_cap(Some(0))
-        .with_lower_bound(true);
+    let (r_v, r_va) = setup.constraints(&setup.ms)?;
     // The verification samples: a fresh seed, a finer expansion.
     let sp = crate::ch4::output::spinner("ch5: verification samples");
     let fresh = MapSamples::new(
@@ -270,7 +124,7 @@ pub fn run_planning(cfg: &Ch5Config, data: &Ch5Data) -> anyhow::Result<Planning>
         },
     )?;
     sp.finish_and_clear();
-    let verify = Reliable::new(&fresh, Some(speed()), Some(accel()))?;
+    let verify = Reliable::new(&fresh, Some(setup.speed()), Some(setup.accel()?))?;
     // Context for the table: two-leg paths bent south-east of the straight line.
     let corridor = [0.0, 20.0, 40.0, 60.0, 80.0]
         .iter()
@@ -287,85 +141,52 @@ pub fn run_planning(cfg: &Ch5Config, data: &Ch5Data) -> anyhow::Result<Planning>
         })
         .collect();
     let mut rows = Vec::new();
-    let names = ["RRT*", "R-RRT*", "MC-RRT*", "MC-RRT*-2"];
-    for (k, name) in names.iter().enumerate() {
+    for (k, name) in PLANNERS.iter().enumerate() {
         let pb = crate::ch4::output::spinner(&format!("ch5: {name}"));
-        let t = Instant::now();
-        let before = r_v.edges_driven() + r_va.edges_driven();
-        let (path, cost, nodes, history) = match k {
-            0 => summarize(rrt_star(
-                &gonogo,
-                &Unconstrained,
-                map.start,
-                map.goal,
-                &opts,
-            )?),
-            1 => summarize(rrt_star(&open, &r_v, map.start, map.goal, &opts)?),
-            2 => summarize(rrt_star(&open, &r_va, map.start, map.goal, &opts)?),
-            _ => summarize(rrt_star(&gonogo, &r_va, map.start, map.goal, &opts)?),
-        };
-        let time_s = t.elapsed().as_secs_f64();
-        let edges_driven = r_v.edges_driven() + r_va.edges_driven() - before;
+        let run = setup.plan(k, &r_v, &r_va)?;
         // The path shortcut under the planner's own workspace and constraint.
-        let short = match k {
-            0 => planners::rrt::shortcut(&gonogo, &Unconstrained, &path).0,
-            1 => planners::rrt::shortcut(&open, &r_v, &path).0,
-            2 => planners::rrt::shortcut(&open, &r_va, &path).0,
-            _ => planners::rrt::shortcut(&gonogo, &r_va, &path).0,
-        };
+        let short = setup.shortcut(k, &r_v, &r_va, &run.path);
         let short_v = verify.drive_all(&short);
         pb.finish_and_clear();
-        for c in [&r_v, &r_va] {
-            if let Some(e) = c.take_error() {
-                anyhow::bail!("{name}: a model failed while planning: {e}");
-            }
-        }
         // Driven afresh on the planning samples with both checks (not read from the tree).
-        let planned: Option<NodeReliability> = r_va.drive_all(&path);
+        let planned: Option<NodeReliability> = r_va.drive_all(&run.path);
         let planning_mmr = planned.map_or([f64::NAN; 2], |s| [s.mmr_v(), s.mmr_a()]);
-        let v = verify.drive_all(&path);
+        let v = verify.drive_all(&run.path);
         let nan = (f64::NAN, f64::NAN, f64::NAN);
         let (mmr_v, mmr_a) = v.map_or((nan, nan), |s| {
             (mmr_ci(s.survivors_v, s.n), mmr_ci(s.survivors_a, s.n))
         });
         rows.push(PlanRow {
             planner: name.to_string(),
-            length: cost,
+            length: run.cost,
             planning_mmr,
             mmr_v,
             mmr_a,
-            time_s,
-            nodes,
-            edges_driven,
+            time_s: run.time_s,
+            nodes: run.nodes,
+            edges_driven: run.edges_driven,
             shortcut_length: polyline_length(&short),
             shortcut_mmr: short_v.map_or([f64::NAN; 2], |s| [s.mmr_v(), s.mmr_a()]),
             shortcut: short,
-            path,
-            history,
+            path: run.path,
+            history: run.history,
         });
     }
     let rrt_extremes = match rows.first() {
         Some(r) if r.path.len() >= 2 => {
-            super::fig515::extremes(cfg, data, &fresh, &r.path, set.speed_spacing)?
+            super::fig515::extremes(cfg, data, &fresh, &r.path, setup.settings.speed_spacing)?
         }
         _ => (Vec::new(), Vec::new()),
     };
     Ok(Planning {
         rrt_extremes,
-        settings: set,
-        go_cells: (gonogo.go_count(), gonogo.mask().len()),
-        gonogo_s,
+        go_cells: (setup.gonogo.go_count(), setup.gonogo.mask().len()),
+        gonogo_s: setup.gonogo_s,
+        settings: setup.settings,
         rows,
         corridor,
-        gonogo: Some(gonogo),
+        gonogo: Some(setup.gonogo),
     })
-}
-
-type Summary = (Vec<[f64; 2]>, f64, usize, Vec<(usize, f64)>);
-
-/// The path, cost, nodes and history of a run.
-fn summarize<S>(r: RrtResult<S>) -> Summary {
-    (r.path, r.cost, r.nodes, r.best_cost_history)
 }
 
 /// The dissertation's Table 5.2: length (m), `MMR_v`, `MMR_a`, time (h).

@@ -52,6 +52,7 @@ pub mod contact;
 pub mod linear;
 pub mod params;
 pub mod path;
+pub mod profile;
 pub mod sim;
 pub mod vertical;
 
@@ -59,5 +60,6 @@ pub use contact::{Envelope, TyreContact, envelope_of_profile};
 pub use linear::{Complex, LinearRide};
 pub use params::{Corner, RideParams};
 pub use path::{Path, Projection, PurePursuit};
+pub use profile::{CorneringLimit, cornering_profile};
 pub use sim::{Drive, RideOptions, RideRecord, RideSim, simulate_ride};
 pub use vertical::{VerticalAccel, VerticalModel, VerticalState};

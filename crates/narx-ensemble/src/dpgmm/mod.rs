@@ -40,6 +40,7 @@ mod concentration;
 mod estep;
 mod fit;
 mod kmeans;
+mod lanes;
 mod linalg;
 mod model;
 mod mstep;
@@ -48,5 +49,6 @@ mod special;
 
 pub use concentration::crp_probabilities;
 pub use kmeans::kmeans;
+pub(crate) use lanes::KeptWeights;
 pub use model::{DpGmm, FitTrace};
 pub use params::{Concentration, DpGmmParams, Init};

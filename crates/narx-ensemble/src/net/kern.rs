@@ -149,6 +149,19 @@ pub(crate) fn dot(a: &[f64], b: &[f64]) -> f64 {
 /// degree-13 Taylor polynomial of `e^r` in Horner form. NaN gives NaN.
 #[inline(always)]
 pub(crate) fn exp(x: f64) -> f64 {
+    let mut v = [x];
+    exp_array(&mut v);
+    v[0]
+}
+
+/// Values per step of [`exp_in_place`] and [`tanh_in_place`]: the polynomial of [`exp`] is
+/// a long chain of dependent operations, so several vectors go through each step together.
+const INTERLEAVE: usize = 16;
+
+/// [`exp`] of every value of `v`, each step of the evaluation applied to all `N` values
+/// before the next (the same operations per value as [`exp`], so the same bits).
+#[inline(always)]
+fn exp_array<const N: usize>(v: &mut [f64; N]) {
     const LOG2E: f64 = std::f64::consts::LOG2_E;
     // fdlibm's split of ln 2: the high part has 11 trailing zero bits, so k * LN2_HI is
     // exact for |k| < 2^11.
@@ -156,27 +169,54 @@ pub(crate) fn exp(x: f64) -> f64 {
     const LN2_LO: f64 = f64::from_bits(0x3dea_39ef_3579_3c76);
     // 1.5 * 2^52: adding it rounds to the nearest integer, left in the low mantissa bits.
     const SHIFT: f64 = 6_755_399_441_055_744.0;
-    let x = x.clamp(-708.0, 709.0);
-    let t = x * LOG2E + SHIFT;
-    let kf = t - SHIFT;
-    let r = (x - kf * LN2_HI) - kf * LN2_LO;
-    let mut p: f64 = 1.0 / 6_227_020_800.0;
-    p = p * r + 1.0 / 479_001_600.0;
-    p = p * r + 1.0 / 39_916_800.0;
-    p = p * r + 1.0 / 3_628_800.0;
-    p = p * r + 1.0 / 362_880.0;
-    p = p * r + 1.0 / 40_320.0;
-    p = p * r + 1.0 / 5_040.0;
-    p = p * r + 1.0 / 720.0;
-    p = p * r + 1.0 / 120.0;
-    p = p * r + 1.0 / 24.0;
-    p = p * r + 1.0 / 6.0;
-    p = p * r + 0.5;
-    p = p * r + 1.0;
-    p = p * r + 1.0;
-    let k = (t.to_bits() as i64).wrapping_sub(SHIFT.to_bits() as i64);
-    let scale = f64::from_bits((k.wrapping_add(1023) as u64) << 52);
-    p * scale
+    // Taylor coefficients 1 / 13!, ..., 1 / 1!, 1 / 0!, highest first.
+    const C: [f64; 14] = [
+        1.0 / 6_227_020_800.0,
+        1.0 / 479_001_600.0,
+        1.0 / 39_916_800.0,
+        1.0 / 3_628_800.0,
+        1.0 / 362_880.0,
+        1.0 / 40_320.0,
+        1.0 / 5_040.0,
+        1.0 / 720.0,
+        1.0 / 120.0,
+        1.0 / 24.0,
+        1.0 / 6.0,
+        0.5,
+        1.0,
+        1.0,
+    ];
+    let x: [f64; N] = std::array::from_fn(|i| v[i].clamp(-708.0, 709.0));
+    let t: [f64; N] = std::array::from_fn(|i| x[i] * LOG2E + SHIFT);
+    let r: [f64; N] = std::array::from_fn(|i| {
+        let kf = t[i] - SHIFT;
+        (x[i] - kf * LN2_HI) - kf * LN2_LO
+    });
+    let mut p = [C[0]; N];
+    for &c in &C[1..] {
+        for (pi, &ri) in p.iter_mut().zip(&r) {
+            *pi = *pi * ri + c;
+        }
+    }
+    for ((o, &pi), &ti) in v.iter_mut().zip(&p).zip(&t) {
+        let k = (ti.to_bits() as i64).wrapping_sub(SHIFT.to_bits() as i64);
+        let scale = f64::from_bits((k.wrapping_add(1023) as u64) << 52);
+        *o = pi * scale;
+    }
+}
+
+/// `v = exp(v)` element-wise ([`exp`], [`INTERLEAVE`] values at a time).
+#[inline(always)]
+pub(crate) fn exp_in_place(v: &mut [f64]) {
+    let mut chunks = v.chunks_exact_mut(INTERLEAVE);
+    for c in &mut chunks {
+        if let Ok(a) = <&mut [f64; INTERLEAVE]>::try_from(c) {
+            exp_array(a);
+        }
+    }
+    for x in chunks.into_remainder() {
+        *x = exp(*x);
+    }
 }
 
 /// `tanh(x) = sign(x) (1 - e^{-2|x|}) / (1 + e^{-2|x|})`: absolute error about `1e-16`
@@ -187,16 +227,32 @@ pub(crate) fn tanh(x: f64) -> f64 {
     ((1.0 - t) / (1.0 + t)).copysign(x)
 }
 
+/// [`tanh`] of `N` values, step by step over all of them (the same bits).
+#[inline(always)]
+fn tanh_array<const N: usize>(v: &mut [f64; N]) {
+    let mut t: [f64; N] = std::array::from_fn(|i| -2.0 * v[i].abs());
+    exp_array(&mut t);
+    for (x, &ti) in v.iter_mut().zip(&t) {
+        *x = ((1.0 - ti) / (1.0 + ti)).copysign(*x);
+    }
+}
+
 /// Logistic sigmoid `1 / (1 + e^{-x})`.
 #[inline(always)]
 pub(crate) fn sigmoid(x: f64) -> f64 {
     1.0 / (1.0 + exp(-x))
 }
 
-/// `v = tanh(v)` element-wise.
+/// `v = tanh(v)` element-wise ([`tanh`], [`INTERLEAVE`] values at a time).
 #[inline(always)]
 pub(crate) fn tanh_in_place(v: &mut [f64]) {
-    for x in v.iter_mut() {
+    let mut chunks = v.chunks_exact_mut(INTERLEAVE);
+    for c in &mut chunks {
+        if let Ok(a) = <&mut [f64; INTERLEAVE]>::try_from(c) {
+            tanh_array(a);
+        }
+    }
+    for x in chunks.into_remainder() {
         *x = tanh(*x);
     }
 }
@@ -230,6 +286,68 @@ mod tests {
         assert!(exp(f64::NAN).is_nan() && tanh(f64::NAN).is_nan());
         assert_eq!(tanh(1000.0), 1.0);
         assert_eq!(tanh(-1000.0), -1.0);
+    }
+
+    /// The scalar `exp` as first written (one value, one statement per step).
+    fn exp_reference(x: f64) -> f64 {
+        const LOG2E: f64 = std::f64::consts::LOG2_E;
+        const LN2_HI: f64 = f64::from_bits(0x3fe6_2e42_fee0_0000);
+        const LN2_LO: f64 = f64::from_bits(0x3dea_39ef_3579_3c76);
+        const SHIFT: f64 = 6_755_399_441_055_744.0;
+        let x = x.clamp(-708.0, 709.0);
+        let t = x * LOG2E + SHIFT;
+        let kf = t - SHIFT;
+        let r = (x - kf * LN2_HI) - kf * LN2_LO;
+        let mut p: f64 = 1.0 / 6_227_020_800.0;
+        p = p * r + 1.0 / 479_001_600.0;
+        p = p * r + 1.0 / 39_916_800.0;
+        p = p * r + 1.0 / 3_628_800.0;
+        p = p * r + 1.0 / 362_880.0;
+        p = p * r + 1.0 / 40_320.0;
+        p = p * r + 1.0 / 5_040.0;
+        p = p * r + 1.0 / 720.0;
+        p = p * r + 1.0 / 120.0;
+        p = p * r + 1.0 / 24.0;
+        p = p * r + 1.0 / 6.0;
+        p = p * r + 0.5;
+        p = p * r + 1.0;
+        p = p * r + 1.0;
+        let k = (t.to_bits() as i64).wrapping_sub(SHIFT.to_bits() as i64);
+        let scale = f64::from_bits((k.wrapping_add(1023) as u64) << 52);
+        p * scale
+    }
+
+    #[test]
+    fn interleaved_exp_and_tanh_match_the_scalar_ones_bit_for_bit() {
+        let x: Vec<f64> = (0..1000)
+            .map(|i| (i as f64 * 0.731).sin() * 30.0 - 3.0)
+            .chain([0.0, -0.0, 800.0, -800.0, 1e-300, f64::NAN])
+            .collect();
+        let (mut e, mut t) = (x.clone(), x.clone());
+        exp_in_place(&mut e);
+        tanh_in_place(&mut t);
+        // The same under SIMD dispatch (the instruction set of the machine).
+        struct Op<'a>(&'a mut [f64], &'a mut [f64]);
+        impl faer::traits::pulp::WithSimd for Op<'_> {
+            type Output = ();
+            #[inline(always)]
+            fn with_simd<S: faer::traits::pulp::Simd>(self, _: S) {
+                exp_in_place(self.0);
+                tanh_in_place(self.1);
+            }
+        }
+        let (mut es, mut ts) = (x.clone(), x.clone());
+        faer::traits::pulp::Arch::new().dispatch(Op(&mut es, &mut ts));
+        assert!(es.iter().zip(&e).all(|(a, b)| a.to_bits() == b.to_bits()));
+        assert!(ts.iter().zip(&t).all(|(a, b)| a.to_bits() == b.to_bits()));
+        for ((&xi, ei), ti) in x.iter().zip(&e).zip(&t) {
+            assert_eq!(ei.to_bits(), exp(xi).to_bits(), "exp({xi})");
+            assert_eq!(exp(xi).to_bits(), exp_reference(xi).to_bits(), "exp({xi})");
+            let t_ref = exp_reference(-2.0 * xi.abs());
+            let t_ref = ((1.0 - t_ref) / (1.0 + t_ref)).copysign(xi);
+            assert_eq!(tanh(xi).to_bits(), t_ref.to_bits(), "tanh({xi})");
+            assert_eq!(ti.to_bits(), tanh(xi).to_bits(), "tanh({xi})");
+        }
     }
 
     #[test]

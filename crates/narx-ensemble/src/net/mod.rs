@@ -19,7 +19,8 @@
 //! # Files
 //!
 //! - `params.rs`: [`MlpParams`], [`LstmParams`], [`Activation`] and their checks.
-//! - `mlp.rs`, `mlp_fit.rs`: the NARX-Net, its backpropagation and its training loop.
+//! - `mlp.rs`, `mlp_fit.rs`, `mlp_lanes.rs`: the NARX-Net, its backpropagation, its training
+//!   loop and its prediction for several rows at once (vectorised across the rows).
 //! - `lstm.rs`, `lstm_bptt.rs`, `lstm_fit.rs`: the LSTM, its backpropagation through time
 //!   and its stateful training loop.
 //! - `adam.rs`, `scale.rs`, `kern.rs`, `train.rs`: Adam, standardisation, vectorisable
@@ -28,12 +29,13 @@
 //!   early stopping, ordered sums of chunk gradients, gradient clipping).
 
 mod adam;
-mod kern;
+pub(crate) mod kern;
 mod lstm;
 mod lstm_bptt;
 mod lstm_fit;
 mod mlp;
 mod mlp_fit;
+mod mlp_lanes;
 mod params;
 mod scale;
 mod train;

@@ -24,6 +24,13 @@
 //! descendants (default 8 when the acceleration is checked). Either way a node's state
 //! equals the state of its root path driven afresh (tested).
 //!
+//! *Cost.* An edge reads every sample's fields at all its points in one pass over the
+//! sample's KL coefficients ([`MapSamples::load_batch`]), first the heights at its
+//! acceleration steps, then, only if the acceleration check passes (the check that refuses
+//! most edges, usually at its first steps), the heights and soils at its speed points, whose
+//! rows go to the speed model in one call. Survivor counts only fall along an edge, so the
+//! order of the checks and where they stop never change which edges are kept.
+//!
 //! *Speed inputs.* At a speed point the slope is the grade along the edge's heading from
 //! the sample's heights at `+-slope_step / 2` (downhill read as level: the surrogate's box
 //! starts at 0 and a level road is the harder case), then the sample's soil parameters of
@@ -33,7 +40,7 @@
 use std::sync::Mutex;
 
 use narx_ensemble::{Exogenous, NarxModel, StepWindows};
-use reliability::mmr::{MapSamples, PointTerms};
+use reliability::mmr::{BatchTerms, MapSamples};
 use reliability::smr::model::SpeedModel;
 
 use super::EdgeConstraint;
@@ -278,23 +285,55 @@ impl<'a> Reliable<'a> {
             let t = s - parent.length;
             [from[0] + t * dir[0], from[1] + t * dir[1]]
         };
+        // The acceleration first: it is the check that refuses edges, usually at its first
+        // steps. The survivor counts only fall along an edge, so where a check stops does
+        // not change whether the edge is kept. Every sample's heights at all the steps come
+        // from one pass over its coefficients.
+        let n = self.samples.samples();
         let mut buf = Buffers::new(self.samples);
+        if let Some(ac) = &self.accel {
+            let mut pts = Vec::new();
+            let mut s = st.next_a;
+            while s <= end + 1e-9 {
+                pts.push(at(s));
+                s += ac.ds;
+            }
+            if let Err(e) = self.read_heights(&pts, &mut buf) {
+                self.record(e);
+                return None;
+            }
+            for j in 0..pts.len() {
+                if let Err(e) = self.accel_step(ac, &mut buf.h[j * n..(j + 1) * n], &mut st) {
+                    self.record(e);
+                    return None;
+                }
+                st.next_a += ac.ds;
+                if enforce && st.survivors_a < self.need.1 {
+                    return None;
+                }
+            }
+        }
         if let Some(sc) = &self.speed {
             match old {
                 Some(o) => st.edge_v.clone_from(&o.edge_v),
                 None => {
-                    st.edge_v.fill(u64::MAX);
+                    // Per speed point its centre and the two ends of its grade.
                     let m = (len / sc.spacing).ceil().max(1.0) as usize;
+                    let h = 0.5 * sc.slope_step;
+                    let mut pts = Vec::with_capacity(3 * m);
                     for j in 1..=m {
                         let p = at(parent.length + len * j as f64 / m as f64);
-                        if let Err(e) = self.speed_point(sc, p, dir, &mut st.edge_v, &mut buf) {
-                            self.record(e);
-                            return None;
-                        }
-                        let alive = and_count(&parent.alive_v, &st.edge_v);
-                        if enforce && alive < self.need.0 {
-                            return None;
-                        }
+                        pts.push(p);
+                        pts.push([p[0] + h * dir[0], p[1] + h * dir[1]]);
+                        pts.push([p[0] - h * dir[0], p[1] - h * dir[1]]);
+                    }
+                    st.edge_v.fill(u64::MAX);
+                    let r = self
+                        .read_heights(&pts, &mut buf)
+                        .and_then(|()| self.speed_points(sc, m, &mut st.edge_v, &mut buf));
+                    if let Err(e) = r {
+                        self.record(e);
+                        return None;
                     }
                 }
             }
@@ -310,72 +349,78 @@ impl<'a> Reliable<'a> {
                 return None;
             }
         }
-        if let Some(ac) = &self.accel {
-            while st.next_a <= end + 1e-9 {
-                let p = at(st.next_a);
-                if let Err(e) = self.accel_step(ac, p, &mut st, &mut buf) {
-                    self.record(e);
-                    return None;
-                }
-                st.next_a += ac.ds;
-                if enforce && st.survivors_a < self.need.1 {
-                    return None;
-                }
-            }
-        }
         Some(st)
     }
 
-    /// Clears in `bits` the samples that are not mobile at speed point `p` with heading
-    /// `dir` (every sample still set is evaluated).
-    fn speed_point(
+    /// Every sample's heights at `pts`, point-major into `b.h` (one pass over the
+    /// coefficients; the points stay loaded in `b.terms`).
+    fn read_heights(&self, pts: &[[f64; 2]], b: &mut Buffers) -> Result<(), String> {
+        b.h.resize(pts.len() * self.samples.samples(), 0.0);
+        self.samples.load_batch(pts, &mut b.terms);
+        self.samples
+            .heights_batch(&b.terms, &mut b.h)
+            .map_err(|e| e.to_string())
+    }
+
+    /// Clears in `bits` the samples that are not mobile at one of the `m` speed points
+    /// loaded in `b.terms` (centre, ahead, behind each; their heights in `b.h`). All rows
+    /// go to the speed model in one call.
+    fn speed_points(
         &self,
         sc: &SpeedCheck<'_>,
-        p: [f64; 2],
-        dir: [f64; 2],
+        m: usize,
         bits: &mut [u64],
         b: &mut Buffers,
     ) -> Result<(), String> {
         let ms = self.samples;
-        let id = ms.soil_at(p).ok_or_else(|| {
-            format!(
-                "({:.2}, {:.2}) has no soil fields (off the map?)",
-                p[0], p[1]
-            )
-        })?;
-        let h = 0.5 * sc.slope_step;
-        let ahead = [p[0] + h * dir[0], p[1] + h * dir[1]];
-        let behind = [p[0] - h * dir[0], p[1] - h * dir[1]];
-        ms.load(ahead, &mut b.terms);
-        ms.heights(&b.terms, &mut b.h1).map_err(|e| e.to_string())?;
-        ms.load(behind, &mut b.terms);
-        ms.heights(&b.terms, &mut b.h0).map_err(|e| e.to_string())?;
-        ms.load(p, &mut b.terms);
+        let n = ms.samples();
         let dim = sc.model.dim();
-        let alive: Vec<usize> = (0..ms.samples())
-            .filter(|&s| bits[s / 64] >> (s % 64) & 1 == 1)
-            .collect();
-        b.rows.clear();
-        b.rows.resize(alive.len() * dim, 0.0);
-        for (i, &s) in alive.iter().enumerate() {
-            let grade = (b.h1[s] - b.h0[s]) / sc.slope_step;
-            b.rows[i * dim] = grade.max(0.0).atan().to_degrees();
+        let mut ids = Vec::with_capacity(m);
+        for j in 0..m {
+            let p = b.terms.points()[3 * j];
+            ids.push(ms.soil_at(p).ok_or_else(|| {
+                format!(
+                    "({:.2}, {:.2}) has no soil fields (off the map?)",
+                    p[0], p[1]
+                )
+            })?);
         }
-        for k in 0..dim - 1 {
-            ms.soil_values(id, k, &b.terms, &mut b.v)
-                .map_err(|e| e.to_string())?;
-            for (i, &s) in alive.iter().enumerate() {
-                b.rows[i * dim + 1 + k] = b.v[s];
+        b.rows.clear();
+        b.rows.resize(m * n * dim, 0.0);
+        for j in 0..m {
+            let (h1, h0) = (3 * j + 1, 3 * j + 2);
+            for s in 0..n {
+                let grade = (b.h[h1 * n + s] - b.h[h0 * n + s]) / sc.slope_step;
+                b.rows[(j * n + s) * dim] = grade.max(0.0).atan().to_degrees();
             }
         }
-        let mut mean = vec![0.0; alive.len()];
+        // The soil fields, one pass per soil ID and parameter over the points of that ID.
+        let mut distinct = ids.clone();
+        distinct.sort_unstable();
+        distinct.dedup();
+        for id in distinct {
+            let js: Vec<usize> = (0..m).filter(|&j| ids[j] == id).collect();
+            let which: Vec<usize> = js.iter().map(|&j| 3 * j).collect();
+            b.v.resize(which.len() * n, 0.0);
+            for k in 0..dim - 1 {
+                ms.soil_values_batch(id, k, &b.terms, &which, &mut b.v)
+                    .map_err(|e| e.to_string())?;
+                for (i, &j) in js.iter().enumerate() {
+                    for s in 0..n {
+                        b.rows[(j * n + s) * dim + 1 + k] = b.v[i * n + s];
+                    }
+                }
+            }
+        }
+        let mut mean = vec![0.0; m * n];
         sc.model
             .predict(&b.rows, &mut mean, None)
             .map_err(|e| e.to_string())?;
-        for (&s, &v) in alive.iter().zip(&mean) {
+        for (i, &v) in mean.iter().enumerate() {
             if !v.is_finite() {
                 return Err(format!("the speed model returned {v}"));
             }
+            let s = i % n;
             if v < sc.threshold {
                 bits[s / 64] &= !(1u64 << (s % 64));
             }
@@ -383,47 +428,37 @@ impl<'a> Reliable<'a> {
         Ok(())
     }
 
-    /// Steps every sample's NARX window to `p` and checks the smooth ones.
+    /// Steps every sample's NARX window to the point with heights `h` (turned into
+    /// increments in place for an increments model) and checks the smooth ones.
     fn accel_step(
         &self,
         ac: &AccelCheck<'_>,
-        p: [f64; 2],
+        h: &mut [f64],
         st: &mut NodeReliability,
-        b: &mut Buffers,
     ) -> Result<(), String> {
-        let ms = self.samples;
-        ms.load(p, &mut b.terms);
-        ms.heights(&b.terms, &mut b.h0).map_err(|e| e.to_string())?;
         let w = st
             .windows
             .as_mut()
             .ok_or_else(|| "acceleration windows missing".to_string())?;
         if ac.input == Exogenous::Increments {
-            for (h, last) in b.h0.iter_mut().zip(st.last_h.iter_mut()) {
+            for (h, last) in h.iter_mut().zip(st.last_h.iter_mut()) {
                 let d = *h - *last;
                 *last = *h;
                 *h = d;
             }
         }
+        let mut out = vec![0.0; st.n];
         ac.model
-            .step_batch(w, &b.h0, &mut b.v)
+            .step_batch(w, h, &mut out)
             .map_err(|e| e.to_string())?;
-        for s in 0..st.n {
-            if st.smooth(s) && !(b.v[s].abs() <= ac.threshold) {
+        for (s, a) in out.iter().enumerate() {
+            if st.smooth(s) && !(a.abs() <= ac.threshold) {
                 st.alive_a[s / 64] &= !(1u64 << (s % 64));
                 st.survivors_a -= 1;
             }
         }
         Ok(())
     }
-}
-
-/// Samples set in both bit sets.
-fn and_count(a: &[u64], b: &[u64]) -> usize {
-    a.iter()
-        .zip(b)
-        .map(|(x, y)| (x & y).count_ones() as usize)
-        .sum()
 }
 
 fn check_target(name: &str, t: f64) -> crate::Result<()> {
@@ -436,23 +471,21 @@ fn check_target(name: &str, t: f64) -> crate::Result<()> {
     }
 }
 
-/// Per-call buffers.
+/// Per-edge buffers.
 struct Buffers {
-    terms: PointTerms,
-    h0: Vec<f64>,
-    h1: Vec<f64>,
+    terms: BatchTerms,
+    /// `points x samples` heights.
+    h: Vec<f64>,
     v: Vec<f64>,
     rows: Vec<f64>,
 }
 
 impl Buffers {
     fn new(ms: &MapSamples) -> Buffers {
-        let n = ms.samples();
         Buffers {
-            terms: ms.point_terms(),
-            h0: vec![0.0; n],
-            h1: vec![0.0; n],
-            v: vec![0.0; n],
+            terms: ms.batch_terms(),
+            h: Vec::new(),
+            v: Vec::new(),
             rows: Vec::new(),
         }
     }

@@ -241,6 +241,12 @@ impl MapSamples {
         self.n
     }
 
+    /// Retained terms of each distinct expansion (fields with equal correlation lengths
+    /// share one), in the order they were built: the height's first when there is one.
+    pub fn expansion_terms(&self) -> Vec<usize> {
+        self.kls.iter().map(PointKl::n_terms).collect()
+    }
+
     /// Names of the soil parameters, in table order.
     pub fn soil_parameters(&self) -> &[String] {
         &self.names
@@ -323,18 +329,211 @@ impl MapSamples {
     fn realize(&self, f: &Field, mean: f64, t: &PointTerms, out: &mut [f64]) {
         let terms = &t.terms[f.kl];
         let m = terms.len();
-        const CHUNK: usize = 512;
         out[..self.n]
             .par_chunks_mut(CHUNK)
             .enumerate()
             .for_each(|(c, o)| {
-                for (i, v) in o.iter_mut().enumerate() {
-                    let s = c * CHUNK + i;
-                    let xi = &f.xi[s * m..(s + 1) * m];
-                    let dot: f64 = xi.iter().zip(terms).map(|(a, b)| a * b).sum();
-                    *v = mean + f.sd * dot;
-                }
+                let lo = c * CHUNK;
+                faer::traits::pulp::Arch::new().dispatch(Reads {
+                    xi: &f.xi[lo * m..(lo + o.len()) * m],
+                    m,
+                    terms,
+                    which: &[0],
+                    means: &[mean],
+                    sd: f.sd,
+                    out: o,
+                });
             });
+    }
+
+    /// Scratch for [`MapSamples::load_batch`].
+    pub fn batch_terms(&self) -> BatchTerms {
+        BatchTerms {
+            terms: vec![Vec::new(); self.kls.len()],
+            scratch: Vec::new(),
+            points: Vec::new(),
+        }
+    }
+
+    /// Computes every expansion's terms at each of `points` into `t` (for the batch reads,
+    /// which pass over each sample's coefficients once for all the points).
+    pub fn load_batch(&self, points: &[[f64; 2]], t: &mut BatchTerms) {
+        for (kl, out) in self.kls.iter().zip(t.terms.iter_mut()) {
+            let m = kl.n_terms();
+            out.resize(points.len() * m, 0.0);
+            for (p, o) in points.iter().zip(out.chunks_exact_mut(m.max(1))) {
+                kl.terms_at(*p, &mut o[..m], &mut t.scratch);
+            }
+        }
+        t.points.clear();
+        t.points.extend_from_slice(points);
+    }
+
+    /// Every sample's height at every point `t` was loaded at, point-major (`out[j n + s]`
+    /// for point `j` and sample `s`; `out` holds `points x samples`). The same values as
+    /// [`MapSamples::heights`] point by point, bit for bit.
+    pub fn heights_batch(&self, t: &BatchTerms, out: &mut [f64]) -> Result<()> {
+        let Some(f) = &self.height else {
+            return Err(ReliabilityError::Path {
+                point: 0,
+                message: "no height field".into(),
+            });
+        };
+        let mut means = Vec::with_capacity(t.points.len());
+        for (j, p) in t.points.iter().enumerate() {
+            let Some(m) = self.height_mean_at(*p) else {
+                return Err(ReliabilityError::Path {
+                    point: j,
+                    message: format!("no height at ({}, {}): off the height map", p[0], p[1]),
+                });
+            };
+            means.push(m);
+        }
+        let which: Vec<usize> = (0..t.points.len()).collect();
+        self.realize_batch(f, &means, t, &which, out);
+        Ok(())
+    }
+
+    /// Every sample's value of soil parameter `param` of soil `id` at the loaded points
+    /// `which` (indices into the points of [`MapSamples::load_batch`]), point-major into
+    /// `out` (`which.len() x samples`). The same values as [`MapSamples::soil_values`].
+    pub fn soil_values_batch(
+        &self,
+        id: i32,
+        param: usize,
+        t: &BatchTerms,
+        which: &[usize],
+        out: &mut [f64],
+    ) -> Result<()> {
+        let Some(f) = self.soil.get(&id).and_then(|v| v.get(param)) else {
+            return Err(ReliabilityError::Path {
+                point: 0,
+                message: format!("no field for soil {id} parameter {param}"),
+            });
+        };
+        if let Some(&j) = which.iter().find(|&&j| j >= t.points.len()) {
+            return Err(ReliabilityError::Path {
+                point: j,
+                message: format!("only {} points are loaded", t.points.len()),
+            });
+        }
+        let means = vec![f.mean; which.len()];
+        self.realize_batch(f, &means, t, which, out);
+        Ok(())
+    }
+
+    /// `out[i n + s] = means[i] + sd * terms(which[i]) . xi_s`: each sample's coefficients
+    /// are read once for all the points, in the fixed chunks of [`MapSamples::realize`].
+    fn realize_batch(
+        &self,
+        f: &Field,
+        means: &[f64],
+        t: &BatchTerms,
+        which: &[usize],
+        out: &mut [f64],
+    ) {
+        let terms = &t.terms[f.kl];
+        let m = self.kls[f.kl].n_terms();
+        let n = self.n;
+        let chunks: Vec<Vec<f64>> = (0..n.div_ceil(CHUNK))
+            .into_par_iter()
+            .map(|c| {
+                let (lo, hi) = (c * CHUNK, ((c + 1) * CHUNK).min(n));
+                let mut o = vec![0.0; which.len() * (hi - lo)];
+                faer::traits::pulp::Arch::new().dispatch(Reads {
+                    xi: &f.xi[lo * m..hi * m],
+                    m,
+                    terms,
+                    which,
+                    means,
+                    sd: f.sd,
+                    out: &mut o,
+                });
+                o
+            })
+            .collect();
+        for (c, o) in chunks.iter().enumerate() {
+            let (lo, w) = (c * CHUNK, o.len() / which.len().max(1));
+            for i in 0..which.len() {
+                out[i * n + lo..i * n + lo + w].copy_from_slice(&o[i * w..(i + 1) * w]);
+            }
+        }
+    }
+}
+
+/// Samples per parallel chunk of a read.
+const CHUNK: usize = 512;
+
+/// One chunk of samples read at some points: `out[i k + s] = means[i] + sd * terms(which[i])
+/// . xi_s` for the chunk's `k` samples, compiled for the machine's SIMD width by `pulp`'s
+/// runtime dispatch (the arithmetic, and so the bits, are the same on every width).
+struct Reads<'a> {
+    /// The chunk's coefficients, `k x m`.
+    xi: &'a [f64],
+    m: usize,
+    /// `points x m` terms.
+    terms: &'a [f64],
+    which: &'a [usize],
+    means: &'a [f64],
+    sd: f64,
+    out: &'a mut [f64],
+}
+
+impl faer::traits::pulp::WithSimd for Reads<'_> {
+    type Output = ();
+    #[inline(always)]
+    fn with_simd<S: faer::traits::pulp::Simd>(self, _: S) {
+        let Reads {
+            xi,
+            m,
+            terms,
+            which,
+            means,
+            sd,
+            out,
+        } = self;
+        let k = xi.len() / m.max(1);
+        for s in 0..k {
+            let row = &xi[s * m..(s + 1) * m];
+            for (i, (&j, &mu)) in which.iter().zip(means).enumerate() {
+                out[i * k + s] = mu + sd * dot(row, &terms[j * m..(j + 1) * m]);
+            }
+        }
+    }
+}
+
+/// `a . b` with eight partial sums (vectorised; one order for single and batch reads).
+#[inline(always)]
+fn dot(a: &[f64], b: &[f64]) -> f64 {
+    let mut acc = [0.0f64; 8];
+    let (ca, cb) = (a.chunks_exact(8), b.chunks_exact(8));
+    let tail: f64 = ca
+        .remainder()
+        .iter()
+        .zip(cb.remainder())
+        .map(|(x, y)| x * y)
+        .sum();
+    for (x, y) in ca.zip(cb) {
+        for i in 0..8 {
+            acc[i] += x[i] * y[i];
+        }
+    }
+    ((acc[0] + acc[1]) + (acc[2] + acc[3])) + ((acc[4] + acc[5]) + (acc[6] + acc[7])) + tail
+}
+
+/// The KL terms of every expansion at many points ([`MapSamples::load_batch`]).
+#[derive(Debug, Clone, Default)]
+pub struct BatchTerms {
+    /// Per expansion, `points x terms`.
+    terms: Vec<Vec<f64>>,
+    scratch: Vec<f64>,
+    points: Vec<[f64; 2]>,
+}
+
+impl BatchTerms {
+    /// The loaded points.
+    pub fn points(&self) -> &[[f64; 2]] {
+        &self.points
     }
 }
 
@@ -351,16 +550,22 @@ mod tests {
         (h, ids)
     }
 
-    #[test]
-    fn sample_statistics_match_table_5_1() {
+    /// `n` samples of Table 5.1 over [`maps`] at 99.9 % energy on 1 m nodes.
+    fn table_5_1_samples(n: usize, seed: u64) -> (MapSamples, Grid<f64>) {
         let (h, ids) = maps();
         let opts = MapSamplesOptions {
-            n: 4000,
-            seed: 3,
+            n,
+            seed,
             energy: 0.999,
             node_spacing: 1.0,
         };
         let ms = MapSamples::new(&table_5_1(), Some(&h), &ids, &opts).expect("samples");
+        (ms, h)
+    }
+
+    #[test]
+    fn sample_statistics_match_table_5_1() {
+        let (ms, h) = table_5_1_samples(4000, 3);
         let mut t = ms.point_terms();
         let (a, b) = ([20.0, 30.0], [35.0, 50.0]);
         let (mut ha, mut hb) = (vec![0.0; 4000], vec![0.0; 4000]);
@@ -402,6 +607,43 @@ mod tests {
             "{m} {}",
             v.sqrt()
         );
+    }
+
+    #[test]
+    fn batch_reads_equal_point_reads_bit_for_bit() {
+        let (ms, _) = table_5_1_samples(1100, 5);
+        let pts = [
+            [3.3, 7.1],
+            [60.2, 40.9],
+            [48.0, 99.5],
+            [75.5, 12.25],
+            [3.3, 7.1],
+        ];
+        let mut bt = ms.batch_terms();
+        ms.load_batch(&pts, &mut bt);
+        assert_eq!(bt.points(), &pts);
+        let n = ms.samples();
+        let mut hb = vec![0.0; pts.len() * n];
+        ms.heights_batch(&bt, &mut hb).expect("heights");
+        let mut t = ms.point_terms();
+        let mut one = vec![0.0; n];
+        for (j, p) in pts.iter().enumerate() {
+            ms.load(*p, &mut t);
+            ms.heights(&t, &mut one).expect("h");
+            assert_eq!(&hb[j * n..(j + 1) * n], &one[..], "height at point {j}");
+        }
+        // Soil 5 (x >= 50) at points 1 and 3, in that order.
+        let which = [3, 1];
+        let mut sb = vec![0.0; which.len() * n];
+        ms.soil_values_batch(5, 2, &bt, &which, &mut sb)
+            .expect("soil");
+        for (i, &j) in which.iter().enumerate() {
+            ms.load(pts[j], &mut t);
+            ms.soil_values(5, 2, &t, &mut one).expect("soil");
+            assert_eq!(&sb[i * n..(i + 1) * n], &one[..], "soil at point {j}");
+        }
+        assert!(ms.soil_values_batch(5, 2, &bt, &[5], &mut sb).is_err());
+        assert!(ms.soil_values_batch(4, 0, &bt, &[0], &mut sb).is_err());
     }
 
     #[test]

@@ -69,7 +69,7 @@ pub mod silk;
 mod table_inputs;
 pub use eq342::Eq342;
 pub use fields::{DEFAULT_TRUNCATION, FieldInfo, FieldPoint, PathFields, RowScratch, input_names};
-pub use map_samples::{MapSamples, MapSamplesOptions, PointTerms};
+pub use map_samples::{BatchTerms, MapSamples, MapSamplesOptions, PointTerms};
 pub use response::{PathMmrA, PathResponse};
 pub use silk::{KrigingModel, SilkIteration, SilkOptions, SilkResult, silk};
 pub use table_inputs::TableInputs;
