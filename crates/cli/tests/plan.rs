@@ -544,6 +544,10 @@ fn a_shortcut_path_planned_to_the_lower_bound_keeps_its_targets() {
     assert!((length(&read_xy(&out.join("path.csv"))) - len).abs() < 1e-6);
     let lo = r["reliability"]["mmr_v"]["ci95"][0].as_f64().expect("lo");
     assert!(lo >= 0.95, "lower bound {lo}: {r}");
+    // Every node but the root was kept after its edge was driven.
+    let edges = r["reliability"]["edges_driven"].as_u64().expect("edges");
+    let nodes = r["nodes"].as_u64().expect("nodes");
+    assert!(edges + 1 >= nodes, "{edges} edges driven for {nodes} nodes");
 }
 
 fn root_fixture(rel: &str) -> String {

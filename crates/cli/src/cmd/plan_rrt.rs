@@ -301,8 +301,11 @@ fn finish<S>(
     if draw(sp, res, start, goal, &png, a)? {
         files.push(png.display().to_string());
     }
+    // Before the path is driven again below (which the count would include).
+    let edges_driven = rel.map(Reliable::edges_driven);
     let reliability = rel.and_then(|c| c.drive_all(&res.path)).map(|st: NodeReliability| {
         serde_json::json!({
+            "edges_driven": edges_driven,
             "mmr_v": estimate(st.survivors_v, st.n),
             "mmr_a": a.planner_checks_accel().then(|| estimate(st.survivors_a, st.n)),
             "speed_threshold": a.speed_threshold,
