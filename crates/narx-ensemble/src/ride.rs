@@ -86,6 +86,17 @@ pub fn simulate_series(
 ) -> Result<(Series, RideSummary)> {
     let mut ro = RideOptions::new(Drive::FixedThrottle(opts.throttle));
     ro.t_end = opts.t_end;
+    simulate_series_with(vehicle, terrain, path, opts.ds, ro)
+}
+
+/// [`simulate_series`] with any ride options (a speed profile, say), sampled every `ds`.
+pub fn simulate_series_with(
+    vehicle: &Vehicle,
+    terrain: &Grid<f64>,
+    path: &Path,
+    ds: f64,
+    ro: RideOptions,
+) -> Result<(Series, RideSummary)> {
     let rec = simulate_ride(vehicle, terrain, path, ro).map_err(sim_error)?;
     let last = rec
         .last()
@@ -93,16 +104,16 @@ pub fn simulate_series(
     let distance = last.s.max(0.0);
     // A ride that stopped within one sample of the end has crossed the whole path (the run
     // ends when the CoM reaches the end, up to a time step).
-    let covered = if distance >= path.length() - opts.ds {
+    let covered = if distance >= path.length() - ds {
         path.length()
     } else {
         distance
     };
-    let u = path_heights(terrain, path, opts.ds, covered)?;
+    let u = path_heights(terrain, path, ds, covered)?;
     let n = u.len();
     let (mut sum, mut count) = (vec![0.0; n], vec![0usize; n]);
     for r in &rec {
-        let k = ((r.s.max(0.0) / opts.ds).ceil() as usize).min(n - 1);
+        let k = ((r.s.max(0.0) / ds).ceil() as usize).min(n - 1);
         sum[k] += r.vertical_acceleration;
         count[k] += 1;
     }

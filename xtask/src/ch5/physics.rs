@@ -21,11 +21,9 @@
 use anyhow::Context as _;
 use mobility_sim::Vehicle;
 use mobility_sim::ride::Path as RidePath;
-use mobility_sim::ride::{
-    CorneringLimit, Drive, PurePursuit, RideOptions, cornering_profile, simulate_ride,
-};
+use mobility_sim::ride::{CorneringLimit, Drive, PurePursuit, RideOptions, cornering_profile};
 use mobility_sim::simulator::{MaxSpeedSimulator, SpeedMethod};
-use narx_ensemble::ride::{SeriesOptions, path_heights, simulate_series};
+use narx_ensemble::ride::{SeriesOptions, path_heights, simulate_series, simulate_series_with};
 use rayon::prelude::*;
 use reliability::smr::model::SpeedModel;
 use serde::Serialize;
@@ -233,26 +231,11 @@ fn cornering_ride(
         ki: 0.4,
     });
     o.t_end = 4.0 * cfg.ride_t_end;
-    let rec = simulate_ride(vehicle, g, ride, o)?;
-    let Some(last) = rec.last() else {
-        anyhow::bail!("the cornering ride produced no record");
-    };
-    if last.s < ride.length() - cfg.ds {
-        return Ok((f64::INFINITY, last.t));
+    let (s, sum) = simulate_series_with(vehicle, g, ride, cfg.ds, o)?;
+    if !sum.completed {
+        return Ok((f64::INFINITY, sum.time));
     }
-    let bins = (ride.length() / cfg.ds).ceil() as usize + 1;
-    let (mut sum, mut cnt) = (vec![0.0; bins], vec![0usize; bins]);
-    for r in &rec {
-        let k = ((r.s.max(0.0) / cfg.ds).ceil() as usize).min(bins - 1);
-        sum[k] += r.vertical_acceleration;
-        cnt[k] += 1;
-    }
-    let max = sum
-        .iter()
-        .zip(&cnt)
-        .filter(|(_, c)| **c > 0)
-        .fold(0.0f64, |m, (s, &c)| m.max((s / c as f64).abs()));
-    Ok((max, last.t))
+    Ok((s.a.iter().fold(0.0f64, |m, v| m.max(v.abs())), sum.time))
 }
 
 /// The re-check as text.

@@ -306,6 +306,17 @@ impl MapSamples {
         Ok(())
     }
 
+    /// The field of soil parameter `param` of soil `id`.
+    fn soil_field(&self, id: i32, param: usize) -> Result<&Field> {
+        self.soil
+            .get(&id)
+            .and_then(|v| v.get(param))
+            .ok_or_else(|| ReliabilityError::Path {
+                point: 0,
+                message: format!("no field for soil {id} parameter {param}"),
+            })
+    }
+
     /// Every sample's value of soil parameter `param` of soil `id` at the point `t` was
     /// loaded at. Errors for an ID without fields or a parameter index out of range.
     pub fn soil_values(
@@ -315,12 +326,7 @@ impl MapSamples {
         t: &PointTerms,
         out: &mut [f64],
     ) -> Result<()> {
-        let Some(f) = self.soil.get(&id).and_then(|v| v.get(param)) else {
-            return Err(ReliabilityError::Path {
-                point: 0,
-                message: format!("no field for soil {id} parameter {param}"),
-            });
-        };
+        let f = self.soil_field(id, param)?;
         self.realize(f, f.mean, t, out);
         Ok(())
     }
@@ -405,12 +411,7 @@ impl MapSamples {
         which: &[usize],
         out: &mut [f64],
     ) -> Result<()> {
-        let Some(f) = self.soil.get(&id).and_then(|v| v.get(param)) else {
-            return Err(ReliabilityError::Path {
-                point: 0,
-                message: format!("no field for soil {id} parameter {param}"),
-            });
-        };
+        let f = self.soil_field(id, param)?;
         if let Some(&j) = which.iter().find(|&&j| j >= t.points.len()) {
             return Err(ReliabilityError::Path {
                 point: j,
