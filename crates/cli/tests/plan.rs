@@ -192,22 +192,23 @@ fn three_vehicles_get_the_best_pairing_of_single_vehicle_runs() {
     }
 }
 
-#[test]
-fn rrt_star_among_discs_stays_free_and_nears_the_exact_optimum() {
-    let dir = tempfile::tempdir().expect("dir");
-    let discs = [
-        ([50.0, 50.0], 15.0),
-        ([100.0, 100.0], 20.0),
-        ([150.0, 150.0], 15.0),
-    ];
+/// The three discs of the RRT* CLI tests, in a 200 m square.
+const DISCS: [([f64; 2], f64); 3] = [
+    ([50.0, 50.0], 15.0),
+    ([100.0, 100.0], 20.0),
+    ([150.0, 150.0], 15.0),
+];
+
+/// Writes [`DISCS`] as `o.csv` in `dir` and returns the command line of RRT* among them from
+/// (10, 10) to (190, 190), 20,000 iterations, seed 3, into `out`, with `extra` options.
+fn rrt_disc_args(dir: &Path, out: &Path, extra: &[&str]) -> Vec<String> {
     let mut csv = String::from("cx,cy,r\n");
-    for (c, r) in discs {
+    for (c, r) in DISCS {
         csv.push_str(&format!("{},{},{r}\n", c[0], c[1]));
     }
-    let obs = dir.path().join("o.csv");
+    let obs = dir.join("o.csv");
     std::fs::write(&obs, csv).expect("write");
-    let out = dir.path().join("rrt");
-    let r = json(&ormp(&[
+    let mut args: Vec<String> = [
         "plan",
         "--planner",
         "rrtstar",
@@ -219,15 +220,42 @@ fn rrt_star_among_discs_stays_free_and_nears_the_exact_optimum() {
         "10,10",
         "--goal",
         "190,190",
-        "--range",
-        "10",
         "--iterations",
         "20000",
         "--seed",
         "3",
         "--out",
         &out.display().to_string(),
-    ]));
+    ]
+    .map(String::from)
+    .to_vec();
+    args.extend(extra.iter().map(|e| e.to_string()));
+    args
+}
+
+/// [`DISCS`] as planner obstacles, and the exact shortest path's length among them (tangent
+/// graph) from (10, 10) to (190, 190).
+fn disc_optimum() -> (Vec<planners::Disc>, f64) {
+    let ds: Vec<planners::Disc> = DISCS
+        .iter()
+        .map(|&(c, r)| planners::Disc { c, r })
+        .collect();
+    let best = planners::rrt::oracle::shortest_path_among_discs(
+        [0.0, 0.0, 200.0, 200.0],
+        &ds,
+        [10.0, 10.0],
+        [190.0, 190.0],
+    )
+    .expect("oracle")
+    .length;
+    (ds, best)
+}
+
+#[test]
+fn rrt_star_among_discs_stays_free_and_nears_the_exact_optimum() {
+    let dir = tempfile::tempdir().expect("dir");
+    let out = dir.path().join("rrt");
+    let r = json(&run(&rrt_disc_args(dir.path(), &out, &["--range", "10"])));
     let path = read_xy(&out.join("path.csv"));
     let len = length(&path);
     assert!((len - r["length"].as_f64().expect("length")).abs() < 1e-6 * len);
@@ -240,7 +268,7 @@ fn rrt_star_among_discs_stays_free_and_nears_the_exact_optimum() {
                 w[0][0] + t * (w[1][0] - w[0][0]),
                 w[0][1] + t * (w[1][1] - w[0][1]),
             ];
-            for (c, rad) in discs {
+            for (c, rad) in DISCS {
                 assert!(
                     (p[0] - c[0]).hypot(p[1] - c[1]) >= rad - 1e-9,
                     "{p:?} in a disc"
@@ -248,19 +276,8 @@ fn rrt_star_among_discs_stays_free_and_nears_the_exact_optimum() {
             }
         }
     }
-    // The exact optimum (tangent graph) and a never-increasing history.
-    let ds: Vec<planners::Disc> = discs
-        .iter()
-        .map(|&(c, r)| planners::Disc { c, r })
-        .collect();
-    let best = planners::rrt::oracle::shortest_path_among_discs(
-        [0.0, 0.0, 200.0, 200.0],
-        &ds,
-        [10.0, 10.0],
-        [190.0, 190.0],
-    )
-    .expect("oracle")
-    .length;
+    // The exact optimum and a never-increasing history.
+    let (_, best) = disc_optimum();
     assert!(
         len >= best - 1e-9 && len < best * 1.005,
         "{len} vs optimum {best}"
@@ -269,6 +286,45 @@ fn rrt_star_among_discs_stays_free_and_nears_the_exact_optimum() {
     let costs: Vec<f64> = h.iter().map(|p| p[1].as_f64().expect("cost")).collect();
     assert!(costs.windows(2).all(|w| w[1] <= w[0]), "{costs:?}");
     assert!(out.join("path.png").is_file());
+    assert_eq!(r["options"]["neighbours"], "radius", "the default");
+}
+
+#[test]
+fn rrt_star_takes_k_nearest_neighbours_and_refuses_an_unknown_mode() {
+    let dir = tempfile::tempdir().expect("dir");
+    let args = |mode: &str, out: &Path| rrt_disc_args(dir.path(), out, &["--neighbours", mode]);
+    let out = dir.path().join("knn");
+    let r = json(&run(&args("k-nearest", &out)));
+    assert_eq!(r["options"]["neighbours"], "k-nearest", "{r}");
+    let path = read_xy(&out.join("path.csv"));
+    let len = length(&path);
+    assert!((len - r["length"].as_f64().expect("length")).abs() < 1e-6 * len);
+    let (ds, best) = disc_optimum();
+    let ws = planners::Obstacles::new([0.0, 0.0, 200.0, 200.0], ds, vec![]).expect("ws");
+    for w in path.windows(2) {
+        assert!(planners::Workspace::segment_free(&ws, w[0], w[1]), "{w:?}");
+    }
+    // Measured: 0.21 % above the optimum (step 5 m, seed 3, 20,000 iterations).
+    eprintln!(
+        "k-nearest: {len} vs optimum {best}: {:.4} %",
+        100.0 * (len - best) / best
+    );
+    assert!(
+        len >= best - 1e-9 && len < best * 1.005,
+        "{len} vs optimum {best}"
+    );
+    // An unknown mode is a usage error that lists the valid ones, and writes nothing.
+    let bad_out = dir.path().join("bad");
+    let bad = run(&args("nearest", &bad_out));
+    assert_eq!(bad.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&bad.stderr);
+    assert!(
+        err.contains("'nearest'")
+            && err.contains("--neighbours")
+            && err.contains("radius, k-nearest"),
+        "{err}"
+    );
+    assert!(!bad_out.exists());
 }
 
 /// A 60 m x 60 m height map with a hill, a soil map of IDs 1 and 5, as `.asc`.
@@ -442,15 +498,15 @@ fn reliability_planners_compose_with_gp_fit_and_narx_train_files() {
     let (h, s) = reliability_maps(d);
     let (m, a, series) = reliability_models(d, &h);
     let table = root_fixture("fixtures/tables/table_5_1.ron");
+    let files = ReliabilityFiles {
+        table: &table,
+        h: &h,
+        s: &s,
+        m: &m,
+        a: &a,
+    };
     for planner in ["r-rrtstar", "mc-rrtstar"] {
         let out = d.join(planner);
-        let files = ReliabilityFiles {
-            table: &table,
-            h: &h,
-            s: &s,
-            m: &m,
-            a: &a,
-        };
         let r = json(&run(&files.plan_args(planner, &out, &[])));
         let rel = &r["reliability"];
         let mv = rel["mmr_v"]["value"].as_f64().expect("mmr_v");
@@ -470,6 +526,19 @@ fn reliability_planners_compose_with_gp_fit_and_narx_train_files() {
         let path = read_xy(&out.join("path.csv"));
         assert!(length(&path) > 50.5, "{planner}: {}", length(&path));
     }
+    // The k-nearest neighbour set under the constraints: the targets still hold.
+    let out = d.join("knn");
+    let r = json(&run(&files.plan_args(
+        "mc-rrtstar",
+        &out,
+        &["--neighbours", "k-nearest"],
+    )));
+    assert_eq!(r["options"]["neighbours"], "k-nearest", "{r}");
+    for m in ["mmr_v", "mmr_a"] {
+        let v = r["reliability"][m]["value"].as_f64().expect("mmr");
+        assert!(v >= 0.95, "k-nearest: {m} {v} below its target: {r}");
+    }
+    assert!(length(&read_xy(&out.join("path.csv"))) > 50.5);
     // A model with a lead cannot be stepped on a tree.
     let lead = d.join("lead.ron").display().to_string();
     json(&ormp(&[

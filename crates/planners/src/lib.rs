@@ -23,6 +23,6 @@ pub use graph::{Edge, Graph};
 pub use grid::{Connectivity, GridGraph};
 pub use navmesh::NavMesh;
 pub use rrt::{
-    Disc, EdgeConstraint, Obstacles, Polygon, RrtOptions, RrtResult, Unconstrained, Workspace,
-    rrt_star,
+    Disc, EdgeConstraint, Neighbours, Obstacles, Polygon, RrtOptions, RrtResult, Unconstrained,
+    Workspace, rrt_star,
 };

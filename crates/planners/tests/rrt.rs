@@ -8,8 +8,8 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 
 use planners::rrt::oracle::shortest_path;
 use planners::{
-    Disc, EdgeConstraint, Obstacles, PlanError, RrtOptions, RrtResult, Unconstrained, Workspace,
-    rrt_star,
+    Disc, EdgeConstraint, Neighbours, Obstacles, PlanError, RrtOptions, RrtResult, Unconstrained,
+    Workspace, rrt_star,
 };
 use proptest::prelude::*;
 
@@ -82,9 +82,45 @@ fn random_discs() -> impl Strategy<Value = Vec<Disc>> {
     })
 }
 
+/// The properties of one run of the proptest below: a best cost that never increases and
+/// ends at the result's, a path from the start into the goal region as long as its cost, and
+/// every tree edge clear of every disc.
+fn check_run(discs: &[Disc], opts: &RrtOptions) -> Result<(), TestCaseError> {
+    let ws = Obstacles::new([0.0, 0.0, 100.0, 100.0], discs.to_vec(), vec![]).expect("ws");
+    let res = rrt_star(&ws, &Unconstrained, [3.0, 3.0], [97.0, 97.0], opts).expect("runs");
+    let h = &res.best_cost_history;
+    prop_assert!(
+        h.windows(2).all(|w| w[1].1 <= w[0].1 && w[1].0 > w[0].0),
+        "{h:?}"
+    );
+    prop_assert_eq!(h.last().map(|e| e.0), Some(res.iterations));
+    prop_assert_eq!(h.last().map(|e| e.1), Some(res.cost));
+    if res.found() {
+        prop_assert_eq!(res.path[0], [3.0, 3.0]);
+        let end = res.path[res.path.len() - 1];
+        prop_assert!((end[0] - 97.0).hypot(end[1] - 97.0) <= opts.goal_radius.max(1e-9));
+        prop_assert!((path_len(&res.path) - res.cost).abs() < 1e-9 * res.cost.max(1.0));
+        if let Err(e) = path_clear_by_sampling(&res.path, discs) {
+            prop_assert!(false, "{}", e);
+        }
+    } else {
+        prop_assert!(res.cost.is_infinite());
+    }
+    // Every tree edge is free too, and no node sits inside a disc.
+    for n in &res.tree {
+        if let Some(p) = n.parent {
+            if let Err(e) = path_clear_by_sampling(&[res.tree[p].p, n.p], discs) {
+                prop_assert!(false, "{}", e);
+            }
+        }
+    }
+    Ok(())
+}
+
 proptest! {
     #![proptest_config(ProptestConfig::with_cases(48))]
 
+    /// Both neighbour sets on every case: k-nearest edges are not capped at the step.
     #[test]
     fn history_never_increases_and_edges_are_free(
         discs in random_discs(),
@@ -93,33 +129,12 @@ proptest! {
         informed in any::<bool>(),
         goal_radius in prop_oneof![Just(0.0), 0.5..5.0f64],
     ) {
-        let ws = Obstacles::new([0.0, 0.0, 100.0, 100.0], discs.clone(), vec![]).expect("ws");
-        let opts = RrtOptions {
-            iterations: 1500, range, informed, goal_radius, seed, ..Default::default()
-        };
-        let res = rrt_star(&ws, &Unconstrained, [3.0, 3.0], [97.0, 97.0], &opts).expect("runs");
-        let h = &res.best_cost_history;
-        prop_assert!(h.windows(2).all(|w| w[1].1 <= w[0].1 && w[1].0 > w[0].0), "{h:?}");
-        prop_assert_eq!(h.last().map(|e| e.0), Some(res.iterations));
-        prop_assert_eq!(h.last().map(|e| e.1), Some(res.cost));
-        if res.found() {
-            prop_assert_eq!(res.path[0], [3.0, 3.0]);
-            let end = res.path[res.path.len() - 1];
-            prop_assert!((end[0] - 97.0).hypot(end[1] - 97.0) <= goal_radius.max(1e-9));
-            prop_assert!((path_len(&res.path) - res.cost).abs() < 1e-9 * res.cost.max(1.0));
-            if let Err(e) = path_clear_by_sampling(&res.path, &discs) {
-                prop_assert!(false, "{}", e);
-            }
-        } else {
-            prop_assert!(res.cost.is_infinite());
-        }
-        // Every tree edge is free too, and no node sits inside a disc.
-        for n in &res.tree {
-            if let Some(p) = n.parent {
-                if let Err(e) = path_clear_by_sampling(&[res.tree[p].p, n.p], &discs) {
-                    prop_assert!(false, "{}", e);
-                }
-            }
+        for neighbours in [Neighbours::Radius, Neighbours::KNearest] {
+            let opts = RrtOptions {
+                iterations: 1500, range, informed, goal_radius, seed, neighbours,
+                ..Default::default()
+            };
+            check_run(&discs, &opts)?;
         }
     }
 }
@@ -134,6 +149,14 @@ fn plain(iterations: usize, seed: u64) -> RrtOptions {
 
 fn gap(res: &RrtResult<()>, optimum: f64) -> f64 {
     (res.cost - optimum) / optimum
+}
+
+/// The first iteration whose best cost is within 0.5 % of `optimum`.
+fn first_within_half_a_percent(res: &RrtResult<()>, optimum: f64) -> Option<usize> {
+    res.best_cost_history
+        .iter()
+        .find(|&&(_, c)| c < 1.005 * optimum)
+        .map(|&(i, _)| i)
 }
 
 #[test]
@@ -178,11 +201,7 @@ fn plain_rrt_star_nears_the_straight_line_on_an_empty_square() {
     assert!(step5.iter().all(|&g| (0.0..0.01).contains(&g)), "{step5:?}");
     for seed in 0..4 {
         let res = rrt_star(&ws, &Unconstrained, START, GOAL, &plain(40_000, seed)).expect("run");
-        let first = res
-            .best_cost_history
-            .iter()
-            .find(|&&(_, c)| c < 1.005 * straight)
-            .map(|&(i, _)| i);
+        let first = first_within_half_a_percent(&res, straight);
         eprintln!(
             "plain step 5, seed {seed}: gap {:.4} % at 40k iterations, below 0.5 % from \
              iteration {first:?}",
@@ -193,22 +212,58 @@ fn plain_rrt_star_nears_the_straight_line_on_an_empty_square() {
 }
 
 #[test]
+fn k_nearest_rrt_star_is_within_half_a_percent_on_an_empty_square() {
+    // k-nearest RRT* (k = ceil(1.1 e (1 + 1/2) ln n), edges to neighbours not capped at the
+    // step) with the default step of 5 m, where the radius of Eq. 5.2 leaves plain RRT* at
+    // 0.64-0.75 % (the test above): at 20,000 iterations (about 19,000 nodes, k = 45) it is
+    // 0.040-0.138 % above the straight line (seeds 0-3), and below 0.5 % from iteration
+    // 252-674 on: while the tree is sparse its k nearest nodes lie far apart, and the long
+    // free edges to them straighten the tree at once.
+    let ws = field(vec![]);
+    let straight = (180.0f64).hypot(180.0);
+    let mut gaps = Vec::new();
+    for seed in 0..4 {
+        let opts = RrtOptions {
+            neighbours: Neighbours::KNearest,
+            ..plain(20_000, seed)
+        };
+        let res = rrt_star(&ws, &Unconstrained, START, GOAL, &opts).expect("runs");
+        let first = first_within_half_a_percent(&res, straight);
+        eprintln!(
+            "k-nearest step 5, seed {seed}: gap {:.4} % at 20k iterations ({} nodes), below \
+             0.5 % from iteration {first:?}",
+            100.0 * gap(&res, straight),
+            res.nodes
+        );
+        gaps.push(gap(&res, straight));
+    }
+    assert!(gaps.iter().all(|&g| (0.0..0.005).contains(&g)), "{gaps:?}");
+}
+
+#[test]
 fn rrt_star_approaches_the_oracle_among_ten_discs() {
     let ws = field(ten_discs());
     let opt = shortest_path(&ws, START, GOAL).expect("oracle").length;
     // Measured gaps (seeds 0-2): plain 0.55-0.90 % at 20k iterations and 0.066-0.089 % at
-    // 100k; informed 0.064-0.096 % at 20k and 0.009-0.013 % at 100k. No time limit, so these
-    // are the same on every machine; the bounds leave some room.
-    for (informed, n, bound) in [
-        (false, 20_000, 0.01),
-        (false, 100_000, 0.002),
-        (true, 20_000, 0.002),
-        (true, 100_000, 0.0005),
+    // 100k; informed 0.064-0.096 % at 20k and 0.009-0.013 % at 100k. k-nearest: plain
+    // 0.12-0.19 % at 20k and 0.077-0.099 % at 100k (the capped radius then holds about 200
+    // nodes, k only 52); informed 0.069-0.11 % at 20k. No time limit, so these are the same
+    // on every machine; the bounds leave some room.
+    let (radius, k_nearest) = (Neighbours::Radius, Neighbours::KNearest);
+    for (neighbours, informed, n, bound) in [
+        (radius, false, 20_000, 0.01),
+        (radius, false, 100_000, 0.002),
+        (radius, true, 20_000, 0.002),
+        (radius, true, 100_000, 0.0005),
+        (k_nearest, false, 20_000, 0.004),
+        (k_nearest, false, 100_000, 0.002),
+        (k_nearest, true, 20_000, 0.002),
     ] {
         let mut gaps = Vec::new();
         for seed in 0..3 {
             let opts = RrtOptions {
                 informed,
+                neighbours,
                 ..plain(n, seed)
             };
             let res = rrt_star(&ws, &Unconstrained, START, GOAL, &opts).expect("runs");
@@ -216,7 +271,8 @@ fn rrt_star_approaches_the_oracle_among_ten_discs() {
             gaps.push(gap(&res, opt));
         }
         eprintln!(
-            "ten discs, oracle {opt:.4} m, informed {informed}, {n} iterations: gaps {gaps:?}"
+            "ten discs, oracle {opt:.4} m, {neighbours:?}, informed {informed}, {n} iterations: \
+             gaps {gaps:?}"
         );
         assert!(gaps.iter().all(|&g| (0.0..bound).contains(&g)), "{gaps:?}");
     }
@@ -280,6 +336,11 @@ impl EdgeConstraint for Rough {
 
 #[test]
 fn constrained_states_match_their_paths_after_rewiring() {
+    constrained_states_match_their_paths(Neighbours::Radius);
+    constrained_states_match_their_paths(Neighbours::KNearest);
+}
+
+fn constrained_states_match_their_paths(neighbours: Neighbours) {
     let ws = field(vec![Disc {
         c: [60.0, 140.0],
         r: 15.0,
@@ -293,6 +354,7 @@ fn constrained_states_match_their_paths_after_rewiring() {
     };
     let opts = RrtOptions {
         history_every: 1000,
+        neighbours,
         ..plain(20_000, 5)
     };
     let res = rrt_star(&ws, &rough, START, GOAL, &opts).expect("runs");
@@ -331,8 +393,8 @@ fn constrained_states_match_their_paths_after_rewiring() {
     // The straight line crosses 80 m of rough ground; the constraint holds it to 25 m.
     assert!(through <= 25.0);
     eprintln!(
-        "constrained: cost {:.3} m, rough {:.3} m at the goal, max rough {:.3}, {} nodes, \
-         {} refused extensions",
+        "constrained, {neighbours:?}: cost {:.3} m, rough {:.3} m at the goal, max rough \
+         {:.3}, {} nodes, {} refused extensions",
         res.cost, through, max_rough, res.nodes, refused
     );
     assert!(refused > 0);
@@ -419,26 +481,32 @@ fn no_path_is_an_empty_result_that_maps_to_no_path() {
 #[test]
 fn a_seed_fixes_the_result() {
     let ws = field(ten_discs());
-    let opts = RrtOptions {
-        history_every: 500,
-        ..plain(5000, 42)
-    };
-    let a = rrt_star(&ws, &Unconstrained, START, GOAL, &opts).expect("runs");
-    let b = rrt_star(&ws, &Unconstrained, START, GOAL, &opts).expect("runs");
-    assert!(a.found());
-    assert_eq!(a.path, b.path);
-    assert_eq!(a.best_cost_history, b.best_cost_history);
-    assert_eq!(a.tree, b.tree);
-    assert_eq!(a.rejected_samples, b.rejected_samples);
-    let c = rrt_star(
-        &ws,
-        &Unconstrained,
-        START,
-        GOAL,
-        &RrtOptions { seed: 43, ..opts },
-    )
-    .expect("runs");
-    assert_ne!(a.tree, c.tree);
+    let mut trees = Vec::new();
+    for neighbours in [Neighbours::Radius, Neighbours::KNearest] {
+        let opts = RrtOptions {
+            history_every: 500,
+            neighbours,
+            ..plain(5000, 42)
+        };
+        let a = rrt_star(&ws, &Unconstrained, START, GOAL, &opts).expect("runs");
+        let b = rrt_star(&ws, &Unconstrained, START, GOAL, &opts).expect("runs");
+        assert!(a.found());
+        assert_eq!(a.path, b.path);
+        assert_eq!(a.best_cost_history, b.best_cost_history);
+        assert_eq!(a.tree, b.tree);
+        assert_eq!(a.rejected_samples, b.rejected_samples);
+        let c = rrt_star(
+            &ws,
+            &Unconstrained,
+            START,
+            GOAL,
+            &RrtOptions { seed: 43, ..opts },
+        )
+        .expect("runs");
+        assert_ne!(a.tree, c.tree);
+        trees.push(a.tree);
+    }
+    assert_ne!(trees[0], trees[1], "the neighbour set changes the tree");
 }
 
 #[test]

@@ -195,5 +195,61 @@ fn bench_mmr(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, bench_akmcs, bench_smr_map, bench_mmr);
+/// Batch reads of the map samples as MC-RRT* makes them on the Ch. 5 map (Table 5.1, 200 m
+/// square, 5000 samples at 99.9 % energy): the heights at the 5 acceleration steps of a 5 m
+/// edge, and one soil parameter at 2 speed points.
+fn bench_map_samples(c: &mut Criterion) {
+    use reliability::mmr::{MapSamples, MapSamplesOptions};
+    let geo = GeoRef::with_cellsize(2.0);
+    let h = Grid::from_fn(100, 100, geo, |c, r| {
+        1.3 + 0.01 * c as f64 - 0.005 * r as f64
+    })
+    .expect("heights");
+    let ids = Grid::from_fn(100, 100, geo, |c, r| 1 + ((c / 20 + r / 25) % 5) as i32).expect("ids");
+    let opts = MapSamplesOptions {
+        n: 5000,
+        seed: 2024,
+        energy: 0.999,
+        node_spacing: 0.5,
+    };
+    let table = terrain_field::tables::builtin::table_5_1();
+    let ms = MapSamples::new(&table, Some(&h), &ids, &opts).expect("samples");
+    println!("(KL terms per expansion: {:?})", ms.expansion_terms());
+    let pts: Vec<[f64; 2]> = (1..=5).map(|k| [50.0 + k as f64, 60.0]).collect();
+    let mut bt = ms.batch_terms();
+    ms.load_batch(&pts, &mut bt);
+    let mut out = vec![0.0; pts.len() * ms.samples()];
+    let mut g = c.benchmark_group("map_samples");
+    g.bench_function("heights_batch_5_points_5000_samples", |b| {
+        b.iter(|| {
+            ms.heights_batch(&bt, &mut out).expect("heights");
+            black_box(out[0])
+        })
+    });
+    let mut bt1 = ms.batch_terms();
+    ms.load_batch(&pts[..1], &mut bt1);
+    g.bench_function("heights_batch_1_point_5000_samples", |b| {
+        b.iter(|| {
+            ms.heights_batch(&bt1, &mut out).expect("heights");
+            black_box(out[0])
+        })
+    });
+    let id = ms.soil_at(pts[0]).expect("soil");
+    g.bench_function("soil_values_batch_2_points_5000_samples", |b| {
+        b.iter(|| {
+            ms.soil_values_batch(id, 0, &bt, &[0, 2], &mut out)
+                .expect("soil");
+            black_box(out[0])
+        })
+    });
+    g.finish();
+}
+
+criterion_group!(
+    benches,
+    bench_akmcs,
+    bench_smr_map,
+    bench_mmr,
+    bench_map_samples
+);
 criterion_main!(benches);

@@ -67,6 +67,27 @@ impl Planner {
     }
 }
 
+/// The RRT* neighbour set (`--neighbours`).
+#[derive(Debug, Clone, Copy, ValueEnum)]
+pub(crate) enum NeighboursArg {
+    /// The nodes within the shrinking radius of Eq. 5.2, capped at --range.
+    Radius,
+    /// The ceil(k_rrt ln n) nearest nodes, k_rrt = 1.1 e (1 + 1/2), at any distance
+    /// (k-nearest RRT*, Karaman & Frazzoli 2011).
+    #[value(name = "k-nearest")]
+    KNearest,
+}
+
+impl NeighboursArg {
+    /// The planner's option.
+    pub(crate) fn mode(self) -> planners::Neighbours {
+        match self {
+            NeighboursArg::Radius => planners::Neighbours::Radius,
+            NeighboursArg::KNearest => planners::Neighbours::KNearest,
+        }
+    }
+}
+
 #[derive(Debug, Clone, Copy, ValueEnum)]
 enum Mesh {
     /// A uniform grid graph on the GO cells.
@@ -142,6 +163,11 @@ pub struct PlanArgs {
     /// RRT*: a node this close to the goal ends a path (0: only the goal itself).
     #[arg(long, default_value_t = 0.0, help_heading = "RRT*")]
     pub(crate) goal_radius: f64,
+    /// RRT*: the neighbours a new node may take as its parent and may rewire: `radius`, those
+    /// within the shrinking radius of Eq. 5.2 (capped at --range), or `k-nearest`, the
+    /// ceil(1.1 e (1 + 1/2) ln n) nearest of the n nodes at any distance (k-nearest RRT*).
+    #[arg(long, value_enum, default_value = "radius", help_heading = "RRT*")]
+    pub(crate) neighbours: NeighboursArg,
     /// RRT*: once a path is found, sample only where it could still be shortened (informed
     /// RRT*, beyond the dissertation).
     #[arg(long, help_heading = "RRT*")]

@@ -62,6 +62,7 @@ fn rrt_options(a: &PlanArgs) -> anyhow::Result<RrtOptions> {
         range: a.range,
         goal_bias: a.goal_bias,
         goal_radius: a.goal_radius,
+        neighbours: a.neighbours.mode(),
         informed: a.informed,
         seed: a.seed,
         ..RrtOptions::default()
@@ -331,6 +332,7 @@ fn finish<S>(
         "reliability": reliability,
         "options": {
             "range": a.range, "goal_bias": a.goal_bias, "goal_radius": a.goal_radius,
+            "neighbours": a.neighbours.mode().name(),
             "informed": a.informed, "time_limit": a.time_limit, "iterations": a.iterations,
         },
         "seed": a.seed,

@@ -429,6 +429,7 @@ pub(crate) const CASES: &[Case] = &[
     c("RRT* bounds of three numbers", "plan --planner rrtstar --bounds 0,0,100 --start 5,5 --goal 90,90 --out {dir}/out", &[], 1, &["expected four finite numbers"]),
     c("RRT* bounds in the wrong order", "plan --planner rrtstar --bounds 100,0,0,100 --start 5,5 --goal 90,90 --out {dir}/out", &[], 1, &["xmin < xmax"]),
     c("RRT* without a workspace", "plan --planner rrtstar --start 5,5 --goal 90,90 --out {dir}/out", &[], 1, &["needs a workspace"]),
+    c("an unknown RRT* neighbour set", "plan --planner rrtstar --bounds 0,0,100,100 --start 5,5 --goal 90,90 --neighbours nearest --out {dir}/out", &[], 2, &["'nearest'", "--neighbours", "[possible values: radius, k-nearest]"]),
     c("RRT* with two vehicles", "plan --planner rrtstar --bounds 0,0,100,100 --start 5,5 --goal 90,90 --start 6,6 --goal 80,80 --out {dir}/out", &[], 1, &["one vehicle"]),
     c("MC-RRT*-2 without a GO/NO-GO map", "plan --planner mc-rrtstar-2 --bounds 0,0,100,100 --start 5,5 --goal 90,90 --out {dir}/out", &[], 1, &["give --gonogo"]),
     c("a reliability planner without its table", "plan --planner r-rrtstar --bounds 0,0,100,100 --start 5,5 --goal 90,90 --out {dir}/out", &[], 1, &["need --table"]),

@@ -5,10 +5,13 @@
 //! Everything here is `#[inline(always)]` so that, called from inside a `pulp` dispatch
 //! (faer's runtime SIMD dispatcher: an `Op` struct whose `WithSimd::with_simd` is
 //! `#[inline(always)]` too, run by `Arch::new().dispatch(op)`), it is compiled with the
-//! machine's vector instructions. No routine uses a fused multiply-add or reorders a sum:
-//! each output of the element-wise and blocked loops gets its additions in source order
-//! whatever the vector width, and [`dot`] adds in [`LANES`] interleaved partial sums
-//! combined in a fixed order, so scalar, SSE2 and AVX code agree bit for bit.
+//! machine's vector instructions. No routine reorders a sum: each output of the element-wise
+//! and blocked loops gets its additions in source order whatever the vector width, and
+//! [`dot`] adds in [`LANES`] interleaved partial sums combined in a fixed order. The
+//! multiply-adds of [`axpy`], [`affine`], [`outer_acc`] and the polynomial of [`exp`] are fused
+//! (`f64::mul_add`, exactly rounded: a hardware FMA inside a dispatch and the library's
+//! `fma` outside one give the same bits); the others are not. So scalar, SSE2, AVX2 and
+//! AVX-512 code agree bit for bit.
 
 /// Partial sums of [`dot`].
 pub(crate) const LANES: usize = 8;
@@ -17,7 +20,7 @@ pub(crate) const LANES: usize = 8;
 #[inline(always)]
 pub(crate) fn axpy(y: &mut [f64], a: f64, x: &[f64]) {
     for (yi, &xi) in y.iter_mut().zip(x) {
-        *yi += a * xi;
+        *yi = a.mul_add(xi, *yi);
     }
 }
 
@@ -39,7 +42,7 @@ pub(crate) fn affine(out: &mut [f64], b: &[f64], a: &[f64], w: &[f64]) {
         for (&ai, row) in a.iter().zip(w.chunks_exact(n)) {
             let wr = &row[j0..j0 + BLOCK];
             for k in 0..BLOCK {
-                acc[k] += ai * wr[k];
+                acc[k] = ai.mul_add(wr[k], acc[k]);
             }
         }
         out[j0..j0 + BLOCK].copy_from_slice(&acc);
@@ -79,7 +82,7 @@ pub(crate) fn outer_acc(
                 let ar = a[r * sa + i];
                 let dr = &d[r * sd + j0..r * sd + j0 + BLOCK];
                 for k in 0..BLOCK {
-                    acc[k] += ar * dr[k];
+                    acc[k] = ar.mul_add(dr[k], acc[k]);
                 }
             }
             gi[j0..j0 + BLOCK].copy_from_slice(&acc);
@@ -195,7 +198,7 @@ fn exp_array<const N: usize>(v: &mut [f64; N]) {
     let mut p = [C[0]; N];
     for &c in &C[1..] {
         for (pi, &ri) in p.iter_mut().zip(&r) {
-            *pi = *pi * ri + c;
+            *pi = pi.mul_add(ri, c);
         }
     }
     for ((o, &pi), &ti) in v.iter_mut().zip(&p).zip(&t) {
@@ -288,7 +291,7 @@ mod tests {
         assert_eq!(tanh(-1000.0), -1.0);
     }
 
-    /// The scalar `exp` as first written (one value, one statement per step).
+    /// The scalar `exp` written out (one value, one statement per step).
     fn exp_reference(x: f64) -> f64 {
         const LOG2E: f64 = std::f64::consts::LOG2_E;
         const LN2_HI: f64 = f64::from_bits(0x3fe6_2e42_fee0_0000);
@@ -299,19 +302,19 @@ mod tests {
         let kf = t - SHIFT;
         let r = (x - kf * LN2_HI) - kf * LN2_LO;
         let mut p: f64 = 1.0 / 6_227_020_800.0;
-        p = p * r + 1.0 / 479_001_600.0;
-        p = p * r + 1.0 / 39_916_800.0;
-        p = p * r + 1.0 / 3_628_800.0;
-        p = p * r + 1.0 / 362_880.0;
-        p = p * r + 1.0 / 40_320.0;
-        p = p * r + 1.0 / 5_040.0;
-        p = p * r + 1.0 / 720.0;
-        p = p * r + 1.0 / 120.0;
-        p = p * r + 1.0 / 24.0;
-        p = p * r + 1.0 / 6.0;
-        p = p * r + 0.5;
-        p = p * r + 1.0;
-        p = p * r + 1.0;
+        p = p.mul_add(r, 1.0 / 479_001_600.0);
+        p = p.mul_add(r, 1.0 / 39_916_800.0);
+        p = p.mul_add(r, 1.0 / 3_628_800.0);
+        p = p.mul_add(r, 1.0 / 362_880.0);
+        p = p.mul_add(r, 1.0 / 40_320.0);
+        p = p.mul_add(r, 1.0 / 5_040.0);
+        p = p.mul_add(r, 1.0 / 720.0);
+        p = p.mul_add(r, 1.0 / 120.0);
+        p = p.mul_add(r, 1.0 / 24.0);
+        p = p.mul_add(r, 1.0 / 6.0);
+        p = p.mul_add(r, 0.5);
+        p = p.mul_add(r, 1.0);
+        p = p.mul_add(r, 1.0);
         let k = (t.to_bits() as i64).wrapping_sub(SHIFT.to_bits() as i64);
         let scale = f64::from_bits((k.wrapping_add(1023) as u64) << 52);
         p * scale
@@ -398,7 +401,7 @@ mod tests {
                 for j in 0..n_out {
                     let mut want = 0.5;
                     for r in 0..rows {
-                        want += a[r * 4 + i] * d[r * (n_out + 2) + j];
+                        want = a[r * 4 + i].mul_add(d[r * (n_out + 2) + j], want);
                     }
                     assert_eq!(g[i * n_out + j], want);
                 }

@@ -5,8 +5,9 @@
 //! inputs standardised by `(x - mean) / scale`, each layer's output `j` accumulated as
 //! `b_j + a_0 w_0j + a_1 w_1j + ...` (the order of `kern::affine`), the activation by
 //! `kern::tanh` (or the ReLU select), the output mapped back by `z scale + mean`. The loops
-//! over lanes are innermost and never mix lanes, and Rust does not fuse multiplies and
-//! adds, so every lane's result has the bits of [`Mlp::predict`] on its row (tested).
+//! over lanes are innermost and never mix lanes, and each multiply-add is fused exactly where
+//! `kern::affine`'s is, so every lane's result has the bits of [`Mlp::predict`] on its row
+//! (tested).
 
 use super::kern;
 use super::mlp::Mlp;
@@ -83,7 +84,7 @@ fn affine_lanes<const L: usize>(out: &mut [f64], b: &[f64], a: &[f64], w: &[f64]
             let wr = &w[i * n + j0..i * n + j0 + OUT_BLOCK];
             for (o, &wij) in acc.iter_mut().zip(wr) {
                 for (ol, &al) in o.iter_mut().zip(ai) {
-                    *ol += al * wij;
+                    *ol = al.mul_add(wij, *ol);
                 }
             }
         }
@@ -98,7 +99,7 @@ fn affine_lanes<const L: usize>(out: &mut [f64], b: &[f64], a: &[f64], w: &[f64]
         for (i, ai) in a.chunks_exact(L).enumerate() {
             let wij = w[i * n + j];
             for (ol, &al) in acc.iter_mut().zip(ai) {
-                *ol += al * wij;
+                *ol = al.mul_add(wij, *ol);
             }
         }
         out[j * L..(j + 1) * L].copy_from_slice(&acc);

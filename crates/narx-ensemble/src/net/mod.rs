@@ -13,8 +13,8 @@
 //! fixed-size chunks ([`MLP_CHUNK`] rows, or one LSTM window), computed in parallel and added
 //! in chunk order; every random draw (subsample, validation split, initial weights, shuffles,
 //! dropout masks) comes from its own ChaCha8 stream of `seed` ([`streams`]). The inner loops
-//! run under faer's runtime SIMD dispatch, but use no fused multiply-add and no reordered
-//! sums, so vector and scalar code give the same bits.
+//! run under faer's runtime SIMD dispatch, reorder no sum and fuse only exactly rounded
+//! multiply-adds (`f64::mul_add`), so vector and scalar code give the same bits.
 //!
 //! # Files
 //!

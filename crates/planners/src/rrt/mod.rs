@@ -6,13 +6,21 @@
 //! One iteration: draw a free sample (the goal itself with probability `goal_bias`, otherwise
 //! uniform in the bounds or, with `informed`, in the ellipse of points that could still
 //! shorten the best path), steer from the nearest node towards it by at most `range`, and, if
-//! the edge is free and the [`EdgeConstraint`] accepts it, pick among the nodes within the
-//! neighbour radius of Eq. 5.2,
+//! the edge is free and the [`EdgeConstraint`] accepts it, pick among the new node's
+//! neighbours the parent that gives it the lowest cost; then offer the new node as a parent
+//! to each of those neighbours (rewiring). The neighbours are, by [`Neighbours`], either
 //!
-//! `r = gamma (ln G / G)^(1/dim)`, with `G` the node count and `dim = 2`
+//! - ([`Neighbours::Radius`], the default) the nodes within the radius of Eq. 5.2,
+//!   `r = gamma (ln G / G)^(1/dim)`, with `G` the node count and `dim = 2`, capped at
+//!   `range`; or
+//! - ([`Neighbours::KNearest`]) the `k = ceil(k_rrt ln G)` nearest nodes, with
+//!   `k_rrt = 1.1 e (1 + 1/dim)` ([`K_RRT`]), at any distance (Karaman & Frazzoli 2011,
+//!   Alg. 6 and Thm. 38, "k-nearest RRT*"; OMPL's default). Only the step towards a sample
+//!   is capped at `range`, so while the tree is sparse its edges can be much longer than the
+//!   step, and the path straightens sooner.
 //!
-//! (capped at `range`), the parent that gives the new node the lowest cost; then offer the new
-//! node as a parent to each of those neighbours (rewiring).
+//! Every candidate edge to or from a neighbour is checked against the workspace and the
+//! constraint in both modes.
 //!
 //! Edge costs are Euclidean lengths. The [`EdgeConstraint`] hook lets the reliability
 //! planners of Ch. 5 reuse the same tree: each node carries a state (e.g. the survival of
@@ -21,13 +29,15 @@
 //! subtree still satisfies it.
 //!
 //! Files: `workspace` (obstacles), `tree` (the tree, re-parenting with state and cost
-//! propagation), `planner` (the iteration), `sample` (uniform and informed sampling),
-//! `oracle` (exact shortest paths among discs, for tests and benchmarks).
+//! propagation), `near` (the neighbour sets), `planner` (the iteration), `sample` (uniform
+//! and informed sampling), `oracle` (exact shortest paths among discs, for tests and
+//! benchmarks).
 
 use serde::{Deserialize, Serialize};
 
 use crate::error::{PlanError, Result};
 
+mod near;
 pub mod oracle;
 mod planner;
 pub mod reliable;
@@ -43,6 +53,39 @@ pub use planner::rrt_star;
 pub use reliable::{AccelCheck, NodeReliability, Reliable, SpeedCheck};
 pub use shortcut::shortcut;
 pub use workspace::{Disc, Obstacles, Polygon, Workspace};
+
+/// The constant `k_rrt` of k-nearest RRT* ([`Neighbours::KNearest`]): 1.1 times Karaman &
+/// Frazzoli's bound `k_rrt* = e (1 + 1/d)` with `d = 2` (2011, Thm. 38), the same margin as
+/// the default `gamma` (and OMPL's `rewireFactor` of 1.1); about 4.4852.
+pub const K_RRT: f64 = 1.1 * std::f64::consts::E * (1.0 + 1.0 / 2.0);
+
+/// How the neighbours of a new (or sampled again) node are chosen: the candidate parents and
+/// the nodes offered the new node as their parent.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Neighbours {
+    /// The nodes within the shrinking radius of Eq. 5.2,
+    /// `r = min(gamma (ln n / n)^(1/2), range)` with `n` the node count
+    /// ([`RrtOptions::neighbour_radius`]).
+    #[default]
+    Radius,
+    /// The `k = ceil(k_rrt ln n)` nearest nodes, `n` the node count and
+    /// `k_rrt = 1.1 e (1 + 1/d)`, `d = 2` ([`K_RRT`], [`RrtOptions::neighbour_count`]):
+    /// k-nearest RRT* (Karaman & Frazzoli 2011, Alg. 6 and Thm. 38). The neighbours' edges
+    /// are not capped at `range` (only the step towards a sample is), and `gamma` is not
+    /// used.
+    KNearest,
+}
+
+impl Neighbours {
+    /// The name used in files and on the command line: `radius` or `k-nearest`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Neighbours::Radius => "radius",
+            Neighbours::KNearest => "k-nearest",
+        }
+    }
+}
 
 /// What a node carries besides its position and cost, e.g. the per-sample survival of the
 /// reliability planners, and the rule that decides whether a path may be extended.
@@ -114,16 +157,19 @@ pub struct RrtOptions {
     /// Nodes within this distance of the goal reach it; 0 means only a node at the goal
     /// (within 1e-9).
     pub goal_radius: f64,
-    /// The constant `gamma` of Eq. 5.2; `None` for 1.1 times Karaman & Frazzoli's bound
-    /// `gamma* = 2 (1 + 1/d)^(1/d) (free_area / pi)^(1/d)` (d = 2), see
-    /// [`RrtOptions::default_gamma`].
+    /// How the neighbour set is chosen: the radius of Eq. 5.2 (the default) or the
+    /// `ceil(k_rrt ln n)` nearest nodes (k-nearest RRT*), see [`Neighbours`].
+    pub neighbours: Neighbours,
+    /// The constant `gamma` of Eq. 5.2 ([`Neighbours::Radius`] only); `None` for 1.1 times
+    /// Karaman & Frazzoli's bound `gamma* = 2 (1 + 1/d)^(1/d) (free_area / pi)^(1/d)`
+    /// (d = 2), see [`RrtOptions::default_gamma`].
     pub gamma: Option<f64>,
     /// Once a path is known, sample uniformly in the prolate ellipse with foci at the start
     /// and goal and transverse diameter equal to the best cost (plus `goal_radius`), where
     /// every point that can still shorten the path lies (Gammell et al. 2014, informed RRT*);
-    /// samples outside the bounds are rejected. The neighbour radius stays that of Eq. 5.2
-    /// for the whole free area, so as the samples crowd into a thinning ellipse the near
-    /// sets grow and iterations get slower (in the ten-disc bench, about 120,000 informed
+    /// samples outside the bounds are rejected. The neighbour radius (by default) stays that
+    /// of Eq. 5.2 for the whole free area, so as the samples crowd into a thinning ellipse the
+    /// near sets grow and iterations get slower (in the ten-disc bench, about 120,000 informed
     /// against 210,000 plain iterations in 1 s), but each one does more good (0.01 % above
     /// the optimum after 1 s against 0.05 %).
     pub informed: bool,
@@ -142,6 +188,7 @@ impl Default for RrtOptions {
             range: 5.0,
             goal_bias: 0.05,
             goal_radius: 0.0,
+            neighbours: Neighbours::Radius,
             gamma: None,
             informed: false,
             seed: 0,
@@ -206,6 +253,15 @@ impl RrtOptions {
         }
         let nf = n as f64;
         (gamma * (nf.ln() / nf).sqrt()).min(range)
+    }
+
+    /// The size of the k-nearest neighbour set for `n` nodes, `k = ceil(k_rrt ln n)` with
+    /// `k_rrt` = [`K_RRT`] (0 for a single node; Karaman & Frazzoli 2011, Alg. 6).
+    pub fn neighbour_count(n: usize) -> usize {
+        if n < 2 {
+            return 0;
+        }
+        (K_RRT * (n as f64).ln()).ceil() as usize
     }
 }
 

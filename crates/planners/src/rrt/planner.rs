@@ -1,31 +1,23 @@
 //! The RRT* iteration of Sec. 5.1.3: sample, steer, choose the cheapest feasible parent among
-//! the neighbours within the radius of Eq. 5.2, insert, rewire; and [`rrt_star`], which
-//! validates the input, runs the iterations and collects the result.
+//! the neighbours (within the radius of Eq. 5.2, or the `ceil(k_rrt ln n)` nearest nodes),
+//! insert, rewire; and [`rrt_star`], which validates the input, runs the iterations and
+//! collects the result.
 
 use std::time::Instant;
 
 use kiddo::SquaredEuclidean;
 
+use super::near::{Near, Neighbourhood, SAME};
 use super::sample::Sampler;
 use super::tree::{NONE, Tree, dist};
 use super::workspace::Workspace;
-use super::{EdgeConstraint, RrtOptions, RrtResult, TreeNode};
+use super::{EdgeConstraint, Neighbours, RrtOptions, RrtResult, TreeNode};
 use crate::error::{PlanError, Result};
 
-/// Points closer than this are the same node.
-const SAME: f64 = 1e-9;
 /// A rewire must lower a node's cost by more than this.
 const GAIN: f64 = 1e-12;
 /// The clock is read once per this many iterations.
 const CLOCK_EVERY: usize = 256;
-
-/// A neighbour of the point being connected: node, distance, cost through it.
-#[derive(Debug, Clone, Copy)]
-struct Near {
-    id: usize,
-    d: f64,
-    key: f64,
-}
 
 struct Run<'a, W: ?Sized, C: EdgeConstraint + ?Sized> {
     ws: &'a W,
@@ -33,7 +25,8 @@ struct Run<'a, W: ?Sized, C: EdgeConstraint + ?Sized> {
     tree: Tree<C::State>,
     sampler: Sampler,
     range: f64,
-    gamma: f64,
+    /// How the near set is found.
+    hood: Neighbourhood,
     /// The near set, reused from iteration to iteration.
     near: Vec<Near>,
     /// The part of the near set worth checking (sorted), reused too.
@@ -41,23 +34,10 @@ struct Run<'a, W: ?Sized, C: EdgeConstraint + ?Sized> {
 }
 
 impl<W: Workspace + ?Sized, C: EdgeConstraint + ?Sized> Run<'_, W, C> {
-    /// Fills `self.near` with the nodes within the radius of Eq. 5.2 of `p` (for the current
-    /// node count), with their distance to `p`. Returns a node within [`SAME`] of `p`, if any.
+    /// Fills `self.near` with the neighbour set of `p` ([`Neighbourhood::gather`]), with
+    /// their distance to `p`. Returns a node within [`SAME`] of `p`, if any.
     fn gather(&mut self, p: [f64; 2]) -> Option<usize> {
-        let r = RrtOptions::neighbour_radius(self.gamma, self.range, self.tree.len());
-        let q = r.max(SAME);
-        self.near.clear();
-        let mut same = None;
-        for nb in self.tree.kd.within_unsorted::<SquaredEuclidean>(&p, q * q) {
-            let id = nb.item as usize;
-            let d = dist(self.tree.pos[id], p);
-            if d < SAME {
-                same = Some(id);
-            } else if d <= r {
-                self.near.push(Near { id, d, key: 0.0 });
-            }
-        }
-        same
+        self.hood.gather(&self.tree, p, &mut self.near)
     }
 
     /// One iteration.
@@ -185,7 +165,8 @@ impl<W: Workspace + ?Sized, C: EdgeConstraint + ?Sized> Run<'_, W, C> {
     }
 }
 
-/// Checks the workspace and endpoints, and returns `gamma`.
+/// Checks the workspace and endpoints, and returns `gamma` (unused, and not computed, with
+/// [`Neighbours::KNearest`]).
 fn check_input<W: Workspace + ?Sized>(
     ws: &W,
     start: [f64; 2],
@@ -207,6 +188,10 @@ fn check_input<W: Workspace + ?Sized>(
             });
         }
     }
+    if opts.neighbours == Neighbours::KNearest {
+        // gamma is not used (nor the free area computed).
+        return Ok(opts.gamma.unwrap_or(0.0));
+    }
     match opts.gamma {
         Some(g) => Ok(g),
         None => {
@@ -222,9 +207,10 @@ fn check_input<W: Workspace + ?Sized>(
     }
 }
 
-/// RRT* from `start` to `goal` in `ws` under `constraint` (dissertation Sec. 5.1.3; the
-/// neighbour radius is Eq. 5.2, `r = min(gamma (ln G / G)^(1/2), range)` with `G` the current
-/// node count).
+/// RRT* from `start` to `goal` in `ws` under `constraint` (dissertation Sec. 5.1.3; by
+/// [`RrtOptions::neighbours`], the neighbours are the nodes within the radius of Eq. 5.2,
+/// `r = min(gamma (ln G / G)^(1/2), range)` with `G` the current node count, or the
+/// `k = ceil(k_rrt ln G)` nearest nodes of k-nearest RRT*, see [`Neighbours`]).
 ///
 /// Errors: an option out of range ([`RrtOptions::check`]), bounds that are not a finite
 /// rectangle, a start or goal that is not a free point of `ws` (`BadEndpoint` with `which`
@@ -258,7 +244,7 @@ where
         tree,
         sampler: Sampler::new(opts.seed, ws.bounds(), start, goal, opts),
         range: opts.range,
-        gamma,
+        hood: Neighbourhood::new(opts.neighbours, gamma, opts.range),
         near: Vec::new(),
         cand: Vec::new(),
     };

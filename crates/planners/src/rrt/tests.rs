@@ -384,6 +384,119 @@ fn default_gamma_and_radius_follow_eq_5_2() {
     assert_eq!(RrtOptions::neighbour_radius(g, 2.0, 1), 0.0);
 }
 
+#[test]
+fn k_follows_k_rrt_ln_n() {
+    // k_rrt = 1.1 e (1 + 1/2) = 4.48517...; k = ceil(k_rrt ln n).
+    assert!((K_RRT - 1.65 * std::f64::consts::E).abs() < 1e-15);
+    assert!((K_RRT - 4.485_165_017).abs() < 1e-9);
+    for (n, k) in [
+        (0, 0),
+        (1, 0),
+        (2, 4),
+        (3, 5),
+        (10, 11),
+        (1000, 31),
+        (20_000, 45),
+    ] {
+        assert_eq!(RrtOptions::neighbour_count(n), k, "n = {n}");
+    }
+    for n in [2usize, 7, 100, 12_345, 1 << 20] {
+        let k = RrtOptions::neighbour_count(n);
+        let x = K_RRT * (n as f64).ln();
+        assert!(
+            (k as f64) >= x && (k as f64) < x + 1.0,
+            "n {n}: k {k} vs {x}"
+        );
+    }
+}
+
+/// The near set by brute force: every node but one within 1e-9 of `p`, by distance (the
+/// planner's edge length, then id), the first `k` of them or those within `r`.
+fn brute_near(pos: &[[f64; 2]], p: [f64; 2], k: Option<usize>, r: f64) -> Vec<usize> {
+    let mut all: Vec<(f64, usize)> = pos
+        .iter()
+        .enumerate()
+        .map(|(i, &q)| (super::tree::dist(q, p), i))
+        .filter(|&(d, _)| d >= 1e-9)
+        .collect();
+    all.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+    match k {
+        Some(k) => all.into_iter().take(k).map(|(_, i)| i).collect(),
+        None => all
+            .into_iter()
+            .filter(|&(d, _)| d <= r)
+            .map(|(_, i)| i)
+            .collect(),
+    }
+}
+
+#[test]
+fn near_sets_equal_brute_force_k_nearest_and_radius_sets() {
+    use super::near::{Near, Neighbourhood};
+    use rand::Rng;
+    let mut rng = ChaCha8Rng::seed_from_u64(11);
+    let (gamma, range) = (RrtOptions::default_gamma(10_000.0), 5.0);
+    let ids = |near: &[Near]| {
+        let mut v: Vec<(f64, usize)> = near.iter().map(|nb| (nb.d, nb.id)).collect();
+        v.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+        v.into_iter().map(|(_, i)| i).collect::<Vec<_>>()
+    };
+    let mut near = Vec::new();
+    // One k-nearest search across all trees (its radius hint carried from tree to tree,
+    // too large after the big ones and too small after the small ones), and a fresh one per
+    // tree.
+    let mut carried = Neighbourhood::new(Neighbours::KNearest, gamma, range);
+    let mut radius = Neighbourhood::new(Neighbours::Radius, gamma, range);
+    for n in [1usize, 2, 3, 5, 17, 60, 500, 4000, 30, 4, 800] {
+        // Random nodes, or (every third tree) a lattice of 1 m, where distances tie.
+        let lattice = n % 3 == 0;
+        let mut t: Tree<()> = Tree::new([50.0, 50.0], (), [99.0, 99.0], 1e-9, 16);
+        while t.len() < n {
+            let p = if lattice {
+                let i = t.len() as f64;
+                [40.0 + (i % 20.0), 40.0 + (i / 20.0).floor()]
+            } else {
+                [rng.random_range(0.0..100.0), rng.random_range(0.0..100.0)]
+            };
+            t.push(p, 0, polyline_len(&[[50.0, 50.0], p]), ());
+        }
+        let k = RrtOptions::neighbour_count(n);
+        let r = RrtOptions::neighbour_radius(gamma, range, n);
+        // Fresh points (on a lattice, half-way between nodes: ties), and the nodes themselves
+        // (each its own "same" node).
+        let mut queries: Vec<([f64; 2], Option<usize>)> = (0..20)
+            .map(|_| {
+                let p: [f64; 2] = [rng.random_range(0.0..100.0), rng.random_range(0.0..100.0)];
+                let p = if lattice {
+                    p.map(|x| x.floor() + 0.5)
+                } else {
+                    p
+                };
+                (p, None)
+            })
+            .collect();
+        queries.extend((0..n.min(10)).map(|i| (t.pos[i * (n / n.min(10))], None)));
+        for q in &mut queries {
+            q.1 = t.pos.iter().position(|&x| x == q.0);
+        }
+        let mut fresh = Neighbourhood::new(Neighbours::KNearest, gamma, range);
+        for (p, same) in queries {
+            let want = brute_near(&t.pos, p, Some(k), 0.0);
+            assert_eq!(want.len(), k.min(n - usize::from(same.is_some())));
+            for hood in [&mut carried, &mut fresh] {
+                assert_eq!(hood.gather(&t, p, &mut near), same, "n {n}, p {p:?}");
+                assert_eq!(ids(&near), want, "k-nearest, n {n} (k {k}), p {p:?}");
+            }
+            assert_eq!(radius.gather(&t, p, &mut near), same, "n {n}, p {p:?}");
+            assert_eq!(
+                ids(&near),
+                brute_near(&t.pos, p, None, r),
+                "radius {r}, n {n}"
+            );
+        }
+    }
+}
+
 /// State = number of edges on the path; refuses paths of more than `max` edges.
 struct Hops {
     max: usize,
@@ -448,18 +561,27 @@ fn plans_on_a_go_map() {
         seed: 1,
         ..Default::default()
     };
-    let res = rrt_star(&map, &Unconstrained, [2.0, 2.0], [18.0, 2.0], &opts).expect("runs");
-    assert!(res.found());
-    for w in res.path.windows(2) {
-        assert!(!map.segment_blocked(w[0], w[1], false));
+    for neighbours in [Neighbours::Radius, Neighbours::KNearest] {
+        let o = RrtOptions { neighbours, ..opts };
+        let res = rrt_star(&map, &Unconstrained, [2.0, 2.0], [18.0, 2.0], &o).expect("runs");
+        assert!(res.found());
+        // Every tree edge (k-nearest edges are longer than the step) stays on GO cells.
+        for n in &res.tree {
+            if let Some(p) = n.parent {
+                assert!(
+                    !map.segment_blocked(res.tree[p].p, n.p, false),
+                    "{neighbours:?}"
+                );
+            }
+        }
+        // Around the wall's top corners (9, 15) and (11, 15): at least 2 * hypot(7, 13) + 2.
+        let lower = 2.0 * 7f64.hypot(13.0) + 2.0;
+        assert!(
+            res.cost >= lower - 1e-9 && res.cost < 1.1 * lower,
+            "{neighbours:?}: {} vs {lower}",
+            res.cost
+        );
     }
-    // Around the wall's top corners (9, 15) and (11, 15): at least 2 * hypot(7, 13) + 2.
-    let lower = 2.0 * 7f64.hypot(13.0) + 2.0;
-    assert!(
-        res.cost >= lower - 1e-9 && res.cost < 1.1 * lower,
-        "{} vs {lower}",
-        res.cost
-    );
     let e = rrt_star(&map, &Unconstrained, [9.5, 2.0], [18.0, 2.0], &opts).expect_err("NO-GO");
     assert!(e.to_string().starts_with("start"), "{e}");
 }

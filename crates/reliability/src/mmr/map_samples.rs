@@ -494,7 +494,20 @@ impl faer::traits::pulp::WithSimd for Reads<'_> {
             out,
         } = self;
         let k = xi.len() / m.max(1);
-        for s in 0..k {
+        // Blocks of ROWS samples: their dot products with one point's terms run
+        // interleaved (independent sums, so the processor overlaps them), each in the order
+        // of `dot`; the samples left over go one at a time.
+        let full = k / ROWS * ROWS;
+        for s0 in (0..full).step_by(ROWS) {
+            let rows: [&[f64]; ROWS] = std::array::from_fn(|r| &xi[(s0 + r) * m..(s0 + r + 1) * m]);
+            for (i, (&j, &mu)) in which.iter().zip(means).enumerate() {
+                let d = dots(rows, &terms[j * m..(j + 1) * m]);
+                for (o, d) in out[i * k + s0..i * k + s0 + ROWS].iter_mut().zip(d) {
+                    *o = mu + sd * d;
+                }
+            }
+        }
+        for s in full..k {
             let row = &xi[s * m..(s + 1) * m];
             for (i, (&j, &mu)) in which.iter().zip(means).enumerate() {
                 out[i * k + s] = mu + sd * dot(row, &terms[j * m..(j + 1) * m]);
@@ -503,23 +516,54 @@ impl faer::traits::pulp::WithSimd for Reads<'_> {
     }
 }
 
-/// `a . b` with eight partial sums (vectorised; one order for single and batch reads).
+/// Samples whose dot products [`Reads`] interleaves.
+const ROWS: usize = 4;
+
+/// `[dot(rows[0], b), ..., dot(rows[R - 1], b)]`, each with the partial sums and additions
+/// of [`dot`] in its order (so bit for bit `dot`), computed side by side.
+#[inline(always)]
+fn dots<const R: usize>(rows: [&[f64]; R], b: &[f64]) -> [f64; R] {
+    let whole = b.len() / 8 * 8;
+    let mut acc = [[0.0f64; 8]; R];
+    for (c, y) in b[..whole].chunks_exact(8).enumerate() {
+        for (a, row) in acc.iter_mut().zip(&rows) {
+            let x = &row[c * 8..c * 8 + 8];
+            for i in 0..8 {
+                a[i] = x[i].mul_add(y[i], a[i]);
+            }
+        }
+    }
+    for (a, row) in acc.iter_mut().zip(&rows) {
+        for (i, (x, y)) in row[whole..].iter().zip(&b[whole..]).enumerate() {
+            a[i] = x.mul_add(*y, a[i]);
+        }
+    }
+    acc.map(|a| sum8(&a))
+}
+
+/// `a . b` in eight partial sums of fused multiply-adds, partial sum `i` taking the terms
+/// `i mod 8` (the last, short chunk too), added as [`sum8`] adds them: vectorised, and
+/// exactly rounded whatever the instruction set; one order for single and batch reads.
 #[inline(always)]
 fn dot(a: &[f64], b: &[f64]) -> f64 {
     let mut acc = [0.0f64; 8];
     let (ca, cb) = (a.chunks_exact(8), b.chunks_exact(8));
-    let tail: f64 = ca
-        .remainder()
-        .iter()
-        .zip(cb.remainder())
-        .map(|(x, y)| x * y)
-        .sum();
+    let (ra, rb) = (ca.remainder(), cb.remainder());
     for (x, y) in ca.zip(cb) {
         for i in 0..8 {
-            acc[i] += x[i] * y[i];
+            acc[i] = x[i].mul_add(y[i], acc[i]);
         }
     }
-    ((acc[0] + acc[1]) + (acc[2] + acc[3])) + ((acc[4] + acc[5]) + (acc[6] + acc[7])) + tail
+    for (i, (x, y)) in ra.iter().zip(rb).enumerate() {
+        acc[i] = x.mul_add(*y, acc[i]);
+    }
+    sum8(&acc)
+}
+
+/// The eight partial sums of [`dot`] added pairwise in a fixed order.
+#[inline(always)]
+fn sum8(a: &[f64; 8]) -> f64 {
+    ((a[0] + a[1]) + (a[2] + a[3])) + ((a[4] + a[5]) + (a[6] + a[7]))
 }
 
 /// The KL terms of every expansion at many points ([`MapSamples::load_batch`]).
