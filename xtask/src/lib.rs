@@ -11,6 +11,7 @@ pub mod ch2;
 pub mod ch3;
 pub mod ch4;
 pub mod ch5;
+pub mod check_html;
 pub mod figures;
 pub mod maps;
 pub mod synth;

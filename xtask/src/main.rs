@@ -72,6 +72,17 @@ enum Command {
         #[arg(long)]
         out: Option<PathBuf>,
     },
+    /// Opens an HTML report in headless Chromium: every image must load, and a 1280 x 2400
+    /// screenshot must be a PNG of that size that is not blank. Skipped (exit 0) when no
+    /// Chromium is found ($ORMP_CHROMIUM, /usr/bin/chromium, or chromium, chromium-browser,
+    /// google-chrome on PATH).
+    CheckHtml {
+        /// The report (.html).
+        report: PathBuf,
+        /// Keep the screenshot here (PNG).
+        #[arg(long)]
+        screenshot: Option<PathBuf>,
+    },
     /// Regenerates the figures in docs/figures/.
     Figures {
         /// Output directory (default: docs/figures).
@@ -152,6 +163,12 @@ fn main() -> anyhow::Result<()> {
                 _ => anyhow::bail!(
                     "unknown benchmark {name:?} (known: akmcs, physarum, dpgmm, narx, mc-rrtstar)"
                 ),
+            }
+        }
+        Command::CheckHtml { report, screenshot } => {
+            match xtask::check_html::run(&report, screenshot.as_deref())? {
+                xtask::check_html::Outcome::Skipped(message) => println!("{message}"),
+                xtask::check_html::Outcome::Checked(checked) => println!("{checked}"),
             }
         }
         Command::Figures { out } => {

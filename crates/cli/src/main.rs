@@ -12,7 +12,9 @@ fn main() -> std::process::ExitCode {
         Ok(()) => std::process::ExitCode::SUCCESS,
         Err(e) => {
             eprintln!("error: {}", error_chain(&e));
-            std::process::ExitCode::FAILURE
+            // `plan --mission` errors carry their kind: 3 bad input, 4 no path, 5 simulator.
+            let code = e.downcast_ref::<cmd::MissionExit>().map_or(1, |m| m.0);
+            std::process::ExitCode::from(u8::try_from(code).unwrap_or(1))
         }
     }
 }
@@ -23,6 +25,9 @@ fn error_chain(e: &anyhow::Error) -> String {
     let mut text = String::new();
     for cause in e.chain() {
         let c = cause.to_string();
+        if c.is_empty() {
+            continue;
+        }
         if !text.contains(&c) {
             if !text.is_empty() {
                 text.push_str(": ");

@@ -99,9 +99,12 @@ pub mod domains {
     /// Map-wide realizations of every field for a tree search (stream = field): the KL
     /// coefficients of each Monte Carlo sample, drawn sample after sample.
     pub const MAP_SAMPLES: Domain = Domain::new("map-samples");
+    /// A mission's runs (`mission` crate; stream = step): the seeds of its planning
+    /// samples, verification samples, physics terrains and tree search.
+    pub const MISSION: Domain = Domain::new("mission");
 
     /// All of the above.
-    pub const ALL: [Domain; 18] = [
+    pub const ALL: [Domain; 19] = [
         FIELD_REALIZATION,
         SYNTH_MAPS,
         PIECEWISE_FIELD,
@@ -120,6 +123,7 @@ pub mod domains {
         SILK,
         PATH_UPDATE,
         MAP_SAMPLES,
+        MISSION,
     ];
 }
 

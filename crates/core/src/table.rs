@@ -21,19 +21,29 @@ impl NumTable {
     /// have as many cells as the header; an empty table (header only) is an error.
     pub fn read(path: impl AsRef<Path>) -> Result<NumTable> {
         let path = path.as_ref();
+        let file = std::fs::File::open(path).map_err(|source| CoreError::Io {
+            path: path.to_path_buf(),
+            source,
+        })?;
+        Self::from_reader(std::io::BufReader::new(file), path)
+    }
+
+    /// Parses CSV bytes as [`NumTable::read`] reads a file; `path` only labels error
+    /// messages. Bytes that are not UTF-8 are an error naming the line.
+    pub fn parse(bytes: &[u8], path: &Path) -> Result<NumTable> {
+        Self::from_reader(bytes, path)
+    }
+
+    fn from_reader(reader: impl std::io::Read, path: &Path) -> Result<NumTable> {
         let at = |line: u64, column: usize, message: String| CoreError::Csv {
             path: path.to_path_buf(),
             line,
             column,
             message,
         };
-        let file = std::fs::File::open(path).map_err(|source| CoreError::Io {
-            path: path.to_path_buf(),
-            source,
-        })?;
         let mut r = csv::ReaderBuilder::new()
             .trim(csv::Trim::All)
-            .from_reader(std::io::BufReader::new(file));
+            .from_reader(reader);
         let headers: Vec<String> = r
             .headers()
             .map_err(|e| at(1, 0, format!("cannot read the header row: {e}")))?
@@ -43,11 +53,14 @@ impl NumTable {
         if headers.iter().all(String::is_empty) {
             return Err(at(1, 0, "no header row (the file is empty)".into()));
         }
+        // A set, not a scan of the names before each: a header of many thousand columns
+        // (a hostile or mangled file) would otherwise take quadratic time.
+        let mut seen = std::collections::HashSet::with_capacity(headers.len());
         for (k, h) in headers.iter().enumerate() {
             if h.is_empty() {
                 return Err(at(1, k + 1, "a column has an empty name".into()));
             }
-            if headers[..k].contains(h) {
+            if !seen.insert(h.as_str()) {
                 return Err(at(1, k + 1, format!("column `{h}` appears twice")));
             }
         }
@@ -187,6 +200,25 @@ mod tests {
     }
 
     #[test]
+    fn bytes_parse_as_a_file_reads() {
+        let t = NumTable::parse(b"x,y\n1,2\n3,4\n", Path::new("mem.csv")).expect("parse");
+        assert_eq!(t.path(), Path::new("mem.csv"));
+        assert_eq!(
+            t.select(&["y", "x"]).expect("numbers"),
+            vec![2.0, 1.0, 4.0, 3.0]
+        );
+        // Many distinct columns are checked in linear time; a repeat is still found.
+        let mut wide: Vec<String> = (0..50_000).map(|k| format!("c{k}")).collect();
+        let row = vec!["0"; wide.len()].join(",");
+        let text = format!("{}\n{row}\n", wide.join(","));
+        let t = NumTable::parse(text.as_bytes(), Path::new("w.csv")).expect("wide");
+        assert_eq!(t.headers().len(), 50_000);
+        wide.push("c17".into());
+        let e = NumTable::parse(wide.join(",").as_bytes(), Path::new("w.csv")).expect_err("dup");
+        assert_eq!(e.to_string(), "w.csv:1:50001: column `c17` appears twice");
+    }
+
+    #[test]
     fn faults_name_file_line_and_column() {
         let msg = |text: &str| -> String {
             let (_d, p) = table(text);
@@ -212,6 +244,8 @@ mod tests {
         assert!(m.contains("no data rows"), "{m}");
         let m = msg("");
         assert!(m.contains("empty"), "{m}");
+        let e = NumTable::parse(b"a,b\n1,\xff\n", Path::new("m.csv")).expect_err("utf-8");
+        assert_eq!(e.to_string(), "m.csv:2: malformed row: not valid UTF-8");
         let e = NumTable::read("/nonexistent/x.csv").expect_err("missing");
         assert!(e.to_string().contains("/nonexistent/x.csv"), "{e}");
     }

@@ -24,6 +24,15 @@ pub enum MissionError {
     /// From `reliability`.
     #[error(transparent)]
     Reliability(#[from] reliability::ReliabilityError),
+    /// From `planners`.
+    #[error(transparent)]
+    Plan(#[from] planners::PlanError),
+    /// The external simulator failed (crashed, hung, or replied with garbage).
+    #[error("{0}")]
+    Simulator(String),
+    /// No path joins the start and goal under the mission's constraints.
+    #[error("{0}")]
+    Unreachable(String),
     /// From `ormp-viz` (figures), naming the figure.
     #[error("cannot draw {path}: {source}")]
     Figure {
@@ -76,6 +85,22 @@ pub enum MissionError {
 }
 
 impl MissionError {
+    /// The exit code a front end should end with: 3 for bad input (a file, field or map
+    /// that cannot be used), 4 when no path meets the constraints, 5 when the simulator
+    /// failed, 1 otherwise.
+    pub fn exit_code(&self) -> i32 {
+        match self {
+            MissionError::Core(_)
+            | MissionError::Field(_)
+            | MissionError::Layout { .. }
+            | MissionError::Invalid { .. }
+            | MissionError::PathRow { .. } => 3,
+            MissionError::Unreachable(_) => 4,
+            MissionError::Sim(_) | MissionError::Simulator(_) => 5,
+            _ => 1,
+        }
+    }
+
     /// Shorthand for [`MissionError::Invalid`].
     pub fn invalid(
         name: impl Into<String>,

@@ -9,17 +9,31 @@
 //! - [`mmr`]: the MMR of a path over slope- and soil-ID maps (Eqs. 3.8, 3.28).
 //! - [`update`]: during-mission updating of a path from observations (Eqs. 3.29-3.41):
 //!   posteriors, the failure probability of the rest of the path and the RMD CDF.
+//! - [`spec`], [`inputs`], [`speed`], [`gonogo`], [`route`], [`verify`], [`pipeline`]:
+//!   one mission from its RON file to a verified path ([`pipeline::run_mission`]): the
+//!   inputs cross-checked, an AK-MCS speed surrogate (cached), the SMR and GO/NO-GO maps,
+//!   the planner, and MMR_v / MMR_a of the path on fresh samples and physics rides.
 //! - [`refine`]: map refinement, a second AK-MCS stage that learns a speed surrogate on the
 //!   map's own SMR samples (beyond the dissertation, see the Ch. 4 case study).
 //!
 //! *Invariant:* prints nothing (front ends show progress through observer callbacks).
 
+pub mod cache;
 pub mod error;
+pub mod gonogo;
+pub mod inputs;
 pub mod mmr;
+pub mod outputs;
+pub mod pipeline;
 pub mod refine;
 pub mod report;
+pub mod route;
 pub mod smr_maps;
+pub mod spec;
+pub mod speed;
+pub mod summary;
 pub mod update;
+pub mod verify;
 pub mod write;
 
 pub use error::{MissionError, Result};

@@ -373,37 +373,92 @@ pub fn read_id_asc(path: impl AsRef<Path>, nodata_id: i32) -> Result<Grid<i32>> 
 pub fn read_id_map(path: impl AsRef<Path>) -> Result<Grid<i32>> {
     let path = path.as_ref();
     let g = read_asc(path)?;
-    let nodata = g.geo().nodata;
-    if nodata.fract() != 0.0 || nodata.abs() >= i32::MAX as f64 {
-        return Err(FieldError::Parse {
-            path: PathBuf::from(path),
-            line: 6,
-            message: format!(
-                "NODATA_value {nodata} is not an integer; an ID map needs an integer NODATA"
-            ),
-        });
-    }
-    ids_from_grid(&g, nodata as i32, path)
+    id_map_of(&g, path)
+}
+
+/// Parses ESRI ASCII text as an ID map, as [`read_id_map`] reads a file; `path` only labels
+/// error messages.
+pub fn parse_id_map(text: &str, path: &Path) -> Result<Grid<i32>> {
+    let g = parse_asc(text, path)?;
+    id_map_of(&g, path)
+}
+
+/// The ID map of a parsed `.asc` grid, keeping its NODATA value; errors name the line.
+fn id_map_of(g: &Grid<f64>, path: &Path) -> Result<Grid<i32>> {
+    ids_of(g, None).map_err(|fault| id_fault_error(fault, g, path))
 }
 
 fn ids_from_grid(g: &Grid<f64>, nodata_id: i32, path: &Path) -> Result<Grid<i32>> {
-    let mut ids = Vec::with_capacity(g.len());
-    for (col, row, &v) in g.iter_cells() {
-        if g.is_nodata(v) {
-            ids.push(nodata_id);
-        } else if v.fract() == 0.0 && v.abs() < i32::MAX as f64 {
-            ids.push(v as i32);
-        } else {
-            return Err(FieldError::Parse {
-                path: PathBuf::from(path),
-                line: 6 + (g.nrows() - row),
-                message: format!(
-                    "cell (col {col}, row {row} from the south) holds {v}, not an integer ID"
-                ),
-            });
+    ids_of(g, Some(nodata_id)).map_err(|fault| id_fault_error(fault, g, path))
+}
+
+/// A [`FieldError::Parse`] naming the `.asc` line of an ID fault. The line numbers assume
+/// the six-line header that [`write_asc`] writes.
+fn id_fault_error(fault: IdFault, g: &Grid<f64>, path: &Path) -> FieldError {
+    let line = match fault {
+        IdFault::NodataNotInteger(_) => 6,
+        IdFault::NotAnId { row, .. } => 6 + (g.nrows() - row),
+    };
+    FieldError::Parse {
+        path: PathBuf::from(path),
+        line,
+        message: fault.to_string(),
+    }
+}
+
+/// Why a grid of numbers is not an ID map.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) enum IdFault {
+    /// The grid's NODATA value, which an ID map keeps, is not an integer.
+    NodataNotInteger(f64),
+    /// A cell that is not NODATA holds a value that is no `i32`.
+    NotAnId {
+        /// Column of the cell.
+        col: usize,
+        /// Row of the cell, from the south.
+        row: usize,
+        /// Its value.
+        value: f64,
+    },
+}
+
+impl std::fmt::Display for IdFault {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match *self {
+            IdFault::NodataNotInteger(nodata) => write!(
+                f,
+                "NODATA_value {nodata} is not an integer; an ID map needs an integer NODATA"
+            ),
+            IdFault::NotAnId { col, row, value } => write!(
+                f,
+                "cell (col {col}, row {row} from the south) holds {value}, not an integer ID"
+            ),
         }
     }
-    g.with_data(ids)
+}
+
+/// The integer IDs of `g`: NODATA cells become `nodata_id`, or with `None` keep the grid's
+/// own NODATA value, which must then be an integer (the `f64` grid and the ID grid then
+/// share one NODATA value).
+pub(crate) fn ids_of(
+    g: &Grid<f64>,
+    nodata_id: Option<i32>,
+) -> std::result::Result<Grid<i32>, IdFault> {
+    let as_id = |v: f64| (v.fract() == 0.0 && v.abs() < i32::MAX as f64).then_some(v as i32);
+    let nodata_id = match nodata_id {
+        Some(id) => id,
+        None => {
+            let nodata = g.geo().nodata;
+            as_id(nodata).ok_or(IdFault::NodataNotInteger(nodata))?
+        }
+    };
+    for (col, row, &value) in g.iter_cells() {
+        if !g.is_nodata(value) && as_id(value).is_none() {
+            return Err(IdFault::NotAnId { col, row, value });
+        }
+    }
+    // Every cell is NODATA or an exact `i32` (checked above), so the casts are exact.
+    Ok(g.map(|&v| if g.is_nodata(v) { nodata_id } else { v as i32 }))
 }
 
 /// Converts an ID grid to `f64` for writing as `.asc`.

@@ -27,6 +27,16 @@ pub enum FieldError {
         /// What is wrong there.
         message: String,
     },
+    /// A binary raster (a GeoTIFF) that cannot be read or written: malformed, of an
+    /// unsupported layout, not georeferenced, or whose extension names no known format. Binary
+    /// files have no lines, so the message names the tag, cell or value at fault.
+    #[error("{path}: {message}")]
+    Raster {
+        /// The file being read or written (or `<memory>` for in-memory bytes).
+        path: PathBuf,
+        /// What is wrong, naming the tag, cell or value.
+        message: String,
+    },
     /// A covariance matrix that stays non-positive-definite after jitter escalation.
     #[error(
         "covariance matrix of size {size} is not positive definite even with jitter {jitter:e} \

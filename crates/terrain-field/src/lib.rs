@@ -5,8 +5,9 @@
 //! Karhunen-Loeve expansion (Eqs. 2.2, 3.6, 5.6; [`kl`]), exact scalable sampling on large
 //! regular grids ([`sampler`]), piecewise fields per slope/soil ID (Eqs. 3.10-3.16;
 //! [`piecewise`]), conditional fields given observations (Eqs. 3.36-3.38; [`conditional`]),
-//! slope from a height map (Fig. 1.3, Sec. 5.2.4.2; [`slope`]), ESRI ASCII raster I/O
-//! ([`asc`]) and building blocks of seeded synthetic maps ([`synth`]).
+//! slope from a height map (Fig. 1.3, Sec. 5.2.4.2; [`slope`]), raster I/O (ESRI ASCII grids,
+//! [`asc`]; single-band GeoTIFFs, [`geotiff`]; either by extension, [`raster`]) and building
+//! blocks of seeded synthetic maps ([`synth`]).
 //!
 //! ```
 //! use terrain_field::{Grid, GeoRef};
@@ -19,10 +20,12 @@
 pub mod asc;
 pub mod conditional;
 pub mod error;
+pub mod geotiff;
 pub mod grid;
 pub mod kernel;
 pub mod kl;
 pub mod piecewise;
+pub mod raster;
 pub mod sampler;
 pub mod slope;
 pub mod spec;

@@ -2,12 +2,15 @@
 //!
 //! Figures for ORMP, drawn as PNG with an embedded font (DejaVu Sans), so they render the same
 //! on any machine: coloured raster maps with a legend ([`render_raster`]; soil/slope-ID maps,
-//! height maps, SMR and GO/NO-GO maps) and line charts ([`line_chart`]).
+//! height maps, SMR and GO/NO-GO maps) and line charts ([`line_chart`]); and self-contained
+//! HTML reports that embed such figures ([`html::HtmlReport`]: one file, no external
+//! resource, opens offline in any browser).
 //!
 //! Architecture invariant: this crate draws; it computes nothing that a figure's caption
 //! would quote.
 
 mod chart;
+pub mod html;
 mod overlay;
 mod palette;
 mod raster;
@@ -62,6 +65,24 @@ pub enum VizError {
     /// The PNG could not be written (the directory does not exist, no permission, ...).
     #[error("cannot write the figure {path}: {message}")]
     Write {
+        /// Output file.
+        path: PathBuf,
+        /// Why, in plain words.
+        message: String,
+    },
+    /// A figure for an HTML report that cannot be embedded: the file is missing or
+    /// unreadable, or its bytes are not a PNG that decodes.
+    #[error("cannot embed the figure {figure} in the report: {message}")]
+    Figure {
+        /// The figure: its file (in backticks) or, for bytes, its caption.
+        figure: String,
+        /// What is wrong, in plain words.
+        message: String,
+    },
+    /// An HTML report could not be written (the directory does not exist, no permission,
+    /// ...).
+    #[error("cannot write the report {path}: {message}")]
+    Report {
         /// Output file.
         path: PathBuf,
         /// Why, in plain words.

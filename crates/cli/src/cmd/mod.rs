@@ -7,6 +7,7 @@ mod map;
 mod mmr;
 mod narx;
 mod plan;
+pub mod plan_mission;
 mod plan_rrt;
 mod reliability;
 mod sim;
@@ -14,6 +15,8 @@ mod smr;
 mod update;
 
 use clap::{Parser, Subcommand};
+
+pub use plan_mission::MissionExit;
 
 /// ORMP: reliability-based mission planning for off-road autonomous ground vehicles.
 #[derive(Debug, Parser)]
@@ -49,7 +52,7 @@ enum Command {
     Update(update::UpdateArgs),
     /// Shortest paths on a GO/NO-GO map (grid or navigation mesh) or an edge list: Dijkstra,
     /// A* or Physarum, one vehicle or several (with the assignment of goals to starts).
-    Plan(plan::PlanArgs),
+    Plan(Box<plan::PlanArgs>),
     /// NARX surrogates of the vertical acceleration along a path (Ch. 2): ride series,
     /// Dirichlet-process clustering, GP-NARX / NARX-Net / LSTM / DENA / DENA-DIFF training
     /// and recursive prediction.
@@ -68,7 +71,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::SmrMap(a) => smr::run(a),
         Command::Mmr(a) => mmr::run(a),
         Command::Update(a) => update::run(a),
-        Command::Plan(a) => plan::run(a),
+        Command::Plan(a) => plan::run(*a),
         Command::Narx(c) => narx::run(c),
     }
 }

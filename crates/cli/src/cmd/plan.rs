@@ -106,14 +106,45 @@ pub struct PlanArgs {
     /// Edge list (CSV with header u,v,length).
     #[arg(long, value_name = "E.csv")]
     graph: Option<PathBuf>,
+    /// A mission file (RON): maps, table, vehicle, start, goal, thresholds, targets,
+    /// planner. Runs the whole pipeline (surrogate, GO/NO-GO, planning, verification) and
+    /// writes path.csv, report.json, report.md, report.html and figures into --out.
+    #[arg(long, value_name = "M.ron", conflicts_with_all = ["gonogo", "graph", "planner", "start", "goal", "obstacles", "table", "height", "soil", "speed_model", "accel_model"], help_heading = "Mission")]
+    pub(crate) mission: Option<PathBuf>,
+    /// Mission: retrain the speed surrogate even when the cache holds it.
+    #[arg(long, requires = "mission", help_heading = "Mission")]
+    pub(crate) no_cache: bool,
+    /// Mission: the cache folder (default: $ORMP_CACHE, else $XDG_CACHE_HOME/ormp, else
+    /// ~/.cache/ormp).
+    #[arg(
+        long,
+        value_name = "DIR",
+        requires = "mission",
+        help_heading = "Mission"
+    )]
+    pub(crate) cache_dir: Option<PathBuf>,
+    /// Mission: no progress bars or summary on stderr.
+    #[arg(long, requires = "mission", help_heading = "Mission")]
+    pub(crate) quiet: bool,
+    /// Mission: print report.json on stdout.
+    #[arg(long, requires = "mission", help_heading = "Mission")]
+    pub(crate) json: bool,
     /// Planning algorithm.
-    #[arg(long, value_enum)]
-    pub(crate) planner: Planner,
+    #[arg(long, value_enum, required_unless_present = "mission")]
+    planner: Option<Planner>,
     /// A start: X,Y on a map, a node id on a graph (repeat for several vehicles).
-    #[arg(long, required = true, allow_negative_numbers = true)]
+    #[arg(
+        long,
+        required_unless_present = "mission",
+        allow_negative_numbers = true
+    )]
     start: Vec<String>,
     /// A goal, as --start (one per start).
-    #[arg(long, required = true, allow_negative_numbers = true)]
+    #[arg(
+        long,
+        required_unless_present = "mission",
+        allow_negative_numbers = true
+    )]
     goal: Vec<String>,
     /// Network on a map.
     #[arg(long, value_enum, default_value = "grid")]
@@ -222,8 +253,13 @@ pub struct PlanArgs {
 
 impl PlanArgs {
     /// Whether the planner checks MMR_a.
+    /// The planner (`--planner`; required unless `--mission`, whose file names its own).
+    pub(crate) fn planner(&self) -> Planner {
+        self.planner.unwrap_or(Planner::Astar)
+    }
+
     pub(crate) fn planner_checks_accel(&self) -> bool {
-        matches!(self.planner, Planner::McRrtstar | Planner::McRrtstar2)
+        matches!(self.planner(), Planner::McRrtstar | Planner::McRrtstar2)
     }
 }
 
@@ -268,6 +304,9 @@ fn planner_kind(p: Planner) -> PlannerKind {
 
 /// Runs `ormp plan`.
 pub fn run(a: PlanArgs) -> anyhow::Result<()> {
+    if let Some(m) = &a.mission {
+        return super::plan_mission::run(m, &a);
+    }
     if a.start.len() != a.goal.len() {
         bail!(
             "{} --start and {} --goal: give one --goal per --start",
@@ -283,18 +322,18 @@ pub fn run(a: PlanArgs) -> anyhow::Result<()> {
         max_iterations: a.max_iterations,
         ..PhysarumOptions::default()
     };
-    let report = if a.planner.is_rrt() {
+    let report = if a.planner().is_rrt() {
         if a.graph.is_some() {
             bail!(
                 "{} plans in the plane: give --gonogo or --bounds, not --graph",
-                a.planner.name()
+                a.planner().name()
             );
         }
         let (starts, goals) = endpoints(&a, point)?;
         if starts.len() != 1 {
             bail!(
                 "{} plans for one vehicle: give one --start and one --goal",
-                a.planner.name()
+                a.planner().name()
             );
         }
         super::plan_rrt::run(&a, starts[0], goals[0])?
@@ -349,7 +388,7 @@ fn run_map(
         },
     };
     let opts = MapPlanOptions {
-        planner: planner_kind(a.planner),
+        planner: planner_kind(a.planner()),
         mesh,
         physarum,
     };
@@ -387,7 +426,7 @@ fn run_map(
         })
         .collect();
     Ok(serde_json::json!({
-        "planner": planner_kind(a.planner).name(),
+        "planner": planner_kind(a.planner()).name(),
         "mesh": match a.mesh { Mesh::Grid => "grid", Mesh::Navmesh => "navmesh" },
         "connectivity": matches!(a.mesh, Mesh::Grid).then_some(a.connectivity),
         "corner_cutting": a.corner_cutting,
@@ -419,7 +458,7 @@ fn draw_plan(
     labels.insert(0, Category::colored("NO-GO", (90, 90, 90)));
     labels.insert(1, Category::colored("GO", (235, 235, 225)));
     let style = RasterStyle {
-        title: format!("ormp plan: {}", planner_kind(a.planner).name()),
+        title: format!("ormp plan: {}", planner_kind(a.planner()).name()),
         value_label: "map".into(),
         legend: LegendKind::Categorical { labels },
         max_side_px: 800,
@@ -475,7 +514,7 @@ fn run_graph(
         &lg.graph,
         &starts,
         &goals,
-        planner_kind(a.planner),
+        planner_kind(a.planner()),
         &physarum,
     )
     .with_context(show)?;
@@ -506,7 +545,7 @@ fn run_graph(
         })
         .collect();
     Ok(serde_json::json!({
-        "planner": planner_kind(a.planner).name(),
+        "planner": planner_kind(a.planner()).name(),
         "graph_file": file.display().to_string(),
         "total_length": plan.total,
         "vehicles": vehicles,

@@ -98,7 +98,7 @@ fn space(a: &PlanArgs, soil_extent: Option<[f64; 4]>) -> anyhow::Result<Space> {
             grid,
         ));
     }
-    if matches!(a.planner, Planner::McRrtstar2) {
+    if matches!(a.planner(), Planner::McRrtstar2) {
         bail!("mc-rrtstar-2 checks the GO/NO-GO map first (Alg. 5.2): give --gonogo G.asc");
     }
     let b = match (&a.bounds, soil_extent) {
@@ -124,7 +124,7 @@ fn space(a: &PlanArgs, soil_extent: Option<[f64; 4]>) -> anyhow::Result<Space> {
 /// Runs an RRT* planner and writes its files; returns the report.
 pub fn run(a: &PlanArgs, start: [f64; 2], goal: [f64; 2]) -> anyhow::Result<serde_json::Value> {
     let opts = rrt_options(a)?;
-    if matches!(a.planner, Planner::McRrtstar2) && a.gonogo.is_none() {
+    if matches!(a.planner(), Planner::McRrtstar2) && a.gonogo.is_none() {
         bail!("mc-rrtstar-2 checks the GO/NO-GO map first (Alg. 5.2): give --gonogo G.asc");
     }
     for (flag, t) in [("--target-v", a.target_v), ("--target-a", a.target_a)] {
@@ -132,7 +132,7 @@ pub fn run(a: &PlanArgs, start: [f64; 2], goal: [f64; 2]) -> anyhow::Result<serd
             bail!("{flag} {t}: a reliability target lies in (0, 1)");
         }
     }
-    if matches!(a.planner, Planner::Rrtstar) {
+    if matches!(a.planner(), Planner::Rrtstar) {
         let sp = space(a, None)?;
         let mut res = rrt_star(sp.ws(), &planners::Unconstrained, start, goal, &opts)?;
         let raw = shorten(a, &mut res, |p| {
@@ -149,7 +149,7 @@ pub fn run(a: &PlanArgs, start: [f64; 2], goal: [f64; 2]) -> anyhow::Result<serd
         spacing: a.speed_spacing,
         slope_step: a.slope_step,
     };
-    let accel = match (&rel.accel, a.planner) {
+    let accel = match (&rel.accel, a.planner()) {
         (_, Planner::RRrtstar) => None,
         (Some(f), _) => Some(AccelCheck {
             model: &f.model,
@@ -317,7 +317,7 @@ fn finish<S>(
         })
     });
     Ok(serde_json::json!({
-        "planner": a.planner.name(),
+        "planner": a.planner().name(),
         "start": start,
         "goal": goal,
         "length": res.cost,
@@ -377,7 +377,7 @@ fn draw<S>(
     labels.insert(0, Category::colored("obstacle / NO-GO", (90, 90, 90)));
     labels.insert(1, Category::colored("free", (235, 235, 225)));
     let style = RasterStyle {
-        title: format!("ormp plan: {} ({} nodes)", a.planner.name(), res.nodes),
+        title: format!("ormp plan: {} ({} nodes)", a.planner().name(), res.nodes),
         value_label: "map".into(),
         legend: LegendKind::Categorical { labels },
         max_side_px: 800,

@@ -11,10 +11,16 @@
 //! Files: `harness` (the row type and the runner), `rows` (the table, by command).
 
 mod harness;
+mod mission_rows;
 mod rows;
 
-use harness::{Body, check, split_words};
-use rows::CASES;
+use harness::{Body, Case, check, split_words};
+use mission_rows::MISSION_CASES;
+
+/// Every row: the commands' table, then the missions'.
+fn all() -> Vec<&'static Case> {
+    rows::CASES.iter().chain(MISSION_CASES).collect()
+}
 
 #[test]
 fn every_bad_input_ends_quickly_with_its_cause() {
@@ -25,9 +31,10 @@ fn every_bad_input_ends_quickly_with_its_cause() {
             .map(|_| {
                 s.spawn(|| {
                     let mut out = Vec::new();
+                    let cases = all();
                     loop {
                         let k = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
-                        let Some(case) = CASES.get(k) else { break out };
+                        let Some(case) = cases.get(k) else { break out };
                         out.push((k, check(case)));
                     }
                 })
@@ -47,7 +54,7 @@ fn every_bad_input_ends_quickly_with_its_cause() {
         .filter_map(|(k, r)| {
             r.as_ref()
                 .err()
-                .map(|e| format!("[{k}] {}: {e}", CASES[*k].what))
+                .map(|e| format!("[{k}] {}: {e}", all()[*k].what))
         })
         .collect();
     let slowest = results
@@ -56,16 +63,16 @@ fn every_bad_input_ends_quickly_with_its_cause() {
         .fold((0.0, 0), |a, b| if b.0 > a.0 { b } else { a });
     eprintln!(
         "{} bad-input cases, {skipped} skipped (tool missing); slowest {:.2} s: [{}] {}",
-        CASES.len(),
+        all().len(),
         slowest.0,
         slowest.1,
-        CASES[slowest.1].what
+        all()[slowest.1].what
     );
     assert!(
         failures.is_empty(),
         "{} of {} cases failed:\n{}",
         failures.len(),
-        CASES.len(),
+        all().len(),
         failures.join("\n")
     );
 }
@@ -75,14 +82,20 @@ fn the_table_is_well_formed() {
     assert_eq!(split_words("a 'b c' d"), ["a", "b c", "d"]);
     assert_eq!(split_words("x  y "), ["x", "y"]);
     let mut keys = std::collections::HashSet::new();
-    for (k, case) in CASES.iter().enumerate() {
+    assert!(
+        MISSION_CASES.len() >= 30,
+        "issue #15 asks for 30 mission rows"
+    );
+    for (k, case) in all().into_iter().enumerate() {
         assert!(
             !case.says.is_empty(),
             "[{k}] {}: no message fragment",
             case.what
         );
+        // 1 refused input, 2 usage; missions: 3 input, 4 no path, 5 simulator.
+        let mission = case.cmd.contains("--mission");
         assert!(
-            matches!(case.code, 1 | 2),
+            matches!((mission, case.code), (false, 1 | 2) | (true, 2..=5)),
             "[{k}] {}: exit code {}",
             case.what,
             case.code
@@ -92,6 +105,7 @@ fn the_table_is_well_formed() {
             .iter()
             .map(|(name, body)| match body {
                 Body::Text(t) => format!("{name}={t}"),
+                Body::Gen(f) => format!("{name}={}", f()),
                 _ => name.to_string(),
             })
             .collect();

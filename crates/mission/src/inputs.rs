@@ -1,0 +1,298 @@
+//! A mission's inputs read and cross-checked before any computation: the height and soil-ID
+//! maps on one grid, a statistics table that covers every soil ID of the map, a vehicle, and
+//! a start and goal on passable land. Every refusal names the file or field and says what to
+//! change.
+//!
+//! *Impassable cells.* A soil-ID cell holding NODATA or the table's water ID has no soil and
+//! is never GO; so is a cell whose height is NODATA (its soil ID is set to NODATA here). The
+//! mean-height function fills such cells from their neighbours so that bilinear reads next
+//! to them stay smooth ([`fill_nodata`]).
+
+use std::collections::BTreeMap;
+use std::path::Path;
+
+use mobility_sim::Vehicle;
+use terrain_field::Grid;
+use terrain_field::tables::StatsTable;
+
+use crate::error::{MissionError, Result};
+use crate::spec::{Mission, VehicleSource};
+
+/// The soil parameters the built-in simulator reads, in its order.
+pub const SIM_SOIL_PARAMETERS: [&str; 6] = [
+    "k_phi",
+    "k_c",
+    "n",
+    "cohesion",
+    "friction_angle",
+    "janosi_k",
+];
+
+/// A mission's checked inputs.
+#[derive(Debug, Clone)]
+pub struct Inputs {
+    /// Mean height (m), NODATA cells filled ([`fill_nodata`]).
+    pub height: Grid<f64>,
+    /// Cells whose height was NODATA.
+    pub height_nodata: usize,
+    /// Soil IDs; impassable cells hold the grid's NODATA value.
+    pub soil_ids: Grid<i32>,
+    /// The statistics table.
+    pub table: StatsTable,
+    /// The vehicle.
+    pub vehicle: Vehicle,
+    /// Cells per soil ID (impassable cells under key `None`).
+    pub soil_cells: BTreeMap<Option<i32>, usize>,
+}
+
+/// Reads a height raster by its extension (`.asc`, `.tif` / `.tiff`).
+pub fn read_height(path: &Path) -> Result<Grid<f64>> {
+    Ok(terrain_field::raster::read_height_raster(path)?)
+}
+
+/// Reads a soil-ID raster by its extension.
+pub fn read_ids(path: &Path) -> Result<Grid<i32>> {
+    Ok(terrain_field::raster::read_id_raster(path)?)
+}
+
+/// Whether two grids share size and georeference; the difference otherwise.
+pub fn layout_difference<A, B>(a: &Grid<A>, b: &Grid<B>) -> Option<String> {
+    if (a.ncols(), a.nrows()) != (b.ncols(), b.nrows()) {
+        return Some(format!(
+            "{} x {} cells against {} x {}",
+            b.ncols(),
+            b.nrows(),
+            a.ncols(),
+            a.nrows()
+        ));
+    }
+    let (ga, gb) = (a.geo(), b.geo());
+    let tol = 1e-6 * ga.cellsize;
+    let differs = |x: f64, y: f64| (x - y).abs() > tol;
+    if differs(ga.cellsize, gb.cellsize) {
+        return Some(format!("cell size {} against {}", gb.cellsize, ga.cellsize));
+    }
+    if differs(ga.xll, gb.xll) || differs(ga.yll, gb.yll) {
+        return Some(format!(
+            "lower-left corner ({}, {}) against ({}, {})",
+            gb.xll, gb.yll, ga.xll, ga.yll
+        ));
+    }
+    None
+}
+
+/// Replaces NODATA cells of `h` by the mean of their valid 8-neighbours, sweep after sweep
+/// (a lake's surface gets its shore's heights); returns how many cells were filled. Errors
+/// when no cell holds data.
+pub fn fill_nodata(h: &mut Grid<f64>) -> Result<usize> {
+    let nodata = h.geo().nodata;
+    let (nc, nr) = (h.ncols(), h.nrows());
+    let mut valid: Vec<bool> = h.data().iter().map(|&v| v != nodata).collect();
+    let missing = valid.iter().filter(|v| !**v).count();
+    if missing == nc * nr {
+        return Err(MissionError::invalid(
+            "height",
+            "all NODATA",
+            "the height map holds no data",
+        ));
+    }
+    let mut left = missing;
+    while left > 0 {
+        let snapshot = valid.clone();
+        let data = h.data().to_vec();
+        let out = h.data_mut();
+        for r in 0..nr {
+            for c in 0..nc {
+                let i = r * nc + c;
+                if snapshot[i] {
+                    continue;
+                }
+                let (mut sum, mut k) = (0.0, 0usize);
+                for dr in -1i64..=1 {
+                    for dc in -1i64..=1 {
+                        let (cc, rr) = (c as i64 + dc, r as i64 + dr);
+                        if cc < 0 || rr < 0 || cc >= nc as i64 || rr >= nr as i64 {
+                            continue;
+                        }
+                        let j = rr as usize * nc + cc as usize;
+                        if snapshot[j] {
+                            sum += data[j];
+                            k += 1;
+                        }
+                    }
+                }
+                if k > 0 {
+                    out[i] = sum / k as f64;
+                    valid[i] = true;
+                    left -= 1;
+                }
+            }
+        }
+    }
+    Ok(missing)
+}
+
+impl Inputs {
+    /// Reads and checks the mission's maps, table and vehicle.
+    pub fn load(m: &Mission) -> Result<Inputs> {
+        let s = &m.spec;
+        let hp = m.resolve(&s.height);
+        let sp = m.resolve(&s.soil_ids);
+        let mut height = read_height(&hp)?;
+        let mut soil_ids = read_ids(&sp)?;
+        if let Some(d) = layout_difference(&height, &soil_ids) {
+            return Err(MissionError::Layout {
+                a: format!("the height map {}", hp.display()),
+                b: format!("the soil-ID map {}", sp.display()),
+                detail: format!("{d}; both maps must share one grid"),
+            });
+        }
+        let table = StatsTable::load(m.resolve(&s.table))?;
+        let label = m.resolve(&s.table).display().to_string();
+        if table.height.is_none() {
+            return Err(MissionError::invalid(
+                "table",
+                &label,
+                "the table has no height statistics: give `height: Some((mean: 0.0, std: .., \
+                 lengths: Some((.., ..))))`, the uncertainty of the height map",
+            ));
+        }
+        if s.simulator.is_none() {
+            let names: Vec<&str> = table
+                .soil
+                .parameters
+                .iter()
+                .map(|p| p.name.as_str())
+                .collect();
+            if names != SIM_SOIL_PARAMETERS {
+                return Err(MissionError::invalid(
+                    "table",
+                    &label,
+                    format!(
+                        "the built-in simulator reads the soil parameters {SIM_SOIL_PARAMETERS:?} \
+                         in that order; the table has {names:?} (an external `simulator` takes \
+                         any)"
+                    ),
+                ));
+            }
+        }
+        // Impassable cells: NODATA heights take NODATA soil.
+        let nodata_id = soil_ids.geo().nodata as i32;
+        let h_nodata = height.geo().nodata;
+        for (i, v) in height.data().iter().enumerate() {
+            if *v == h_nodata {
+                soil_ids.data_mut()[i] = nodata_id;
+            }
+        }
+        let height_nodata = fill_nodata(&mut height)?;
+        let mut soil_cells: BTreeMap<Option<i32>, usize> = BTreeMap::new();
+        let mut unknown: BTreeMap<i32, usize> = BTreeMap::new();
+        for &id in soil_ids.data() {
+            let passable = id != nodata_id && Some(id) != table.water_id;
+            if !passable {
+                *soil_cells.entry(None).or_default() += 1;
+            } else if table.soil.ids.iter().any(|t| t.id == id) {
+                *soil_cells.entry(Some(id)).or_default() += 1;
+            } else {
+                *unknown.entry(id).or_default() += 1;
+            }
+        }
+        if !unknown.is_empty() {
+            let list: Vec<String> = unknown
+                .iter()
+                .map(|(id, n)| format!("{id} ({n} cells)"))
+                .collect();
+            return Err(MissionError::invalid(
+                "soil_ids",
+                sp.display(),
+                format!(
+                    "soil IDs without statistics in {label}: {}; the table has {:?}",
+                    list.join(", "),
+                    table.soil.ids.iter().map(|t| t.id).collect::<Vec<_>>()
+                ),
+            ));
+        }
+        if !soil_cells.keys().any(Option::is_some) {
+            return Err(MissionError::invalid(
+                "soil_ids",
+                sp.display(),
+                "no cell of the map is passable (all NODATA or water)",
+            ));
+        }
+        let vehicle = match &s.vehicle {
+            VehicleSource::Hmmwv => Vehicle::hmmwv()?,
+            VehicleSource::Gator => Vehicle::gator()?,
+            VehicleSource::File(p) => Vehicle::from_ron_file(m.resolve(p)).map_err(|e| {
+                MissionError::invalid("vehicle", m.resolve(p).display(), e.to_string())
+            })?,
+        };
+        let inputs = Inputs {
+            height,
+            height_nodata,
+            soil_ids,
+            table,
+            vehicle,
+            soil_cells,
+        };
+        inputs.check_endpoint("start", s.start, 0.0)?;
+        inputs.check_endpoint("goal", s.goal, 0.0)?;
+        Ok(inputs)
+    }
+
+    /// Refuses an endpoint outside the map (by more than `margin` inside its edge) or on an
+    /// impassable cell.
+    pub fn check_endpoint(&self, name: &str, p: [f64; 2], margin: f64) -> Result<()> {
+        let [x0, y0, x1, y1] = self.soil_ids.extent();
+        let at = format!("({}, {})", p[0], p[1]);
+        if !(p[0] >= x0 + margin
+            && p[0] <= x1 - margin
+            && p[1] >= y0 + margin
+            && p[1] <= y1 - margin)
+        {
+            return Err(MissionError::invalid(
+                name,
+                at,
+                format!(
+                    "outside the map: x in [{}, {}], y in [{}, {}]{}",
+                    x0 + margin,
+                    x1 - margin,
+                    y0 + margin,
+                    y1 - margin,
+                    if margin > 0.0 {
+                        " (a grade needs heights on both sides of a point)"
+                    } else {
+                        ""
+                    }
+                ),
+            ));
+        }
+        let c = (((p[0] - x0) / self.soil_ids.cellsize()) as usize).min(self.soil_ids.ncols() - 1);
+        let r = (((p[1] - y0) / self.soil_ids.cellsize()) as usize).min(self.soil_ids.nrows() - 1);
+        let id = self.soil_ids.get(c, r).copied().unwrap_or(self.nodata_id());
+        if id == self.nodata_id() {
+            return Err(MissionError::invalid(
+                name,
+                at,
+                "on a cell without data (NODATA in the soil-ID or height map)",
+            ));
+        }
+        if Some(id) == self.table.water_id {
+            return Err(MissionError::invalid(
+                name,
+                at,
+                format!("in water (soil ID {id} is the table's water ID)"),
+            ));
+        }
+        Ok(())
+    }
+
+    /// The soil map's NODATA ID.
+    pub fn nodata_id(&self) -> i32 {
+        self.soil_ids.geo().nodata as i32
+    }
+
+    /// The height map's cell size (m): the scale of the defaults.
+    pub fn cellsize(&self) -> f64 {
+        self.height.cellsize()
+    }
+}

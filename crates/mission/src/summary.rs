@@ -1,0 +1,284 @@
+//! The human reports of a mission run: `report.md` and `report.html` say the same things,
+//! the numbers and what they mean, from one list of sections ([`sections`]).
+
+use std::path::Path;
+
+use ormp_viz::html::{Figure, HtmlReport, NoticeLevel, Section};
+
+use crate::error::{MissionError, Result};
+use crate::outputs::{FIGURES, MissionReport, TargetCheck};
+use crate::pipeline::Outcome;
+use crate::verify::Share;
+
+/// One block of a report section.
+enum Block {
+    Text(String),
+    Pairs(Vec<(String, String)>),
+    Notice(NoticeLevel, String),
+}
+
+fn share(s: &Share) -> String {
+    format!(
+        "{:.4} (95 % interval {:.4}-{:.4}, {} samples)",
+        s.value, s.ci95.0, s.ci95.1, s.samples
+    )
+}
+
+fn verdict(name: &str, t: &TargetCheck) -> Block {
+    match (t.estimate, t.met, t.met_with_95_confidence) {
+        (Some(e), Some(true), Some(true)) => Block::Notice(
+            NoticeLevel::Info,
+            format!(
+                "**{name} target met**: {:.4} >= {} (even the 95 % lower bound {:.4} is).",
+                e.value, t.target, e.ci95.0
+            ),
+        ),
+        (Some(e), Some(true), _) => Block::Notice(
+            NoticeLevel::Warning,
+            format!(
+                "**{name} target met by the estimate but not with 95 % confidence**: {:.4} >= \
+                 {}, lower bound {:.4}. More samples would tell.",
+                e.value, t.target, e.ci95.0
+            ),
+        ),
+        (Some(e), _, _) => Block::Notice(
+            NoticeLevel::Failure,
+            format!(
+                "**{name} target not met**: {:.4} < {} (95 % interval {:.4}-{:.4}).",
+                e.value, t.target, e.ci95.0, e.ci95.1
+            ),
+        ),
+        _ => Block::Notice(
+            NoticeLevel::Warning,
+            format!("**{name} not verified** (physics_terrains is 0)."),
+        ),
+    }
+}
+
+fn sections(o: &Outcome, r: &MissionReport<'_>) -> Vec<(String, Vec<Block>)> {
+    let s = &o.mission.spec;
+    let mut out = Vec::new();
+    out.push((
+        "Result".to_string(),
+        vec![
+            Block::Text(format!(
+                "{} found a path of **{:.0} m** from ({}, {}) to ({}, {}) (straight line {:.0} \
+                 m), {} vertices, in `path.csv`.",
+                s.planner.kind.name(),
+                r.path.length,
+                s.start[0],
+                s.start[1],
+                s.goal[0],
+                s.goal[1],
+                (s.goal[0] - s.start[0]).hypot(s.goal[1] - s.start[1]),
+                r.path.path.len()
+            )),
+            verdict("MMR_v", &r.targets.speed),
+            verdict("MMR_a", &r.targets.accel),
+        ],
+    ));
+    let vr = r.verification;
+    let add_up = if vr.mmr_v.value < vr.min_point_smr {
+        " Failures at many correlated points add up: the path's MMR_v is below its weakest \
+         point's SMR."
+    } else {
+        ""
+    };
+    let mut v = vec![Block::Text(format!(
+        "MMR_v is the probability that the vehicle stays above {} m/s at every point of the \
+         path (Eq. 5.10). On {} fresh samples of the height and soil fields, which the \
+         planner never saw, it is {}. The weakest single point has an SMR of {:.4}.{add_up}",
+        s.thresholds.speed,
+        vr.mmr_v.samples,
+        share(&vr.mmr_v),
+        vr.min_point_smr
+    ))];
+    if let Some(m) = r.path.planning_mmr_v {
+        v.push(Block::Text(format!(
+            "On the planner's own {} samples the path's MMR_v was {m:.4}.",
+            s.monte_carlo.planning
+        )));
+    }
+    if let Some(p) = r.physics {
+        v.push(Block::Text(format!(
+            "The physics re-check drove the path on {} fresh terrains (grid-sampled heights, \
+             fresh soils) with the simulators themselves: mobile at every speed point on {} \
+             by the speed simulator against {} by the surrogate (the two agree at {:.1} % of \
+             the points); the ride with a cornering speed profile kept |a| <= {} m/s^2 to the \
+             end on {} terrains (MMR_a {}), median largest |a| {:.2} m/s^2, worst {:.2}{}.",
+            p.terrains,
+            share(&p.mmr_v_simulator),
+            share(&p.mmr_v_surrogate),
+            100.0 * p.point_agreement,
+            s.thresholds.accel,
+            (p.mmr_a.value * p.terrains as f64).round(),
+            share(&p.mmr_a),
+            p.max_accel.0,
+            p.max_accel.1,
+            if p.rides_incomplete > 0 {
+                format!("; {} rides did not reach the end", p.rides_incomplete)
+            } else {
+                String::new()
+            }
+        )));
+    }
+    out.push(("Verification".to_string(), v));
+    out.push(maps_section(r, s.targets.speed));
+    let su = &r.surrogate;
+    out.push((
+        "Speed surrogate".to_string(),
+        vec![Block::Text(format!(
+            "A Kriging model of the maximum attainable speed, learnt by AK-MCS with U \
+             learning (Eqs. 5.7-5.9) from {} simulator calls ({}); final least U {}; {:.2} % of \
+             its {} population rows lie below the threshold. {}",
+            su.calls,
+            su.stop,
+            su.final_min_u.map_or("-".into(), |u| format!("{u:.2}")),
+            100.0 * su.pf_population,
+            su.population,
+            if o.speed.cached {
+                "Taken from the cache."
+            } else {
+                "Trained in this run."
+            }
+        ))],
+    ));
+    out.push((
+        "Settings".to_string(),
+        vec![Block::Pairs(vec![
+            ("planner".into(), s.planner.kind.name().into()),
+            ("iterations".into(), r.path.iterations.to_string()),
+            ("tree / graph nodes".into(), r.path.nodes.to_string()),
+            (
+                "speed points every".into(),
+                format!("{} m", r.settings.speed_spacing),
+            ),
+            ("grade over".into(), format!("{} m", r.settings.slope_step)),
+            (
+                "Monte Carlo".into(),
+                format!(
+                    "{} planning, {} verification samples, {} physics terrains",
+                    s.monte_carlo.planning,
+                    s.monte_carlo.verification,
+                    s.monte_carlo.physics_terrains
+                ),
+            ),
+            ("seed".into(), s.seed.to_string()),
+        ])],
+    ));
+    out
+}
+
+fn maps_section(r: &MissionReport<'_>, target: f64) -> (String, Vec<Block>) {
+    (
+        "Maps".to_string(),
+        vec![
+            Block::Pairs(vec![
+                (
+                    "grid".into(),
+                    format!(
+                        "{} x {} cells of {} m",
+                        r.maps.size.0, r.maps.size.1, r.maps.cellsize
+                    ),
+                ),
+                (
+                    "height".into(),
+                    format!(
+                        "{:.1}-{:.1} m ({} NODATA cells)",
+                        r.maps.height_range.0, r.maps.height_range.1, r.maps.height_nodata
+                    ),
+                ),
+                ("table".into(), r.maps.table.clone()),
+                (
+                    "soil cells".into(),
+                    r.maps
+                        .soil_cells
+                        .iter()
+                        .map(|(k, v)| format!("{k}: {v}"))
+                        .collect::<Vec<_>>()
+                        .join(", "),
+                ),
+                (
+                    "GO cells".into(),
+                    format!(
+                        "{} of {} ({:.1} %), cells of {} m, R_v = {}",
+                        r.gonogo.go,
+                        r.gonogo.cells,
+                        100.0 * r.gonogo.go as f64 / r.gonogo.cells.max(1) as f64,
+                        r.gonogo.cellsize,
+                        target
+                    ),
+                ),
+                ("KL terms".into(), format!("{:?}", r.kl_terms)),
+            ]),
+            Block::Text(
+                "A cell is GO when the vehicle reaches the speed threshold on its steepest \
+                 grade in at least R_v of the planning samples (Eqs. 5.33-5.36)."
+                    .into(),
+            ),
+        ],
+    )
+}
+
+/// `report.md`.
+pub fn markdown(o: &Outcome, r: &MissionReport<'_>) -> String {
+    let mut md = format!("# Mission `{}`\n\n", o.mission.spec.name);
+    for (h, blocks) in sections(o, r) {
+        md.push_str(&format!("## {h}\n\n"));
+        for b in blocks {
+            match b {
+                Block::Text(t) => md.push_str(&format!("{t}\n\n")),
+                Block::Notice(_, t) => md.push_str(&format!("> {t}\n\n")),
+                Block::Pairs(p) => {
+                    md.push_str("| | |\n|---|---|\n");
+                    for (k, v) in p {
+                        md.push_str(&format!("| {k} | {v} |\n"));
+                    }
+                    md.push('\n');
+                }
+            }
+        }
+    }
+    md.push_str("## Figures\n\n");
+    for (f, caption) in FIGURES {
+        md.push_str(&format!("![{f}]({f})\n\n*{caption}*\n\n"));
+    }
+    md
+}
+
+/// `report.html`, with the figures of `dir` embedded.
+pub fn write_html(o: &Outcome, r: &MissionReport<'_>, dir: &Path) -> Result<()> {
+    let mut rep = HtmlReport::new(format!("Mission {}", o.mission.spec.name)).subtitle(format!(
+        "ORMP {}: {} from ({}, {}) to ({}, {})",
+        env!("CARGO_PKG_VERSION"),
+        o.mission.spec.planner.kind.name(),
+        o.mission.spec.start[0],
+        o.mission.spec.start[1],
+        o.mission.spec.goal[0],
+        o.mission.spec.goal[1]
+    ));
+    for (h, blocks) in sections(o, r) {
+        let mut sec = Section::new(h);
+        for b in blocks {
+            sec = match b {
+                Block::Text(t) => sec.paragraph(t),
+                Block::Notice(l, t) => sec.notice(l, t),
+                Block::Pairs(p) => sec.key_values(p),
+            };
+        }
+        rep.push_section(sec);
+    }
+    let mut figs = Section::new("Figures");
+    for (f, caption) in FIGURES {
+        let fig =
+            Figure::from_png_file(dir.join(f), caption, f).map_err(|e| MissionError::Figure {
+                path: dir.join(f),
+                source: e,
+            })?;
+        figs = figs.figure(fig);
+    }
+    rep.push_section(figs);
+    let path = dir.join("report.html");
+    rep.write(&path)
+        .map_err(|e| MissionError::Figure { path, source: e })
+}
