@@ -7,8 +7,21 @@ mod output;
 use clap::Parser;
 
 fn main() -> std::process::ExitCode {
-    let cli = cmd::Cli::parse();
-    match cmd::run(cli) {
+    // `ormp update --mission ...` is the mission form of `update`, with its own arguments.
+    let args: Vec<std::ffi::OsString> = std::env::args_os().collect();
+    let mission_update = args.get(1).is_some_and(|a| a == "update")
+        && args.iter().any(|a| {
+            let a = a.to_string_lossy();
+            a == "--mission" || a.starts_with("--mission=")
+        });
+    let result = if mission_update {
+        let rest = std::iter::once(std::ffi::OsString::from("ormp update"))
+            .chain(args.into_iter().skip(2));
+        cmd::replan::MissionUpdateCli::parse_from(rest).run()
+    } else {
+        cmd::run(cmd::Cli::parse())
+    };
+    match result {
         Ok(()) => std::process::ExitCode::SUCCESS,
         Err(e) => {
             eprintln!("error: {}", error_chain(&e));

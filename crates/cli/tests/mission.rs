@@ -117,6 +117,44 @@ fn a_mission_gives_the_same_files_on_one_or_two_threads_and_from_the_cache() {
 }
 
 #[test]
+fn the_same_mission_on_geotiff_maps_gives_the_same_report_byte_for_byte() {
+    use terrain_field::geotiff::{GeoTiffOptions, SampleType, TiffCompression, write_geotiff_with};
+    let tmp = tempfile::tempdir().expect("tmp");
+    let m = small_mission(tmp.path());
+    let j = root().join("fixtures/missions/jacksboro");
+    let h = terrain_field::asc::read_asc(j.join("height.asc")).expect("height");
+    let s = terrain_field::asc::read_id_map(j.join("soil_ids.asc")).expect("soil");
+    let tif = |name: &str, g: &terrain_field::Grid<f64>, sample| {
+        let o = GeoTiffOptions {
+            sample,
+            compression: TiffCompression::Lzw,
+        };
+        write_geotiff_with(tmp.path().join(name), g, &o).expect("write tif");
+    };
+    tif("height.tif", &h, SampleType::F64);
+    tif(
+        "soil.tif",
+        &terrain_field::asc::id_grid_to_f64(&s),
+        SampleType::U8,
+    );
+    let text = std::fs::read_to_string(&m).expect("mission");
+    let text = text
+        .replace(&format!("{}/height.asc", j.display()), "height.tif")
+        .replace(&format!("{}/soil_ids.asc", j.display()), "soil.tif");
+    assert!(text.contains("\"height.tif\"") && text.contains("\"soil.tif\""));
+    let mt = tmp.path().join("tif.ron");
+    std::fs::write(&mt, text).expect("write");
+    let (a, b) = (tmp.path().join("asc"), tmp.path().join("tif"));
+    for (mission, out) in [(&m, &a), (&mt, &b)] {
+        let o = plan(mission, out, &["--no-cache", "--quiet"], "2");
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    }
+    for f in ["path.csv", "report.json"] {
+        assert!(read(&a.join(f)) == read(&b.join(f)), "{f} differs");
+    }
+}
+
+#[test]
 fn an_unreachable_goal_exits_4_and_leaves_the_maps() {
     let tmp = tempfile::tempdir().expect("tmp");
     let d = tmp.path();

@@ -19,6 +19,7 @@
 //! *Invariant:* prints nothing (front ends show progress through observer callbacks).
 
 pub mod cache;
+pub mod during;
 pub mod error;
 pub mod gonogo;
 pub mod inputs;
@@ -26,6 +27,7 @@ pub mod mmr;
 pub mod outputs;
 pub mod pipeline;
 pub mod refine;
+pub mod replan;
 pub mod report;
 pub mod route;
 pub mod smr_maps;

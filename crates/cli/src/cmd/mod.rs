@@ -10,6 +10,7 @@ mod plan;
 pub mod plan_mission;
 mod plan_rrt;
 mod reliability;
+pub mod replan;
 mod sim;
 mod smr;
 mod update;
@@ -53,6 +54,10 @@ enum Command {
     /// Shortest paths on a GO/NO-GO map (grid or navigation mesh) or an edge list: Dijkstra,
     /// A* or Physarum, one vehicle or several (with the assignment of goals to starts).
     Plan(Box<plan::PlanArgs>),
+    /// During a mission: update the rest of the path on the speeds observed so far, then
+    /// plan anew from the current position (the same output as `plan --mission`). The
+    /// update alone is `ormp update --mission M.ron --path P.csv --observations O.csv`.
+    Replan(Box<replan::ReplanArgs>),
     /// NARX surrogates of the vertical acceleration along a path (Ch. 2): ride series,
     /// Dirichlet-process clustering, GP-NARX / NARX-Net / LSTM / DENA / DENA-DIFF training
     /// and recursive prediction.
@@ -73,5 +78,6 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Update(a) => update::run(a),
         Command::Plan(a) => plan::run(*a),
         Command::Narx(c) => narx::run(c),
+        Command::Replan(a) => replan::run_replan(*a),
     }
 }

@@ -16,7 +16,9 @@ use crate::output::emit_json;
 const UPDATE_HELP: &str = "The observation file has a column `point` (the path's data row, from \
 1), a column `speed` (m/s) and one column per directly observed input, named as the table's \
 parameter (e.g. `slope`); rows cover the visited points 1, 2, .. in order, several rows for one \
-point being several speed measurements. Writes to --out: pf_history.csv and .png (Pf of the \
+point being several speed measurements. The mission form, `ormp update --mission M.ron --path \
+P.csv --observations O.csv --out DIR`, updates a mission's path from x,y,speed observations \
+(see `ormp replan --help`). Writes to --out: pf_history.csv and .png (Pf of the \
 unfinished path after each forecast, Eq. 3.40), rmd_cdf.csv and .png (Pr{RMD <= N_e}, Eq. 3.41), \
 posterior.csv (mean and 95 % interval of every input at each visited point); prints JSON \
 {\"observed_points\", \"prior_pf\", \"pf\", \"ess_min\", \"resampled\", \"model\", \"files\"}.";

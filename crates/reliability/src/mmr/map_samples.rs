@@ -236,6 +236,47 @@ impl MapSamples {
         })
     }
 
+    /// The samples `idx` (in that order, repeats allowed): e.g. a posterior drawn from
+    /// weighted samples by resampling. Sample `k` of the result is sample `idx[k]` of
+    /// `self`, bit for bit. Errors on an empty list or an index out of range.
+    pub fn resampled(&self, idx: &[usize]) -> Result<MapSamples> {
+        if idx.is_empty() {
+            return Err(ReliabilityError::invalid(
+                "idx",
+                0,
+                "need at least one sample",
+            ));
+        }
+        if idx.iter().any(|&i| i >= self.n) {
+            return Err(ReliabilityError::invalid(
+                "idx",
+                idx.len(),
+                "an index beyond the samples",
+            ));
+        }
+        let pick = |f: &Field| {
+            let m = f.xi.len() / self.n.max(1);
+            let mut xi = Vec::with_capacity(idx.len() * m);
+            for &i in idx {
+                xi.extend_from_slice(&f.xi[i * m..(i + 1) * m]);
+            }
+            Field { xi, ..f.clone() }
+        };
+        Ok(MapSamples {
+            n: idx.len(),
+            kls: self.kls.clone(),
+            height_mean: self.height_mean.clone(),
+            height: self.height.as_ref().map(pick),
+            soil_ids: self.soil_ids.clone(),
+            soil: self
+                .soil
+                .iter()
+                .map(|(id, fs)| (*id, fs.iter().map(pick).collect()))
+                .collect(),
+            names: self.names.clone(),
+        })
+    }
+
     /// Number of samples.
     pub fn samples(&self) -> usize {
         self.n

@@ -1,0 +1,204 @@
+//! The during-mission loop's two front-end calls: [`run_update`] (what the speeds observed
+//! so far say about the rest of the planned path) and [`run_replan`] (a new path from the
+//! current position on the posterior fields), both on a mission file as
+//! [`crate::pipeline::run_mission`] runs it (same inputs, surrogate and cache, same seeds'
+//! streams plus stream 4 of domain `mission` for the resampling). The method is in
+//! [`crate::during`].
+
+use std::time::Instant;
+
+use ormp_core::streams::{Streams, domains};
+use reliability::mmr::{MapSamples, MapSamplesOptions};
+
+use crate::during::{
+    Observation, RestForecast, UpdateSettings, log_likelihoods, systematic, update_mission,
+    weighted_mmr, weights,
+};
+use crate::error::Result;
+use crate::gonogo::{GoNoGoOptions, smr_gonogo};
+use crate::inputs::Inputs;
+use crate::pipeline::{Observer, Outcome, Resolved, RunOptions, resolve};
+use crate::route::plan_route;
+use crate::spec::Mission;
+use crate::speed::{SpeedStage, speed_stage};
+
+/// The inputs, resolved settings and surrogate of a mission (steps 1-2 of the pipeline).
+fn prepare(
+    m: &Mission,
+    opts: &RunOptions,
+    obs: &dyn Observer,
+) -> Result<(Inputs, Resolved, SpeedStage)> {
+    let spec = &m.spec;
+    obs.begin("inputs", None);
+    let t = Instant::now();
+    let inputs = Inputs::load(m)?;
+    let resolved = resolve(m, inputs.cellsize());
+    obs.end("inputs", t.elapsed().as_secs_f64());
+    let t = Instant::now();
+    obs.begin(
+        "speed surrogate (AK-MCS)",
+        Some(spec.surrogate.max_calls as u64),
+    );
+    let speed = speed_stage(
+        &inputs.table,
+        &inputs.vehicle,
+        spec.simulator.as_ref(),
+        spec.thresholds.speed,
+        &spec.surrogate,
+        opts.cache.as_deref(),
+        &mut |calls, _, u| obs.progress(calls as u64, &format!("min U {u:.2}")),
+    )?;
+    obs.end("speed surrogate (AK-MCS)", t.elapsed().as_secs_f64());
+    Ok((inputs, resolved, speed))
+}
+
+fn settings<'a>(m: &Mission, inputs: &'a Inputs, r: &Resolved, noise: f64) -> UpdateSettings<'a> {
+    UpdateSettings {
+        table: &inputs.table,
+        height: &inputs.height,
+        soil_ids: &inputs.soil_ids,
+        kl: MapSamplesOptions {
+            n: m.spec.monte_carlo.planning,
+            seed: 0,
+            energy: m.spec.monte_carlo.energy,
+            node_spacing: r.node_spacing,
+        },
+        threshold: m.spec.thresholds.speed,
+        spacing: r.speed_spacing,
+        slope_step: r.slope_step,
+        noise,
+    }
+}
+
+/// The rest of `path` given `observations` (module docs), on the mission's verification
+/// samples.
+pub fn run_update(
+    m: &Mission,
+    opts: &RunOptions,
+    obs: &dyn Observer,
+    path: &[[f64; 2]],
+    observations: &[Observation],
+    noise: f64,
+) -> Result<RestForecast> {
+    let (inputs, r, speed) = prepare(m, opts, obs)?;
+    let t = Instant::now();
+    obs.begin("updating on the observations", None);
+    let streams = Streams::new(m.spec.seed).domain(domains::MISSION);
+    let f = update_mission(
+        &settings(m, &inputs, &r, noise),
+        &speed.model,
+        path,
+        observations,
+        m.spec.monte_carlo.verification,
+        streams.seed_for(1),
+    )?;
+    obs.end("updating on the observations", t.elapsed().as_secs_f64());
+    Ok(f)
+}
+
+/// A new path from the current position (module docs) and the update it rests on. The
+/// outcome's mission has its start moved to the current position; it has no physics
+/// re-check (the fresh terrains would not be conditioned on the observations).
+pub fn run_replan(
+    m: &Mission,
+    opts: &RunOptions,
+    obs: &dyn Observer,
+    path: &[[f64; 2]],
+    observations: &[Observation],
+    noise: f64,
+) -> Result<(Outcome, RestForecast)> {
+    let (inputs, resolved, speed) = prepare(m, opts, obs)?;
+    let mut timings = Vec::new();
+    let spec = &m.spec;
+    let streams = Streams::new(spec.seed).domain(domains::MISSION);
+    let u = settings(m, &inputs, &resolved, noise);
+    let t = Instant::now();
+    obs.begin("updating on the observations", None);
+    let forecast = update_mission(
+        &u,
+        &speed.model,
+        path,
+        observations,
+        spec.monte_carlo.verification,
+        streams.seed_for(1),
+    )?;
+    // The planning samples' posterior.
+    let kl = MapSamplesOptions {
+        seed: streams.seed_for(0),
+        ..u.kl
+    };
+    let ms = MapSamples::new(&inputs.table, Some(&inputs.height), &inputs.soil_ids, &kl)?;
+    let (ll, _) = log_likelihoods(&ms, &speed.model, path, observations, u.slope_step, noise)?;
+    let (w, _) = weights(&ll);
+    let idx = systematic(&w, ms.samples(), &mut streams.stream(4));
+    let post = ms.resampled(&idx)?;
+    let s = t.elapsed().as_secs_f64();
+    obs.end("updating on the observations", s);
+    timings.push(("update".to_string(), s));
+
+    let t = Instant::now();
+    obs.begin("GO/NO-GO map (posterior)", None);
+    let maps = smr_gonogo(
+        &post,
+        &speed.model,
+        &GoNoGoOptions {
+            cell: resolved.gonogo_cell,
+            slope_step: resolved.slope_step,
+            threshold: spec.thresholds.speed,
+            target: spec.targets.speed,
+        },
+    )?;
+    let mut moved = m.clone();
+    moved.spec.start = forecast.position.0;
+    obs.maps(&inputs, &maps, &moved);
+    let s = t.elapsed().as_secs_f64();
+    obs.end("GO/NO-GO map (posterior)", s);
+    timings.push(("GO/NO-GO map".to_string(), s));
+
+    let t = Instant::now();
+    obs.begin(&format!("replanning ({})", spec.planner.kind.name()), None);
+    let route = plan_route(
+        &maps.gonogo,
+        &post,
+        &speed.model,
+        &spec.thresholds,
+        &spec.targets,
+        moved.spec.start,
+        spec.goal,
+        &resolved.route,
+    )?;
+    let s = t.elapsed().as_secs_f64();
+    obs.end("replanning", s);
+    timings.push(("planning".to_string(), s));
+
+    let t = Instant::now();
+    obs.begin("verification: weighted MMR_v on fresh samples", None);
+    let check = weighted_mmr(
+        &u,
+        &speed.model,
+        path,
+        observations,
+        &route.path,
+        spec.monte_carlo.verification,
+        streams.seed_for(1),
+    )?;
+    let s = t.elapsed().as_secs_f64();
+    obs.end("verification: weighted MMR_v", s);
+    timings.push(("verification: MMR_v".to_string(), s));
+    Ok((
+        Outcome {
+            mission: moved,
+            kl_terms: post.expansion_terms(),
+            resolved,
+            speed,
+            maps,
+            route,
+            check,
+            physics: None,
+            timings,
+            inputs,
+            results_cached: false,
+        },
+        forecast,
+    ))
+}
