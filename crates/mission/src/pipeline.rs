@@ -146,30 +146,7 @@ pub fn run_mission(mission: &Mission, opts: &RunOptions, obs: &dyn Observer) -> 
         timings.push((name.to_string(), s));
     };
 
-    let t = Instant::now();
-    obs.begin("inputs", None);
-    let inputs = Inputs::load(mission)?;
-    let resolved = resolve(mission, inputs.cellsize());
-    for (name, p) in [("start", spec.start), ("goal", spec.goal)] {
-        inputs.check_endpoint(name, p, resolved.slope_step)?;
-    }
-    step("inputs", t, &mut timings);
-
-    let t = Instant::now();
-    obs.begin(
-        "speed surrogate (AK-MCS)",
-        Some(spec.surrogate.max_calls as u64),
-    );
-    let speed = speed_stage(
-        &inputs.table,
-        &inputs.vehicle,
-        spec.simulator.as_ref(),
-        spec.thresholds.speed,
-        &spec.surrogate,
-        opts.cache.as_deref(),
-        &mut |calls, _, u| obs.progress(calls as u64, &format!("min U {u:.2}")),
-    )?;
-    step("speed surrogate (AK-MCS)", t, &mut timings);
+    let (inputs, resolved, speed) = prepare(mission, opts, obs, &mut timings)?;
 
     // The results after the surrogate, from the cache when they are there.
     let key = match &opts.cache {
@@ -321,4 +298,44 @@ fn compute(
         None
     };
     Ok((ms.expansion_terms(), maps, route, check, physics))
+}
+
+/// Steps 1-2: the inputs (with the endpoints inside the grade margin), the resolved
+/// settings and the speed surrogate; each step's seconds go to `timings`.
+pub(crate) fn prepare(
+    mission: &Mission,
+    opts: &RunOptions,
+    obs: &dyn Observer,
+    timings: &mut Vec<(String, f64)>,
+) -> Result<(Inputs, Resolved, SpeedStage)> {
+    let spec = &mission.spec;
+    let step = |name: &str, t: Instant, timings: &mut Vec<(String, f64)>| {
+        let s = t.elapsed().as_secs_f64();
+        obs.end(name, s);
+        timings.push((name.to_string(), s));
+    };
+    let t = Instant::now();
+    obs.begin("inputs", None);
+    let inputs = Inputs::load(mission)?;
+    let resolved = resolve(mission, inputs.cellsize());
+    for (name, p) in [("start", spec.start), ("goal", spec.goal)] {
+        inputs.check_endpoint(name, p, resolved.slope_step)?;
+    }
+    step("inputs", t, timings);
+    let t = Instant::now();
+    obs.begin(
+        "speed surrogate (AK-MCS)",
+        Some(spec.surrogate.max_calls as u64),
+    );
+    let speed = speed_stage(
+        &inputs.table,
+        &inputs.vehicle,
+        spec.simulator.as_ref(),
+        spec.thresholds.speed,
+        &spec.surrogate,
+        opts.cache.as_deref(),
+        &mut |calls, _, u| obs.progress(calls as u64, &format!("min U {u:.2}")),
+    )?;
+    step("speed surrogate (AK-MCS)", t, timings);
+    Ok((inputs, resolved, speed))
 }

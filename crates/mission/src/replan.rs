@@ -17,40 +17,9 @@ use crate::during::{
 use crate::error::Result;
 use crate::gonogo::{GoNoGoOptions, smr_gonogo};
 use crate::inputs::Inputs;
-use crate::pipeline::{Observer, Outcome, Resolved, RunOptions, resolve};
+use crate::pipeline::{Observer, Outcome, Resolved, RunOptions, prepare};
 use crate::route::plan_route;
 use crate::spec::Mission;
-use crate::speed::{SpeedStage, speed_stage};
-
-/// The inputs, resolved settings and surrogate of a mission (steps 1-2 of the pipeline).
-fn prepare(
-    m: &Mission,
-    opts: &RunOptions,
-    obs: &dyn Observer,
-) -> Result<(Inputs, Resolved, SpeedStage)> {
-    let spec = &m.spec;
-    obs.begin("inputs", None);
-    let t = Instant::now();
-    let inputs = Inputs::load(m)?;
-    let resolved = resolve(m, inputs.cellsize());
-    obs.end("inputs", t.elapsed().as_secs_f64());
-    let t = Instant::now();
-    obs.begin(
-        "speed surrogate (AK-MCS)",
-        Some(spec.surrogate.max_calls as u64),
-    );
-    let speed = speed_stage(
-        &inputs.table,
-        &inputs.vehicle,
-        spec.simulator.as_ref(),
-        spec.thresholds.speed,
-        &spec.surrogate,
-        opts.cache.as_deref(),
-        &mut |calls, _, u| obs.progress(calls as u64, &format!("min U {u:.2}")),
-    )?;
-    obs.end("speed surrogate (AK-MCS)", t.elapsed().as_secs_f64());
-    Ok((inputs, resolved, speed))
-}
 
 fn settings<'a>(m: &Mission, inputs: &'a Inputs, r: &Resolved, noise: f64) -> UpdateSettings<'a> {
     UpdateSettings {
@@ -80,7 +49,7 @@ pub fn run_update(
     observations: &[Observation],
     noise: f64,
 ) -> Result<RestForecast> {
-    let (inputs, r, speed) = prepare(m, opts, obs)?;
+    let (inputs, r, speed) = prepare(m, opts, obs, &mut Vec::new())?;
     let t = Instant::now();
     obs.begin("updating on the observations", None);
     let streams = Streams::new(m.spec.seed).domain(domains::MISSION);
@@ -107,8 +76,8 @@ pub fn run_replan(
     observations: &[Observation],
     noise: f64,
 ) -> Result<(Outcome, RestForecast)> {
-    let (inputs, resolved, speed) = prepare(m, opts, obs)?;
     let mut timings = Vec::new();
+    let (inputs, resolved, speed) = prepare(m, opts, obs, &mut timings)?;
     let spec = &m.spec;
     let streams = Streams::new(spec.seed).domain(domains::MISSION);
     let u = settings(m, &inputs, &resolved, noise);
