@@ -69,14 +69,15 @@ proptest! {
                 1 => b.insert(at, byte),
                 2 if !b.is_empty() => { b.remove(at); }
                 _ => {
-                    // Replace the number that starts at or after `at` by a token.
-                    let s = String::from_utf8_lossy(&b).into_owned();
-                    if let Some(k) = s[at.min(s.len())..].find(|c: char| c.is_ascii_digit()) {
-                        let start = at.min(s.len()) + k;
-                        let end = s[start..]
-                            .find(|c: char| !(c.is_ascii_digit() || c == '.' || c == 'e'))
-                            .map_or(s.len(), |e| start + e);
-                        b = format!("{}{}{}", &s[..start], TOKENS[token], &s[end..]).into_bytes();
+                    // Replace the number that starts at or after `at` by a token (on bytes:
+                    // earlier edits may have broken the UTF-8).
+                    if let Some(k) = b[at..].iter().position(u8::is_ascii_digit) {
+                        let start = at + k;
+                        let end = b[start..]
+                            .iter()
+                            .position(|c| !(c.is_ascii_digit() || *c == b'.' || *c == b'e'))
+                            .map_or(b.len(), |e| start + e);
+                        b.splice(start..end, TOKENS[token].bytes());
                     }
                 }
             }
