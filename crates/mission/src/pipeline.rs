@@ -28,7 +28,7 @@ use reliability::mmr::{MapSamples, MapSamplesOptions};
 use serde::Serialize;
 
 use crate::cache::{self, ResultEntry, ResultKey};
-use crate::error::Result;
+use crate::error::{MissionError, Result};
 use crate::gonogo::{GoNoGoOptions, SmrGoNoGo, smr_gonogo};
 use crate::inputs::Inputs;
 use crate::route::{Route, RouteOptions, plan_route};
@@ -291,7 +291,12 @@ fn compute(
             &route.path,
             k,
             streams.seed_for(2),
-        )?;
+        )
+        .map_err(|e| match (&spec.simulator, e) {
+            // The external simulator's failure is a simulator failure here too.
+            (Some(_), MissionError::Reliability(r)) => MissionError::Simulator(r.to_string()),
+            (_, e) => e,
+        })?;
         step("verification: physics", t, timings);
         Some(p)
     } else {

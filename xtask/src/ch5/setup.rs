@@ -11,7 +11,6 @@ use planners::{GoMap, Obstacles, RrtOptions, Unconstrained, rrt_star};
 use reliability::mmr::MapSamples;
 use reliability::smr::model::SpeedModel;
 use serde::Serialize;
-use terrain_field::GeoRef;
 
 use super::Ch5Data;
 use super::config::Ch5Config;
@@ -55,12 +54,11 @@ impl PlanSettings {
     }
 }
 
-/// The GO/NO-GO map of Eqs. 5.33-5.36: a cell is GO when at least `R_v` of the first `n`
-/// samples are mobile at its centre on its steepest grade (central differences over
-/// `slope_step` along x and y of the sample's heights). The border ring is NO-GO: a grade
-/// needs heights on both sides of a point. Rows of cells are read in one batch each
-/// ([`MapSamples::load_batch`]) and run in parallel; the map does not depend on the
-/// thread count.
+/// The GO/NO-GO map of Eqs. 5.33-5.36 on the first `n` samples: a cell is GO when at least
+/// `R_v` of them are mobile at its centre on its steepest grade (central differences over
+/// `slope_step` along x and y of the sample's heights); the border ring is NO-GO. This is
+/// `mission::gonogo::smr_gonogo` (rows read in batches and run in parallel; the map does
+/// not depend on the thread count).
 pub fn gonogo_map(
     cfg: &Ch5Config,
     ms: &MapSamples,
@@ -68,104 +66,21 @@ pub fn gonogo_map(
     cell: f64,
     n: usize,
 ) -> anyhow::Result<GoMap> {
-    use rayon::prelude::*;
-    let [x0, y0, x1, y1] = ms.soil_ids().extent();
-    let (nc, nr) = (
-        ((x1 - x0) / cell).floor() as usize,
-        ((y1 - y0) / cell).floor() as usize,
-    );
     let n = n.min(ms.samples());
-    let rows: Vec<Vec<bool>> = (0..nr)
-        .into_par_iter()
-        .map(|r| gonogo_row(cfg, ms, model, cell, n, r, [nc, nr]))
-        .collect::<anyhow::Result<_>>()?;
-    let geo = GeoRef {
-        xll: x0,
-        yll: y0,
-        cellsize: cell,
-        nodata: -9999.0,
+    let first;
+    let samples = if n == ms.samples() {
+        ms
+    } else {
+        first = ms.resampled(&(0..n).collect::<Vec<_>>())?;
+        &first
     };
-    Ok(GoMap::from_mask(nc, nr, geo, rows.concat())?)
-}
-
-/// Row `r` of [`gonogo_map`]'s cells.
-fn gonogo_row(
-    cfg: &Ch5Config,
-    ms: &MapSamples,
-    model: &dyn SpeedModel,
-    cell: f64,
-    n: usize,
-    r: usize,
-    [nc, nr]: [usize; 2],
-) -> anyhow::Result<Vec<bool>> {
-    let [x0, y0, ..] = ms.soil_ids().extent();
-    let h = 0.5 * cfg.slope_step_m;
-    let mut go = vec![false; nc];
-    if r == 0 || r + 1 == nr {
-        return Ok(go);
-    }
-    // Interior cells with soil fields; per cell its centre, then east, west, north, south.
-    let mut cells = Vec::new();
-    let mut pts = Vec::new();
-    for c in 1..nc.saturating_sub(1) {
-        let p = [x0 + (c as f64 + 0.5) * cell, y0 + (r as f64 + 0.5) * cell];
-        if let Some(id) = ms.soil_at(p) {
-            cells.push((c, id));
-            pts.extend([
-                p,
-                [p[0] + h, p[1]],
-                [p[0] - h, p[1]],
-                [p[0], p[1] + h],
-                [p[0], p[1] - h],
-            ]);
-        }
-    }
-    if cells.is_empty() {
-        return Ok(go);
-    }
-    let all = ms.samples();
-    let mut t = ms.batch_terms();
-    ms.load_batch(&pts, &mut t);
-    let mut hs = vec![0.0; pts.len() * all];
-    ms.heights_batch(&t, &mut hs)?;
-    let dim = model.dim();
-    let mut rows = vec![0.0; cells.len() * n * dim];
-    let at = |j: usize, s: usize| hs[j * all + s];
-    for (i, _) in cells.iter().enumerate() {
-        let b = 5 * i;
-        for s in 0..n {
-            let gx = (at(b + 1, s) - at(b + 2, s)) / cfg.slope_step_m;
-            let gy = (at(b + 3, s) - at(b + 4, s)) / cfg.slope_step_m;
-            rows[(i * n + s) * dim] = gx.hypot(gy).atan().to_degrees();
-        }
-    }
-    let mut ids: Vec<i32> = cells.iter().map(|c| c.1).collect();
-    ids.sort_unstable();
-    ids.dedup();
-    let mut vals = Vec::new();
-    for id in ids {
-        let is: Vec<usize> = (0..cells.len()).filter(|&i| cells[i].1 == id).collect();
-        let which: Vec<usize> = is.iter().map(|&i| 5 * i).collect();
-        vals.resize(which.len() * all, 0.0);
-        for k in 0..dim - 1 {
-            ms.soil_values_batch(id, k, &t, &which, &mut vals)?;
-            for (w, &i) in is.iter().enumerate() {
-                for s in 0..n {
-                    rows[(i * n + s) * dim + 1 + k] = vals[w * all + s];
-                }
-            }
-        }
-    }
-    let mut mean = vec![0.0; cells.len() * n];
-    model.predict(&rows, &mut mean, None)?;
-    for (i, &(c, _)) in cells.iter().enumerate() {
-        let mobile = mean[i * n..(i + 1) * n]
-            .iter()
-            .filter(|&&m| m >= cfg.v_e)
-            .count();
-        go[c] = mobile as f64 >= cfg.r_v * n as f64;
-    }
-    Ok(go)
+    let o = mission::gonogo::GoNoGoOptions {
+        cell,
+        slope_step: cfg.slope_step_m,
+        threshold: cfg.v_e,
+        target: cfg.r_v,
+    };
+    Ok(mission::gonogo::smr_gonogo(samples, model, &o)?.gonogo)
 }
 
 /// One planner's run.
