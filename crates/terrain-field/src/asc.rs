@@ -176,8 +176,12 @@ fn parse_header<'a, I: Iterator<Item = (usize, &'a str)>>(
         }
         let mut parts = trimmed.split_whitespace();
         let key = parts.next().unwrap_or_default();
-        if !key.chars().next().is_some_and(|c| c.is_ascii_alphabetic()) {
-            break; // first data row
+        // The first data row: a line that does not start with a word, or whose first word is
+        // a number (`nan`, `inf`: the data check then names the cell).
+        if !key.chars().next().is_some_and(|c| c.is_ascii_alphabetic())
+            || key.parse::<f64>().is_ok()
+        {
+            break;
         }
         let value = parts
             .next()
@@ -485,6 +489,19 @@ mod tests {
         assert_eq!(g.get(2, 1), Some(&3.0));
         assert!(g.is_nodata(*g.get(2, 0).expect("cell")));
         assert_eq!(g.cell_center(0, 0), [102.5, 202.5]);
+    }
+
+    #[test]
+    fn a_data_row_starting_with_nan_or_inf_names_the_cell() {
+        for tok in ["nan", "NaN", "inf", "-inf", "infinity"] {
+            let text = GOOD.replace("1 2 3", &format!("{tok} 2 3"));
+            let e = parse_asc(&text, p()).expect_err("not finite").to_string();
+            assert!(
+                e.contains(&format!("`{tok}` is not a finite number")),
+                "{tok}: {e}"
+            );
+            assert!(e.contains("test.asc:7"), "{tok}: {e}");
+        }
     }
 
     #[test]
