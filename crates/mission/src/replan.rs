@@ -101,9 +101,13 @@ pub fn run_replan(
     let (w, _) = weights(&ll);
     let idx = systematic(&w, ms.samples(), &mut streams.stream(4));
     let post = ms.resampled(&idx)?;
-    let s = t.elapsed().as_secs_f64();
-    obs.end("updating on the observations", s);
-    timings.push(("update".to_string(), s));
+    step(
+        obs,
+        "updating on the observations",
+        "update",
+        t,
+        &mut timings,
+    );
 
     let t = Instant::now();
     obs.begin("GO/NO-GO map (posterior)", None);
@@ -120,9 +124,13 @@ pub fn run_replan(
     let mut moved = m.clone();
     moved.spec.start = forecast.position.0;
     obs.maps(&inputs, &maps, &moved);
-    let s = t.elapsed().as_secs_f64();
-    obs.end("GO/NO-GO map (posterior)", s);
-    timings.push(("GO/NO-GO map".to_string(), s));
+    step(
+        obs,
+        "GO/NO-GO map (posterior)",
+        "GO/NO-GO map",
+        t,
+        &mut timings,
+    );
 
     let t = Instant::now();
     obs.begin(&format!("replanning ({})", spec.planner.kind.name()), None);
@@ -136,9 +144,7 @@ pub fn run_replan(
         spec.goal,
         &resolved.route,
     )?;
-    let s = t.elapsed().as_secs_f64();
-    obs.end("replanning", s);
-    timings.push(("planning".to_string(), s));
+    step(obs, "replanning", "planning", t, &mut timings);
 
     let t = Instant::now();
     obs.begin("verification: weighted MMR_v on fresh samples", None);
@@ -151,9 +157,13 @@ pub fn run_replan(
         spec.monte_carlo.verification,
         streams.seed_for(1),
     )?;
-    let s = t.elapsed().as_secs_f64();
-    obs.end("verification: weighted MMR_v", s);
-    timings.push(("verification: MMR_v".to_string(), s));
+    step(
+        obs,
+        "verification: weighted MMR_v",
+        "verification: MMR_v",
+        t,
+        &mut timings,
+    );
     Ok((
         Outcome {
             mission: moved,
@@ -170,4 +180,11 @@ pub fn run_replan(
         },
         forecast,
     ))
+}
+
+/// Ends step `shown` begun at `t`: tells the observer, records the seconds under `key`.
+fn step(obs: &dyn Observer, shown: &str, key: &str, t: Instant, timings: &mut Vec<(String, f64)>) {
+    let s = t.elapsed().as_secs_f64();
+    obs.end(shown, s);
+    timings.push((key.to_string(), s));
 }
