@@ -15,9 +15,13 @@
 //!   the planner, and MMR_v / MMR_a of the path on fresh samples and physics rides.
 //! - [`refine`]: map refinement, a second AK-MCS stage that learns a speed surrogate on the
 //!   map's own SMR samples (beyond the dissertation, see the Ch. 4 case study).
+//! - [`accel`]: the NARX model of the vertical acceleration (Eq. 5.11, DENA of Sec. 5.2.3)
+//!   that the MC-RRT* planners step along a path, trained on rides over the mission's map
+//!   (cached) or read from a model file.
 //!
 //! *Invariant:* prints nothing (front ends show progress through observer callbacks).
 
+pub mod accel;
 pub mod cache;
 pub mod during;
 pub mod error;
