@@ -196,3 +196,72 @@ fn an_unreachable_goal_exits_4_and_leaves_the_maps() {
     }
     assert!(!out.join("report.json").exists());
 }
+
+/// The slope-ID example mission (`fixtures/missions/jacksboro_ids.ron`) with fewer samples.
+fn id_mission(dir: &Path) -> std::path::PathBuf {
+    let text = std::fs::read_to_string(root().join("fixtures/missions/jacksboro_ids.ron"))
+        .expect("example mission");
+    let j = root().join("fixtures/missions/jacksboro");
+    let text = text
+        .replace("\"jacksboro/", &format!("\"{}/", j.display()))
+        .replace("planning: 2000", "planning: 500")
+        .replace("verification: 2000", "verification: 500");
+    let p = dir.join("ids.ron");
+    std::fs::write(&p, text).expect("write mission");
+    p
+}
+
+#[test]
+fn a_slope_id_mission_plans_on_the_id_map_and_verifies_over_it() {
+    let tmp = tempfile::tempdir().expect("tmp");
+    let m = id_mission(tmp.path());
+    let (a, b) = (tmp.path().join("one"), tmp.path().join("two"));
+    for (out, threads) in [(&a, "1"), (&b, "2")] {
+        let o = plan(&m, out, &["--no-cache", "--quiet"], threads);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    }
+    for f in ["path.csv", "report.json"] {
+        assert!(read(&a.join(f)) == read(&b.join(f)), "{f} differs");
+    }
+    let r: serde_json::Value =
+        serde_json::from_slice(&read(&a.join("report.json"))).expect("report");
+    // No heights: the report has slope classes instead, and no physics re-check.
+    assert!(r["maps"]["height_range"].is_null());
+    let cells: u64 = r["maps"]["slope_cells"]
+        .as_object()
+        .expect("slope cells")
+        .values()
+        .map(|v| v.as_u64().expect("count"))
+        .sum();
+    assert_eq!(cells, 6400);
+    assert!(r["physics"].is_null());
+    assert!(r["targets"]["accel"]["estimate"].is_null());
+    // The GO/NO-GO map is the ID grid itself, and the path joins the endpoints.
+    assert_eq!(r["gonogo"]["cells"], 6400);
+    assert_eq!(r["gonogo"]["cellsize"], 90.0);
+    let path = r["path"]["path"].as_array().expect("path");
+    assert_eq!(path[0], serde_json::json!([1500.0, 5600.0]));
+    assert_eq!(path[path.len() - 1], serde_json::json!([6000.0, 1200.0]));
+    assert!(r["verification"]["mmr_v"]["value"].as_f64().expect("mmr") >= 0.9);
+    let along = r["verification"]["along"].as_array().expect("along");
+    let v: Vec<f64> = along.iter().map(|p| p[1].as_f64().expect("mmr")).collect();
+    assert!(v.windows(2).all(|w| w[1] <= w[0]));
+    let md = std::fs::read_to_string(a.join("report.md")).expect("report.md");
+    assert!(md.contains("a slope-ID map has no heights to ride"), "{md}");
+    // The during-mission update needs heights and says so before any work.
+    let o = Command::new(env!("CARGO_BIN_EXE_ormp"))
+        .args(["update", "--mission"])
+        .arg(&m)
+        .arg("--path")
+        .arg(a.join("path.csv"))
+        .arg("--observations")
+        .arg(root().join("fixtures/missions/jacksboro_observations.csv"))
+        .args(["--tolerance", "1000"])
+        .arg("--out")
+        .arg(tmp.path().join("upd"))
+        .output()
+        .expect("run ormp");
+    assert_eq!(o.status.code(), Some(3));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("needs a height map"), "{err}");
+}

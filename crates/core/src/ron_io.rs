@@ -27,6 +27,20 @@ pub fn parse_ron<T: DeserializeOwned>(text: &str, path: &Path) -> Result<T> {
     })
 }
 
+/// [`parse_ron`] with RON's `implicit_some` extension: an optional field may be written as
+/// its value (`height: "h.asc"`) as well as `Some(..)` or `None`.
+pub fn parse_ron_implicit_some<T: DeserializeOwned>(text: &str, path: &Path) -> Result<T> {
+    ron::Options::default()
+        .with_default_extension(ron::extensions::Extensions::IMPLICIT_SOME)
+        .from_str(text)
+        .map_err(|e| CoreError::Ron {
+            path: path.to_path_buf(),
+            line: e.span.start.line,
+            column: e.span.start.col,
+            message: e.code.to_string(),
+        })
+}
+
 /// Serialises `value` as pretty RON.
 pub fn to_ron_string<T: serde::Serialize>(value: &T) -> Result<String> {
     ron::ser::to_string_pretty(value, ron::ser::PrettyConfig::default()).map_err(|e| {

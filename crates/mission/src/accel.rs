@@ -656,7 +656,10 @@ pub fn load_accel_file(inp: &AccelInputs<'_>, path: &Path, seed: u64) -> Result<
         ds: fds,
         output_delay: 0,
         score,
-        key_name: None,
+        // The file's identity for the results cache: a hash of its bytes.
+        key_name: std::fs::read(path)
+            .ok()
+            .map(|b| format!("file-{:016x}", crate::cache::fnv1a(&b))),
         cached: false,
         train_s: t0.elapsed().as_secs_f64(),
     })

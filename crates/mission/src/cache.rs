@@ -2,8 +2,8 @@
 //! verification, keyed by everything they depend on ([`ResultKey`]): the surrogate's own
 //! cache entry (itself a hash of the vehicle, box, soils, threshold and AK-MCS settings),
 //! the maps' and table's contents (hashed, so that a moved file still hits), the start,
-//! goal, thresholds, targets, planner, Monte Carlo and ride settings, the seed and
-//! [`crate::speed::MODEL_VERSION`].
+//! goal, thresholds, targets, planner, Monte Carlo and ride settings, the seed, the
+//! acceleration model's identity (MC-RRT*) and [`RESULTS_VERSION`].
 //!
 //! As for the surrogate ([`crate::speed`]), an entry `<cache>/result-<hash>/` is used only
 //! when its stored key equals the key byte for byte. Floating-point values round-trip
@@ -36,6 +36,11 @@ fn hash_f64(v: &[f64]) -> String {
     format!("{:016x}", fnv1a(&bytes))
 }
 
+/// Version of the recipe of the results (maps, planning, verification): part of the key,
+/// raised whenever what they hold or how they are computed changes (2: MMR_a on `|a|`
+/// averaged over `ride.ds`, slope-ID missions, the MC planners).
+pub const RESULTS_VERSION: &str = concat!("mission-results/2 ormp ", env!("CARGO_PKG_VERSION"));
+
 /// What the results depend on (module docs).
 #[derive(Debug, Clone, Serialize)]
 pub struct ResultKey<'a> {
@@ -43,8 +48,11 @@ pub struct ResultKey<'a> {
     pub model_version: &'static str,
     /// The surrogate's cache entry name.
     pub surrogate: String,
-    /// Height grid: size, georeference, hash of the values.
-    pub height: ((usize, usize), [f64; 4], String),
+    /// Height grid: size, georeference, hash of the values (`None` on a slope-ID mission).
+    pub height: Option<((usize, usize), [f64; 4], String)>,
+    /// Slope-ID grid of a slope-ID mission: size, georeference, hash of the IDs.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub slope_ids: Option<((usize, usize), [f64; 4], String)>,
     /// Soil grid: size, georeference, hash of the IDs.
     pub soil: ((usize, usize), [f64; 4], String),
     /// The table, as RON.
@@ -65,6 +73,10 @@ pub struct ResultKey<'a> {
     pub ride: &'a RideSpec,
     /// Seed.
     pub seed: u64,
+    /// The acceleration model of MC-RRT* (its identity: the cache entry of a trained one,
+    /// a hash of a model file's bytes).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub accel: Option<String>,
 }
 
 fn geo4(g: &GeoRef) -> [f64; 4] {
@@ -74,14 +86,20 @@ fn geo4(g: &GeoRef) -> [f64; 4] {
 impl<'a> ResultKey<'a> {
     /// The key of `spec` on `inputs` with the surrogate entry `surrogate`.
     pub fn new(spec: &'a MissionSpec, inputs: &Inputs, surrogate: String) -> Result<Self> {
-        let h = &inputs.height;
         let s = &inputs.soil_ids;
-        let ids: Vec<f64> = s.data().iter().map(|&v| f64::from(v)).collect();
+        let id_hash = |g: &terrain_field::Grid<i32>| {
+            let ids: Vec<f64> = g.data().iter().map(|&v| f64::from(v)).collect();
+            ((g.ncols(), g.nrows()), geo4(g.geo()), hash_f64(&ids))
+        };
         Ok(ResultKey {
-            model_version: crate::speed::MODEL_VERSION,
+            model_version: RESULTS_VERSION,
             surrogate,
-            height: ((h.ncols(), h.nrows()), geo4(h.geo()), hash_f64(h.data())),
-            soil: ((s.ncols(), s.nrows()), geo4(s.geo()), hash_f64(&ids)),
+            height: inputs
+                .height
+                .as_ref()
+                .map(|h| ((h.ncols(), h.nrows()), geo4(h.geo()), hash_f64(h.data()))),
+            slope_ids: inputs.slope_ids.as_ref().map(id_hash),
+            soil: id_hash(s),
             table: ormp_core::ron_io::to_ron_string(&inputs.table)?,
             vehicle: &spec.vehicle,
             endpoints: (spec.start, spec.goal),
@@ -91,7 +109,14 @@ impl<'a> ResultKey<'a> {
             monte_carlo: &spec.monte_carlo,
             ride: &spec.ride,
             seed: spec.seed,
+            accel: None,
         })
+    }
+
+    /// The key with the acceleration model's identity.
+    pub fn with_accel(mut self, accel: Option<String>) -> Self {
+        self.accel = accel;
+        self
     }
 
     /// The key as JSON.

@@ -174,6 +174,14 @@ impl SmrGoNoGo {
     }
 }
 
+/// Every cell of the maps with an SMR (soil, off the border ring) as GO: the workspace of
+/// MC-RRT*, which checks reliability along its paths without the GO/NO-GO check.
+pub fn passable_map(maps: &SmrGoNoGo) -> Result<GoMap> {
+    let s = &maps.smr;
+    let mask = s.data().iter().map(|&v| v != SMR_NODATA).collect();
+    Ok(GoMap::from_mask(s.ncols(), s.nrows(), *s.geo(), mask)?)
+}
+
 /// The GO cells connected (8-neighbours) to the cell of `p`; empty when that cell is NO-GO
 /// or off the map.
 pub fn go_region(map: &GoMap, p: [f64; 2]) -> Vec<bool> {

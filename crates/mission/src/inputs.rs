@@ -31,10 +31,13 @@ pub const SIM_SOIL_PARAMETERS: [&str; 6] = [
 /// A mission's checked inputs.
 #[derive(Debug, Clone)]
 pub struct Inputs {
-    /// Mean height (m), NODATA cells filled ([`fill_nodata`]).
-    pub height: Grid<f64>,
-    /// Cells whose height was NODATA.
+    /// Mean height (m), NODATA cells filled ([`fill_nodata`]); `None` on a slope-ID
+    /// mission.
+    pub height: Option<Grid<f64>>,
+    /// Cells whose height was NODATA (or whose slope ID was NODATA).
     pub height_nodata: usize,
+    /// Slope IDs of a slope-ID mission (NODATA cells are impassable, like the soil's).
+    pub slope_ids: Option<Grid<i32>>,
     /// Soil IDs; impassable cells hold the grid's NODATA value.
     pub soil_ids: Grid<i32>,
     /// The statistics table.
@@ -132,31 +135,139 @@ pub fn fill_nodata(h: &mut Grid<f64>) -> Result<usize> {
     Ok(missing)
 }
 
+/// Checks a slope-ID map against the table: slope statistics in a unit SMR reads, every ID
+/// of the map covered, each ID's slope inside the surrogate's box (mean + 3 sd up to
+/// `surrogate.max_slope_deg`, else the surrogate would extrapolate); NODATA slope cells
+/// become NODATA soil. Returns how many cells that made impassable.
+fn check_slope_ids(
+    ids: &Grid<i32>,
+    table: &StatsTable,
+    label: &str,
+    path: &Path,
+    soil_ids: &mut Grid<i32>,
+    s: &crate::spec::MissionSpec,
+) -> Result<usize> {
+    let Some(slope) = &table.slope else {
+        return Err(MissionError::invalid(
+            "table",
+            label,
+            "a slope-ID mission needs the table's slope statistics (`slope: Some((parameters: \
+             [(name: \"slope\", ..)], ids: [..]))`, as in Table 4.3)",
+        ));
+    };
+    let unit = table.slope_unit()?.ok_or_else(|| {
+        MissionError::invalid(
+            "table",
+            label,
+            "the slope statistics need one parameter named `slope` in deg or %",
+        )
+    })?;
+    let nodata = ids.geo().nodata as i32;
+    let soil_nodata = soil_ids.geo().nodata as i32;
+    let mut unknown: BTreeMap<i32, usize> = BTreeMap::new();
+    let mut filled = 0;
+    for (i, &id) in ids.data().iter().enumerate() {
+        if id == nodata {
+            if soil_ids.data()[i] != soil_nodata {
+                soil_ids.data_mut()[i] = soil_nodata;
+                filled += 1;
+            }
+        } else if Some(id) != table.water_id && !slope.ids.iter().any(|t| t.id == id) {
+            *unknown.entry(id).or_default() += 1;
+        }
+    }
+    if !unknown.is_empty() {
+        let list: Vec<String> = unknown
+            .iter()
+            .map(|(id, n)| format!("{id} ({n} cells)"))
+            .collect();
+        return Err(MissionError::invalid(
+            "slope_ids",
+            path.display(),
+            format!(
+                "slope IDs without statistics in {label}: {}; the table has {:?}",
+                list.join(", "),
+                slope.ids.iter().map(|t| t.id).collect::<Vec<_>>()
+            ),
+        ));
+    }
+    for t in &slope.ids {
+        let Some(v) = t.values.first() else { continue };
+        let top = unit.to_degrees(v.mean + 3.0 * v.std);
+        if top > s.surrogate.max_slope_deg {
+            return Err(MissionError::invalid(
+                "surrogate.max_slope_deg",
+                s.surrogate.max_slope_deg,
+                format!(
+                    "slope ID {}'s mean + 3 sd is {top:.1} deg, beyond the surrogate's box: \
+                     raise surrogate.max_slope_deg above it (below 90)",
+                    t.id
+                ),
+            ));
+        }
+    }
+    Ok(filled)
+}
+
 impl Inputs {
     /// Reads and checks the mission's maps, table and vehicle.
     pub fn load(m: &Mission) -> Result<Inputs> {
         let s = &m.spec;
-        let hp = m.resolve(&s.height);
         let sp = m.resolve(&s.soil_ids);
-        let mut height = read_height(&hp)?;
         let mut soil_ids = read_ids(&sp)?;
-        if let Some(d) = layout_difference(&height, &soil_ids) {
-            return Err(MissionError::Layout {
-                a: format!("the height map {}", hp.display()),
-                b: format!("the soil-ID map {}", sp.display()),
-                detail: format!("{d}; both maps must share one grid"),
-            });
-        }
         let table = StatsTable::load(m.resolve(&s.table))?;
         let label = m.resolve(&s.table).display().to_string();
-        if table.height.is_none() {
-            return Err(MissionError::invalid(
-                "table",
-                &label,
-                "the table has no height statistics: give `height: Some((mean: 0.0, std: .., \
-                 lengths: Some((.., ..))))`, the uncertainty of the height map",
-            ));
-        }
+        let nodata_id = soil_ids.geo().nodata as i32;
+        let (height, slope_ids, height_nodata) = match (&s.height, &s.slope_ids) {
+            (Some(h), _) => {
+                let hp = m.resolve(h);
+                let mut height = read_height(&hp)?;
+                if let Some(d) = layout_difference(&height, &soil_ids) {
+                    return Err(MissionError::Layout {
+                        a: format!("the height map {}", hp.display()),
+                        b: format!("the soil-ID map {}", sp.display()),
+                        detail: format!("{d}; both maps must share one grid"),
+                    });
+                }
+                if table.height.is_none() {
+                    return Err(MissionError::invalid(
+                        "table",
+                        &label,
+                        "the table has no height statistics: give `height: Some((mean: 0.0, \
+                         std: .., lengths: Some((.., ..))))`, the uncertainty of the height map",
+                    ));
+                }
+                // Impassable cells: NODATA heights take NODATA soil.
+                let h_nodata = height.geo().nodata;
+                for (i, v) in height.data().iter().enumerate() {
+                    if *v == h_nodata {
+                        soil_ids.data_mut()[i] = nodata_id;
+                    }
+                }
+                let filled = fill_nodata(&mut height)?;
+                (Some(height), None, filled)
+            }
+            (None, Some(p)) => {
+                let ip = m.resolve(p);
+                let ids = read_ids(&ip)?;
+                if let Some(d) = layout_difference(&ids, &soil_ids) {
+                    return Err(MissionError::Layout {
+                        a: format!("the slope-ID map {}", ip.display()),
+                        b: format!("the soil-ID map {}", sp.display()),
+                        detail: format!("{d}; both maps must share one grid"),
+                    });
+                }
+                let filled = check_slope_ids(&ids, &table, &label, &ip, &mut soil_ids, s)?;
+                (None, Some(ids), filled)
+            }
+            (None, None) => {
+                return Err(MissionError::invalid(
+                    "height",
+                    "missing",
+                    "give a height map or a slope-ID map",
+                ));
+            }
+        };
         if s.simulator.is_none() {
             let names: Vec<&str> = table
                 .soil
@@ -176,15 +287,6 @@ impl Inputs {
                 ));
             }
         }
-        // Impassable cells: NODATA heights take NODATA soil.
-        let nodata_id = soil_ids.geo().nodata as i32;
-        let h_nodata = height.geo().nodata;
-        for (i, v) in height.data().iter().enumerate() {
-            if *v == h_nodata {
-                soil_ids.data_mut()[i] = nodata_id;
-            }
-        }
-        let height_nodata = fill_nodata(&mut height)?;
         let mut soil_cells: BTreeMap<Option<i32>, usize> = BTreeMap::new();
         let mut unknown: BTreeMap<i32, usize> = BTreeMap::new();
         for &id in soil_ids.data() {
@@ -229,6 +331,7 @@ impl Inputs {
         let inputs = Inputs {
             height,
             height_nodata,
+            slope_ids,
             soil_ids,
             table,
             vehicle,
@@ -291,8 +394,19 @@ impl Inputs {
         self.soil_ids.geo().nodata as i32
     }
 
-    /// The height map's cell size (m): the scale of the defaults.
+    /// The maps' cell size (m): the scale of the defaults.
     pub fn cellsize(&self) -> f64 {
-        self.height.cellsize()
+        self.soil_ids.cellsize()
+    }
+
+    /// The mean height map, or the error of a slope-ID mission asked for heights by `what`.
+    pub fn heights(&self, what: &str) -> Result<&Grid<f64>> {
+        self.height.as_ref().ok_or_else(|| {
+            MissionError::invalid(
+                "slope_ids",
+                "a slope-ID mission",
+                format!("{what} needs a height map; this mission gives slope IDs"),
+            )
+        })
     }
 }

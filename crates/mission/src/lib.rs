@@ -13,6 +13,8 @@
 //!   one mission from its RON file to a verified path ([`pipeline::run_mission`]): the
 //!   inputs cross-checked, an AK-MCS speed surrogate (cached), the SMR and GO/NO-GO maps,
 //!   the planner, and MMR_v / MMR_a of the path on fresh samples and physics rides.
+//! - [`by_id`]: a mission on a slope-ID map (Chs. 3-4): SMR and GO/NO-GO by ID pair, the
+//!   grid planners or RRT*, and MMR_v over the ID maps.
 //! - [`refine`]: map refinement, a second AK-MCS stage that learns a speed surrogate on the
 //!   map's own SMR samples (beyond the dissertation, see the Ch. 4 case study).
 //! - [`accel`]: the NARX model of the vertical acceleration (Eq. 5.11, DENA of Sec. 5.2.3)
@@ -22,6 +24,7 @@
 //! *Invariant:* prints nothing (front ends show progress through observer callbacks).
 
 pub mod accel;
+pub mod by_id;
 pub mod cache;
 pub mod during;
 pub mod error;

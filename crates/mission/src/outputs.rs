@@ -17,6 +17,7 @@ use ormp_viz::{
 use serde::Serialize;
 use terrain_field::Grid;
 
+use crate::accel::AccelScore;
 use crate::error::{MissionError, Result};
 use crate::gonogo::{SMR_NODATA, SmrGoNoGo};
 use crate::inputs::Inputs;
@@ -53,6 +54,32 @@ pub const FIGURES: [(&str, &str); 5] = [
     ),
 ];
 
+/// [`FIGURES`] with the captions of a slope-ID mission (`by_id`) where they differ.
+pub fn figures(by_id: bool) -> [(&'static str, &'static str); 5] {
+    let mut f = FIGURES;
+    if by_id {
+        f[0].1 = "Slope IDs (the classes of the table's slope statistics) with the planned path \
+                  from the start (green) to the goal (red).";
+        f[1].1 = "State mobility reliability by ID pair (Eq. 4.8): the share of the planning \
+                  samples of a cell's slope- and soil-ID distributions in which the vehicle \
+                  reaches the speed threshold (white: no soil).";
+    }
+    f
+}
+
+/// The acceleration model in numbers (no cache state: `report.json` is the same either way).
+#[derive(Debug, Clone, Serialize)]
+pub struct AccelSummary<'a> {
+    /// Its scores on the held-out ride.
+    pub score: &'a AccelScore,
+    /// Sample spacing (m).
+    pub ds: f64,
+    /// Output delay (steps of `ds`).
+    pub output_delay: usize,
+    /// Its identity (cache entry of a trained model, hash of a model file).
+    pub key: Option<&'a str>,
+}
+
 /// What `report.json` holds.
 #[derive(Debug, Clone, Serialize)]
 pub struct MissionReport<'a> {
@@ -70,6 +97,9 @@ pub struct MissionReport<'a> {
     pub settings: &'a Resolved,
     /// The speed surrogate.
     pub surrogate: SurrogateSummary,
+    /// The acceleration model of MC-RRT* (absent for the other planners).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub accel_model: Option<AccelSummary<'a>>,
     /// KL terms per expansion.
     pub kl_terms: &'a [usize],
     /// GO/NO-GO counts.
@@ -93,8 +123,11 @@ pub struct MapsSummary {
     pub cellsize: f64,
     /// Extent `[xmin, ymin, xmax, ymax]`.
     pub extent: [f64; 4],
-    /// Lowest and highest mean height (m).
-    pub height_range: (f64, f64),
+    /// Lowest and highest mean height (m; `None` on a slope-ID mission).
+    pub height_range: Option<(f64, f64)>,
+    /// Cells per slope ID of a slope-ID mission.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub slope_cells: Option<BTreeMap<String, usize>>,
     /// Height cells that were NODATA.
     pub height_nodata: usize,
     /// Cells per soil ID (`"none"`: impassable).
@@ -167,13 +200,27 @@ fn target_check(target: f64, s: Option<Share>) -> TargetCheck {
 /// The report of an outcome.
 pub fn report(o: &Outcome) -> MissionReport<'_> {
     let s = &o.mission.spec;
-    let h = &o.inputs.height;
-    let (lo, hi) = h
-        .data()
-        .iter()
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| {
-            (a.min(v), b.max(v))
-        });
+    let h = &o.inputs.soil_ids;
+    let height_range = o.inputs.height.as_ref().map(|g| {
+        g.data()
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| {
+                (a.min(v), b.max(v))
+            })
+    });
+    let slope_cells = o.inputs.slope_ids.as_ref().map(|g| {
+        let nodata = g.geo().nodata as i32;
+        let mut m: BTreeMap<String, usize> = BTreeMap::new();
+        for &id in g.data() {
+            let k = if id == nodata {
+                "none".to_string()
+            } else {
+                id.to_string()
+            };
+            *m.entry(k).or_default() += 1;
+        }
+        m
+    });
     let soil_cells = o
         .inputs
         .soil_cells
@@ -190,7 +237,8 @@ pub fn report(o: &Outcome) -> MissionReport<'_> {
             size: (h.ncols(), h.nrows()),
             cellsize: h.cellsize(),
             extent: h.extent(),
-            height_range: (lo, hi),
+            height_range,
+            slope_cells,
             height_nodata: o.inputs.height_nodata,
             soil_cells,
             table: o.inputs.table.table.clone(),
@@ -211,6 +259,12 @@ pub fn report(o: &Outcome) -> MissionReport<'_> {
             population: rec.population,
             key: o.speed.key_name.clone(),
         },
+        accel_model: o.accel.as_ref().map(|a| AccelSummary {
+            score: &a.score,
+            ds: a.ds,
+            output_delay: a.output_delay,
+            key: a.key_name.as_deref(),
+        }),
         kl_terms: &o.kl_terms,
         gonogo: GoSummary {
             cells: o.maps.gonogo.ncols() * o.maps.gonogo.nrows(),
@@ -282,19 +336,33 @@ pub fn write_maps(
     let ov = overlays(m, path);
     let name = &m.spec.name;
     let f = dir.join("map.png");
-    let style = RasterStyle {
-        title: format!(
-            "{name}: mean height{}",
-            if path.is_some() { " and path" } else { "" }
-        ),
-        value_label: "height (m)".into(),
-        legend: LegendKind::Continuous {
-            min: None,
-            max: None,
-        },
-        max_side_px: 800,
-    };
-    render_raster_with(&inputs.height, &style, &ov, &f).map_err(|e| fig_err(&f, e))?;
+    let and_path = if path.is_some() { " and path" } else { "" };
+    if let Some(h) = &inputs.height {
+        let style = RasterStyle {
+            title: format!("{name}: mean height{and_path}"),
+            value_label: "height (m)".into(),
+            legend: LegendKind::Continuous {
+                min: None,
+                max: None,
+            },
+            max_side_px: 800,
+        };
+        render_raster_with(h, &style, &ov, &f).map_err(|e| fig_err(&f, e))?;
+    } else if let Some(ids) = &inputs.slope_ids {
+        let nodata = ids.geo().nodata;
+        let g = ids.map(|&v| f64::from(v));
+        debug_assert_eq!(g.geo().nodata, nodata);
+        let style = RasterStyle {
+            title: format!("{name}: slope IDs{and_path}"),
+            value_label: "slope ID".into(),
+            legend: LegendKind::Continuous {
+                min: None,
+                max: None,
+            },
+            max_side_px: 800,
+        };
+        render_raster_with(&g, &style, &ov, &f).map_err(|e| fig_err(&f, e))?;
+    }
 
     let f = dir.join("smr.png");
     let style = RasterStyle {

@@ -19,22 +19,26 @@
 //!
 //! The pipeline prints nothing: an [`Observer`] sees each step begin, progress and end.
 
+use std::borrow::Cow;
 use std::path::PathBuf;
 use std::time::Instant;
 
 use ormp_core::streams::{Streams, domains};
-use planners::RrtOptions;
+use planners::{GoMap, RrtOptions};
 use reliability::mmr::{MapSamples, MapSamplesOptions};
 use serde::Serialize;
 
+use crate::accel::{AccelInputs, AccelSource, AccelStage, load_accel_file, train_accel};
 use crate::cache::{self, ResultEntry, ResultKey};
 use crate::error::{MissionError, Result};
-use crate::gonogo::{GoNoGoOptions, SmrGoNoGo, smr_gonogo};
+use crate::gonogo::{GoNoGoOptions, SmrGoNoGo, passable_map, smr_gonogo};
 use crate::inputs::Inputs;
 use crate::route::{Route, RouteOptions, plan_route};
-use crate::spec::Mission;
+use crate::spec::{Mission, PlannerKind};
 use crate::speed::{SpeedSim, SpeedStage, speed_stage};
-use crate::verify::{MmrCheck, PhysicsCheck, VerifyInputs, mmr_check, physics_check};
+use crate::verify::{
+    MmrCheck, PhysicsCheck, RIDE_CELL, VerifyInputs, mmr_check, physics_check, upsample_cubic,
+};
 
 /// Sees the pipeline's steps (all methods default to doing nothing).
 pub trait Observer: Sync {
@@ -88,6 +92,8 @@ pub struct Outcome {
     pub resolved: Resolved,
     /// The speed surrogate.
     pub speed: SpeedStage,
+    /// The acceleration model of MC-RRT* (`None` for the other planners).
+    pub accel: Option<AccelStage>,
     /// KL terms of the map-wide expansions.
     pub kl_terms: Vec<usize>,
     /// SMR and GO/NO-GO maps.
@@ -146,12 +152,14 @@ pub fn run_mission(mission: &Mission, opts: &RunOptions, obs: &dyn Observer) -> 
         timings.push((name.to_string(), s));
     };
 
-    let (inputs, resolved, speed) = prepare(mission, opts, obs, &mut timings)?;
+    let (inputs, resolved, speed, accel) = prepare(mission, opts, obs, &mut timings)?;
 
     // The results after the surrogate, from the cache when they are there.
     let key = match &opts.cache {
         Some(c) => {
-            let text = ResultKey::new(spec, &inputs, speed.key_name.clone())?.text()?;
+            let text = ResultKey::new(spec, &inputs, speed.key_name.clone())?
+                .with_accel(accel.as_ref().and_then(|a| a.key_name.clone()))
+                .text()?;
             Some((cache::entry_dir(c, &text), text))
         }
         None => None,
@@ -168,6 +176,7 @@ pub fn run_mission(mission: &Mission, opts: &RunOptions, obs: &dyn Observer) -> 
             mission: mission.clone(),
             resolved,
             speed,
+            accel,
             kl_terms: hit.kl_terms,
             maps,
             route: hit.route,
@@ -179,8 +188,14 @@ pub fn run_mission(mission: &Mission, opts: &RunOptions, obs: &dyn Observer) -> 
         });
     }
 
-    let (ms_terms, maps, route, check, physics) =
-        compute(mission, &inputs, &resolved, &speed, obs, &mut timings)?;
+    let (ms_terms, maps, route, check, physics) = compute(
+        mission,
+        &inputs,
+        &resolved,
+        (&speed, accel.as_ref()),
+        obs,
+        &mut timings,
+    )?;
     let kl_terms = ms_terms;
     if let Some((dir, text)) = &key {
         let entry = ResultEntry::of(&maps, &kl_terms, &route, &check, physics.as_ref());
@@ -190,6 +205,7 @@ pub fn run_mission(mission: &Mission, opts: &RunOptions, obs: &dyn Observer) -> 
         mission: mission.clone(),
         resolved,
         speed,
+        accel,
         kl_terms,
         maps,
         route,
@@ -207,7 +223,7 @@ fn compute(
     mission: &Mission,
     inputs: &Inputs,
     resolved: &Resolved,
-    speed: &SpeedStage,
+    (speed, accel): (&SpeedStage, Option<&AccelStage>),
     obs: &dyn Observer,
     timings: &mut Vec<(String, f64)>,
 ) -> Result<(Vec<usize>, SmrGoNoGo, Route, MmrCheck, Option<PhysicsCheck>)> {
@@ -218,6 +234,10 @@ fn compute(
         timings.push((name.to_string(), s));
     };
     let streams = Streams::new(spec.seed).domain(domains::MISSION);
+    if inputs.slope_ids.is_some() {
+        return compute_by_id(mission, inputs, resolved, speed, obs, timings);
+    }
+    let height = inputs.heights("a height mission")?;
     let t = Instant::now();
     obs.begin("GO/NO-GO map", None);
     let kl = MapSamplesOptions {
@@ -226,7 +246,7 @@ fn compute(
         energy: spec.monte_carlo.energy,
         node_spacing: resolved.node_spacing,
     };
-    let ms = MapSamples::new(&inputs.table, Some(&inputs.height), &inputs.soil_ids, &kl)?;
+    let ms = MapSamples::new(&inputs.table, Some(height), &inputs.soil_ids, &kl)?;
     let maps = smr_gonogo(
         &ms,
         &speed.model,
@@ -242,10 +262,12 @@ fn compute(
 
     let t = Instant::now();
     obs.begin(&format!("planning ({})", spec.planner.kind.name()), None);
+    let smooth = accel_heights(mission, height, &ms)?;
     let route = plan_route(
-        &maps.gonogo,
-        &ms,
+        &*workspace(mission, &maps)?,
+        Some(&ms),
         &speed.model,
+        accel.map(|a| (a, smooth.as_ref().unwrap_or(&ms))),
         &spec.thresholds,
         &spec.targets,
         spec.start,
@@ -256,7 +278,7 @@ fn compute(
 
     let vin = VerifyInputs {
         table: &inputs.table,
-        height: &inputs.height,
+        height,
         soil_ids: &inputs.soil_ids,
         kl,
         speed_threshold: spec.thresholds.speed,
@@ -305,14 +327,98 @@ fn compute(
     Ok((ms.expansion_terms(), maps, route, check, physics))
 }
 
+/// The heights the MC planners' acceleration steps read: the planning samples `ms` with the
+/// mean map upsampled by Catmull-Rom to [`RIDE_CELL`] (`MapSamples::with_height_mean`),
+/// the terrain the accel model's training rides drove on (a bilinear read of a coarse DEM
+/// puts a grade kink at every cell edge, which the model would read as a jolt). The grades
+/// of the speed checks stay on the planning samples themselves, as the verification reads
+/// them. `None` for the other planners.
+pub(crate) fn accel_heights(
+    m: &Mission,
+    height: &terrain_field::Grid<f64>,
+    ms: &MapSamples,
+) -> Result<Option<MapSamples>> {
+    if !m.spec.planner.kind.checks_accel() {
+        return Ok(None);
+    }
+    let factor = (height.cellsize() / RIDE_CELL).ceil().max(1.0) as usize;
+    Ok(Some(ms.with_height_mean(upsample_cubic(height, factor)?)?))
+}
+
+/// The planner's workspace: the GO/NO-GO map, or every passable cell for MC-RRT*.
+pub(crate) fn workspace<'a>(m: &Mission, maps: &'a SmrGoNoGo) -> Result<Cow<'a, GoMap>> {
+    if m.spec.planner.kind == PlannerKind::McRrtStar {
+        Ok(Cow::Owned(passable_map(maps)?))
+    } else {
+        Ok(Cow::Borrowed(&maps.gonogo))
+    }
+}
+
+/// Steps 3-5 of a slope-ID mission ([`crate::by_id`]).
+#[allow(clippy::type_complexity)]
+fn compute_by_id(
+    mission: &Mission,
+    inputs: &Inputs,
+    resolved: &Resolved,
+    speed: &SpeedStage,
+    obs: &dyn Observer,
+    timings: &mut Vec<(String, f64)>,
+) -> Result<(Vec<usize>, SmrGoNoGo, Route, MmrCheck, Option<PhysicsCheck>)> {
+    let spec = &mission.spec;
+    let step = |name: &str, t: Instant, timings: &mut Vec<(String, f64)>| {
+        let s = t.elapsed().as_secs_f64();
+        obs.end(name, s);
+        timings.push((name.to_string(), s));
+    };
+    let (plan_seed, verify_seed) = crate::by_id::seeds(mission);
+    let t = Instant::now();
+    obs.begin("GO/NO-GO map (by ID)", None);
+    let maps = crate::by_id::id_gonogo(
+        inputs,
+        &speed.model,
+        spec.thresholds.speed,
+        spec.targets.speed,
+        (spec.monte_carlo.planning, plan_seed),
+    )?;
+    step("GO/NO-GO map", t, timings);
+    obs.maps(inputs, &maps, mission);
+    let t = Instant::now();
+    obs.begin(&format!("planning ({})", spec.planner.kind.name()), None);
+    let route = plan_route(
+        &maps.gonogo,
+        None,
+        &speed.model,
+        None,
+        &spec.thresholds,
+        &spec.targets,
+        spec.start,
+        spec.goal,
+        &resolved.route,
+    )?;
+    step("planning", t, timings);
+    let t = Instant::now();
+    let nv = spec.monte_carlo.verification;
+    obs.begin("verification: MMR_v on fresh samples", None);
+    let check = crate::by_id::id_mmr_check(
+        inputs,
+        &speed.model,
+        &route.path,
+        (spec.thresholds.speed, resolved.speed_spacing),
+        (nv, verify_seed),
+    )?;
+    step("verification: MMR_v", t, timings);
+    Ok((Vec::new(), maps, route, check, None))
+}
+
 /// Steps 1-2: the inputs (with the endpoints inside the grade margin), the resolved
 /// settings and the speed surrogate; each step's seconds go to `timings`.
+#[allow(clippy::type_complexity)]
 pub(crate) fn prepare(
     mission: &Mission,
     opts: &RunOptions,
     obs: &dyn Observer,
     timings: &mut Vec<(String, f64)>,
-) -> Result<(Inputs, Resolved, SpeedStage)> {
+) -> Result<(Inputs, Resolved, SpeedStage, Option<AccelStage>)> {
     let spec = &mission.spec;
     let step = |name: &str, t: Instant, timings: &mut Vec<(String, f64)>| {
         let s = t.elapsed().as_secs_f64();
@@ -323,8 +429,23 @@ pub(crate) fn prepare(
     obs.begin("inputs", None);
     let inputs = Inputs::load(mission)?;
     let resolved = resolve(mission, inputs.cellsize());
-    for (name, p) in [("start", spec.start), ("goal", spec.goal)] {
-        inputs.check_endpoint(name, p, resolved.slope_step)?;
+    if inputs.slope_ids.is_some() {
+        // The maps of a slope-ID mission are on the ID grid; no grade is read.
+        if (resolved.gonogo_cell - resolved.map_cell).abs() > 1e-9 * resolved.map_cell {
+            return Err(MissionError::invalid(
+                "planner.gonogo_cell",
+                resolved.gonogo_cell,
+                format!(
+                    "a slope-ID mission's GO/NO-GO map is its ID grid of {} m cells: leave \
+                     gonogo_cell out",
+                    resolved.map_cell
+                ),
+            ));
+        }
+    } else {
+        for (name, p) in [("start", spec.start), ("goal", spec.goal)] {
+            inputs.check_endpoint(name, p, resolved.slope_step)?;
+        }
     }
     step("inputs", t, timings);
     let t = Instant::now();
@@ -342,5 +463,32 @@ pub(crate) fn prepare(
         &mut |calls, _, u| obs.progress(calls as u64, &format!("min U {u:.2}")),
     )?;
     step("speed surrogate (AK-MCS)", t, timings);
-    Ok((inputs, resolved, speed))
+    let accel = if spec.planner.kind.checks_accel() {
+        let t = Instant::now();
+        let name = match &spec.accel {
+            AccelSource::Train(a) => format!(
+                "acceleration model ({} on {} rides)",
+                a.method.method().label(),
+                a.rides
+            ),
+            AccelSource::File(p) => format!("acceleration model ({})", p.display()),
+        };
+        obs.begin(&name, None);
+        let inp = AccelInputs {
+            height: inputs.heights("MC-RRT*")?,
+            table: &inputs.table,
+            vehicle: &inputs.vehicle,
+            ride: spec.ride,
+            ds: spec.ride.ds,
+        };
+        let a = match &spec.accel {
+            AccelSource::Train(a) => train_accel(&inp, a, opts.cache.as_deref())?,
+            AccelSource::File(p) => load_accel_file(&inp, &mission.resolve(p), spec.seed)?,
+        };
+        step("acceleration model", t, timings);
+        Some(a)
+    } else {
+        None
+    };
+    Ok((inputs, resolved, speed, accel))
 }

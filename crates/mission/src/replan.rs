@@ -14,17 +14,39 @@ use crate::during::{
     Observation, RestForecast, UpdateSettings, log_likelihoods, systematic, update_mission,
     weighted_mmr, weights,
 };
-use crate::error::Result;
+use crate::error::{MissionError, Result};
 use crate::gonogo::{GoNoGoOptions, smr_gonogo};
 use crate::inputs::Inputs;
-use crate::pipeline::{Observer, Outcome, Resolved, RunOptions, prepare};
+use crate::pipeline::{Observer, Outcome, Resolved, RunOptions, accel_heights, prepare, workspace};
 use crate::route::plan_route;
 use crate::spec::Mission;
 
-fn settings<'a>(m: &Mission, inputs: &'a Inputs, r: &Resolved, noise: f64) -> UpdateSettings<'a> {
-    UpdateSettings {
+/// Refuses a slope-ID mission before any work (the update conditions map-wide samples of
+/// the height field).
+fn needs_heights(m: &Mission, what: &str) -> Result<()> {
+    if m.spec.height.is_none() {
+        return Err(MissionError::invalid(
+            "slope_ids",
+            "a slope-ID mission",
+            format!(
+                "{what} updates map-wide samples of the height and soil fields and needs a \
+                 height map; along one path over ID maps, `ormp update --path P.csv \
+                 --observations O.csv` updates the slope- and soil-ID fields (Eqs. 3.29-3.41)"
+            ),
+        ));
+    }
+    Ok(())
+}
+
+fn settings<'a>(
+    m: &Mission,
+    inputs: &'a Inputs,
+    r: &Resolved,
+    noise: f64,
+) -> Result<UpdateSettings<'a>> {
+    Ok(UpdateSettings {
         table: &inputs.table,
-        height: &inputs.height,
+        height: inputs.heights("the during-mission update")?,
         soil_ids: &inputs.soil_ids,
         kl: MapSamplesOptions {
             n: m.spec.monte_carlo.planning,
@@ -36,7 +58,7 @@ fn settings<'a>(m: &Mission, inputs: &'a Inputs, r: &Resolved, noise: f64) -> Up
         spacing: r.speed_spacing,
         slope_step: r.slope_step,
         noise,
-    }
+    })
 }
 
 /// The rest of `path` given `observations` (module docs), on the mission's verification
@@ -49,12 +71,13 @@ pub fn run_update(
     observations: &[Observation],
     noise: f64,
 ) -> Result<RestForecast> {
-    let (inputs, r, speed) = prepare(m, opts, obs, &mut Vec::new())?;
+    needs_heights(m, "`ormp update --mission`")?;
+    let (inputs, r, speed, _) = prepare(m, opts, obs, &mut Vec::new())?;
     let t = Instant::now();
     obs.begin("updating on the observations", None);
     let streams = Streams::new(m.spec.seed).domain(domains::MISSION);
     let f = update_mission(
-        &settings(m, &inputs, &r, noise),
+        &settings(m, &inputs, &r, noise)?,
         &speed.model,
         path,
         observations,
@@ -76,11 +99,12 @@ pub fn run_replan(
     observations: &[Observation],
     noise: f64,
 ) -> Result<(Outcome, RestForecast)> {
+    needs_heights(m, "`ormp replan`")?;
     let mut timings = Vec::new();
-    let (inputs, resolved, speed) = prepare(m, opts, obs, &mut timings)?;
+    let (inputs, resolved, speed, accel) = prepare(m, opts, obs, &mut timings)?;
     let spec = &m.spec;
     let streams = Streams::new(spec.seed).domain(domains::MISSION);
-    let u = settings(m, &inputs, &resolved, noise);
+    let u = settings(m, &inputs, &resolved, noise)?;
     let t = Instant::now();
     obs.begin("updating on the observations", None);
     let forecast = update_mission(
@@ -96,7 +120,7 @@ pub fn run_replan(
         seed: streams.seed_for(0),
         ..u.kl
     };
-    let ms = MapSamples::new(&inputs.table, Some(&inputs.height), &inputs.soil_ids, &kl)?;
+    let ms = MapSamples::new(&inputs.table, Some(u.height), &inputs.soil_ids, &kl)?;
     let (ll, _) = log_likelihoods(&ms, &speed.model, path, observations, u.slope_step, noise)?;
     let (w, _) = weights(&ll);
     let idx = systematic(&w, ms.samples(), &mut streams.stream(4));
@@ -134,10 +158,14 @@ pub fn run_replan(
 
     let t = Instant::now();
     obs.begin(&format!("replanning ({})", spec.planner.kind.name()), None);
+    let smooth = accel_heights(m, u.height, &post)?;
     let route = plan_route(
-        &maps.gonogo,
-        &post,
+        &*workspace(m, &maps)?,
+        Some(&post),
         &speed.model,
+        accel
+            .as_ref()
+            .map(|a| (a, smooth.as_ref().unwrap_or(&post))),
         &spec.thresholds,
         &spec.targets,
         moved.spec.start,
@@ -170,6 +198,7 @@ pub fn run_replan(
             kl_terms: post.expansion_terms(),
             resolved,
             speed,
+            accel,
             maps,
             route,
             check,

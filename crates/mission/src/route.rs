@@ -5,12 +5,13 @@
 //! ([`crate::gonogo::go_region`]): otherwise no planner can succeed and the error says so.
 
 use planners::plan::{MapPlanOptions, MeshKind, PlannerKind as GraphPlanner, plan_on_map};
-use planners::rrt::{Reliable, SpeedCheck, shortcut};
+use planners::rrt::{AccelCheck, Reliable, SpeedCheck, shortcut};
 use planners::{Connectivity, GoMap, RrtOptions, Unconstrained, rrt_star};
 use reliability::mmr::MapSamples;
 use reliability::smr::model::SpeedModel;
 use serde::{Deserialize, Serialize};
 
+use crate::accel::AccelStage;
 use crate::error::{MissionError, Result};
 use crate::gonogo::go_region;
 use crate::spec::{PlannerKind, Targets, Thresholds};
@@ -47,8 +48,11 @@ pub struct Route {
     pub history: Vec<(usize, f64)>,
     /// R-RRT*: edges the reliability check drove.
     pub edges_driven: usize,
-    /// R-RRT*: MMR_v of the path on the planning samples.
+    /// R-RRT*, MC-RRT*: MMR_v of the path on the planning samples.
     pub planning_mmr_v: Option<f64>,
+    /// MC-RRT*: MMR_a of the path on the planning samples (the `accel` model's).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub planning_mmr_a: Option<f64>,
 }
 
 fn length(p: &[[f64; 2]]) -> f64 {
@@ -88,12 +92,16 @@ pub fn check_reachable(map: &GoMap, start: [f64; 2], goal: [f64; 2], target: f64
     Ok(())
 }
 
-/// Plans the path (module docs).
+/// Plans the path (module docs) on `map` (the GO/NO-GO map; for MC-RRT* the passable
+/// map, [`crate::gonogo::passable_map`]); the MC planners step the `accel` model along
+/// their edges on the heights of the samples given with it (the planning samples with a
+/// smooth mean, [`crate::pipeline`]).
 #[allow(clippy::too_many_arguments)]
 pub fn plan_route(
     map: &GoMap,
-    ms: &MapSamples,
+    ms: Option<&MapSamples>,
     speed: &dyn SpeedModel,
+    accel: Option<(&AccelStage, &MapSamples)>,
     thresholds: &Thresholds,
     targets: &Targets,
     start: [f64; 2],
@@ -133,12 +141,13 @@ pub fn plan_route(
                 history: Vec::new(),
                 edges_driven: 0,
                 planning_mmr_v: None,
+                planning_mmr_a: None,
             })
         }
         PlannerKind::RrtStar => {
             let mut res = rrt_star(map, &Unconstrained, start, goal, &o.rrt)?;
             if !res.found() {
-                return Err(no_path(&res.iterations, res.nodes, start, goal));
+                return Err(no_path(&res.iterations, res.nodes, start, goal, o.kind));
             }
             let planned_length = res.cost;
             if o.shortcut {
@@ -153,9 +162,10 @@ pub fn plan_route(
                 history: res.best_cost_history,
                 edges_driven: 0,
                 planning_mmr_v: None,
+                planning_mmr_a: None,
             })
         }
-        PlannerKind::RRrtStar => {
+        PlannerKind::RRrtStar | PlannerKind::McRrtStar | PlannerKind::McRrtStar2 => {
             let check = SpeedCheck {
                 model: speed,
                 threshold: thresholds.speed,
@@ -163,20 +173,47 @@ pub fn plan_route(
                 spacing: o.speed_spacing,
                 slope_step: o.slope_step,
             };
-            let c = Reliable::new(ms, Some(check), None)?;
+            let ms = ms.ok_or_else(|| {
+                MissionError::invalid(
+                    "planner.kind",
+                    o.kind.name(),
+                    "needs map-wide samples of the height field (a height map)",
+                )
+            })?;
+            let accel = if o.kind.checks_accel() {
+                let (a, heights) = accel.ok_or_else(|| {
+                    MissionError::invalid("accel", "missing", "MC-RRT* needs the accel model")
+                })?;
+                Some(AccelCheck {
+                    model: &a.model,
+                    threshold: thresholds.accel,
+                    target: targets.accel,
+                    ds: a.ds,
+                    input: a.input,
+                    heights: Some(heights),
+                })
+            } else {
+                None
+            };
+            let c = Reliable::new(ms, Some(check), accel)?;
             let mut res = rrt_star(map, &c, start, goal, &o.rrt)?;
             if let Some(e) = c.take_error() {
                 return Err(MissionError::invalid("speed model", "-", e));
             }
             if !res.found() {
-                return Err(no_path(&res.iterations, res.nodes, start, goal));
+                return Err(no_path(&res.iterations, res.nodes, start, goal, o.kind));
             }
             let planned_length = res.cost;
             if o.shortcut {
                 res.path = shortcut(map, &c, &res.path).0;
             }
             let edges_driven = c.edges_driven();
-            let mmr = c.drive_all(&res.path).map(|st| st.mmr_v());
+            let st = c.drive_all(&res.path);
+            let mmr = st.as_ref().map(|st| st.mmr_v());
+            let mmr_a = st
+                .as_ref()
+                .filter(|_| o.kind.checks_accel())
+                .map(|st| st.mmr_a());
             Ok(Route {
                 length: length(&res.path),
                 path: res.path,
@@ -186,16 +223,36 @@ pub fn plan_route(
                 history: res.best_cost_history,
                 edges_driven,
                 planning_mmr_v: mmr,
+                planning_mmr_a: mmr_a,
             })
         }
     }
 }
 
-fn no_path(iterations: &usize, nodes: usize, start: [f64; 2], goal: [f64; 2]) -> MissionError {
+fn no_path(
+    iterations: &usize,
+    nodes: usize,
+    start: [f64; 2],
+    goal: [f64; 2],
+    kind: PlannerKind,
+) -> MissionError {
     MissionError::Unreachable(format!(
         "no path from ({}, {}) to ({}, {}) after {iterations} iterations ({nodes} nodes), \
-         though a chain of GO cells joins them: raise planner.iterations, or the MMR_v target \
+         though a chain of {} cells joins them: raise planner.iterations, or the {} \
          may be out of reach along every route",
-        start[0], start[1], goal[0], goal[1]
+        start[0],
+        start[1],
+        goal[0],
+        goal[1],
+        if kind == PlannerKind::McRrtStar {
+            "passable"
+        } else {
+            "GO"
+        },
+        if kind.checks_accel() {
+            "MMR_v or MMR_a target (thresholds.accel against the accel model)"
+        } else {
+            "MMR_v target"
+        }
     ))
 }

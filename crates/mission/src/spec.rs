@@ -69,9 +69,23 @@ pub enum PlannerKind {
     /// samples (Sec. 5.2.4 with Alg. 5.2's GO/NO-GO check first).
     #[default]
     RRrtStar,
+    /// MC-RRT* (Alg. 5.1): every node's path keeps MMR_v >= R_v and MMR_a >= R_a on the
+    /// planning samples, MMR_a by the `accel` model stepped along it (Eq. 5.29); on the
+    /// passable map (every cell with soil), without the GO/NO-GO check.
+    McRrtStar,
+    /// MC-RRT*-2 (Alg. 5.2): MC-RRT* on the GO/NO-GO map (the GO check first).
+    McRrtStar2,
 }
 
 impl PlannerKind {
+    /// Whether the planner works on a slope-ID mission (it reads no heights).
+    pub fn works_on_slope_ids(self) -> bool {
+        matches!(
+            self,
+            PlannerKind::AStar | PlannerKind::Dijkstra | PlannerKind::RrtStar
+        )
+    }
+
     /// The name in reports.
     pub fn name(self) -> &'static str {
         match self {
@@ -79,7 +93,14 @@ impl PlannerKind {
             PlannerKind::Dijkstra => "Dijkstra",
             PlannerKind::RrtStar => "RRT*",
             PlannerKind::RRrtStar => "R-RRT*",
+            PlannerKind::McRrtStar => "MC-RRT*",
+            PlannerKind::McRrtStar2 => "MC-RRT*-2",
         }
+    }
+
+    /// Whether the planner checks MMR_a with the `accel` model.
+    pub fn checks_accel(self) -> bool {
+        matches!(self, PlannerKind::McRrtStar | PlannerKind::McRrtStar2)
     }
 }
 
@@ -182,6 +203,12 @@ pub struct RideSpec {
     pub top_speed: f64,
     /// Largest lateral acceleration in a corner (m/s^2).
     pub lateral_accel: f64,
+    /// Spacing (m of travel) at which the vertical acceleration is read: `|a|` is the mean
+    /// over each `ds` of the path (`narx_ensemble::ride`), the spatial index of Eq. 5.28 and
+    /// the step of the `accel` model, so that the planner and the verification judge one
+    /// quantity against `a_th`. (The report also gives the largest raw `|a|` of the 200 Hz
+    /// record.)
+    pub ds: f64,
 }
 
 impl Default for RideSpec {
@@ -189,6 +216,7 @@ impl Default for RideSpec {
         RideSpec {
             top_speed: 12.0,
             lateral_accel: 3.0,
+            ds: 5.0,
         }
     }
 }
@@ -250,13 +278,23 @@ fn default_timeout() -> f64 {
 pub struct MissionSpec {
     /// A short name for reports.
     pub name: String,
-    /// Mean height map (`.asc`, or single-band GeoTIFF `.tif`; metres).
-    pub height: PathBuf,
+    /// Mean height map (`.asc`, or single-band GeoTIFF `.tif`; metres). Give this or
+    /// `slope_ids`.
+    #[serde(default)]
+    pub height: Option<PathBuf>,
+    /// Slope-ID map (IDs of the table's slope statistics, Tables 3.1 / 4.3) in place of a
+    /// height map: the slope of a cell is its ID's random field, read in the table's slope
+    /// unit. Such a mission has no heights, so it plans with A*, Dijkstra or RRT* on the
+    /// SMR-by-ID GO/NO-GO map (Eqs. 4.8, 4.15), verifies MMR_v over the ID maps (Eq. 3.28)
+    /// and rides nothing (MMR_a is not assessed).
+    #[serde(default)]
+    pub slope_ids: Option<PathBuf>,
     /// Soil-ID map on the same grid (IDs of the table; NODATA or the table's water ID are
     /// impassable).
     pub soil_ids: PathBuf,
-    /// Statistics table (`terrain_field::tables::StatsTable`): the height's uncertainty
-    /// (standard deviation, correlation lengths) and every soil ID's six parameters.
+    /// Statistics table (`terrain_field::tables::StatsTable`): with a height map, the
+    /// height's uncertainty (standard deviation, correlation lengths); with a slope-ID map,
+    /// every slope ID's slope; and every soil ID's six parameters.
     pub table: PathBuf,
     /// The vehicle.
     #[serde(default)]
@@ -287,6 +325,12 @@ pub struct MissionSpec {
     /// An external speed simulator (optional).
     #[serde(default)]
     pub simulator: Option<ExternalSpec>,
+    /// The model of the vertical acceleration of MC-RRT* and MC-RRT*-2
+    /// ([`crate::accel`]): `Train((..))` on rides over the mission's map (the default), or
+    /// `File("accel.ron")`, an `ormp narx train` model with lead 0 and `ds` = `ride.ds`
+    /// (relative to the mission file). Unused by the other planners.
+    #[serde(default)]
+    pub accel: crate::accel::AccelSource,
 }
 
 /// A mission with its paths resolved against its file's folder.
@@ -326,7 +370,7 @@ impl Mission {
     /// Parses and checks mission text; `path` labels errors and is the base of relative
     /// paths.
     pub fn from_str(text: &str, path: &Path) -> Result<Mission> {
-        let spec: MissionSpec = ormp_core::ron_io::parse_ron(text, path)?;
+        let spec: MissionSpec = ormp_core::ron_io::parse_ron_implicit_some(text, path)?;
         spec.check()?;
         let base = path
             .parent()
@@ -372,6 +416,33 @@ fn count(name: &str, v: usize, lo: usize, hi: usize) -> Result<()> {
 impl MissionSpec {
     /// Refuses values outside their valid range, naming the field.
     pub fn check(&self) -> Result<()> {
+        match (&self.height, &self.slope_ids) {
+            (Some(_), Some(_)) => {
+                return Err(MissionError::invalid(
+                    "slope_ids",
+                    "given with `height`",
+                    "give a height map or a slope-ID map, not both",
+                ));
+            }
+            (None, None) => {
+                return Err(MissionError::invalid(
+                    "height",
+                    "missing",
+                    "give the height map (`height: \"h.asc\"`) or a slope-ID map \
+                     (`slope_ids: \"s.asc\"` with the table's slope statistics)",
+                ));
+            }
+            (None, Some(_)) if !self.planner.kind.works_on_slope_ids() => {
+                return Err(MissionError::invalid(
+                    "planner.kind",
+                    self.planner.kind.name(),
+                    "a slope-ID map carries no heights, which this planner reads along its \
+                     paths (grades, rides); choose AStar, Dijkstra or RrtStar, or give a \
+                     height map",
+                ));
+            }
+            _ => {}
+        }
         if self.name.trim().is_empty() {
             return Err(MissionError::invalid(
                 "name",
@@ -464,6 +535,10 @@ impl MissionSpec {
         }
         positive("ride.top_speed", self.ride.top_speed)?;
         positive("ride.lateral_accel", self.ride.lateral_accel)?;
+        positive("ride.ds", self.ride.ds)?;
+        if let crate::accel::AccelSource::Train(t) = &self.accel {
+            t.check()?;
+        }
         if let Some(e) = &self.simulator {
             if e.command.is_empty() || e.command[0].trim().is_empty() {
                 return Err(MissionError::invalid(

@@ -6,7 +6,7 @@ use std::path::Path;
 use ormp_viz::html::{Figure, HtmlReport, NoticeLevel, Section};
 
 use crate::error::{MissionError, Result};
-use crate::outputs::{FIGURES, MissionReport, TargetCheck};
+use crate::outputs::{MissionReport, TargetCheck, figures};
 use crate::pipeline::Outcome;
 use crate::verify::Share;
 
@@ -24,7 +24,7 @@ fn share(s: &Share) -> String {
     )
 }
 
-fn verdict(name: &str, t: &TargetCheck) -> Block {
+fn verdict(name: &str, t: &TargetCheck, unverified: &str) -> Block {
     match (t.estimate, t.met, t.met_with_95_confidence) {
         (Some(e), Some(true), Some(true)) => Block::Notice(
             NoticeLevel::Info,
@@ -50,9 +50,108 @@ fn verdict(name: &str, t: &TargetCheck) -> Block {
         ),
         _ => Block::Notice(
             NoticeLevel::Warning,
-            format!("**{name} not verified** (physics_terrains is 0)."),
+            format!("**{name} not verified** ({unverified})."),
         ),
     }
+}
+
+/// The verification's section: MMR_v on fresh samples and the physics re-check.
+fn verification_section(o: &Outcome, r: &MissionReport<'_>) -> (String, Vec<Block>) {
+    let s = &o.mission.spec;
+    let vr = r.verification;
+    let add_up = if vr.mmr_v.value < vr.min_point_smr {
+        " Failures at many correlated points add up: the path's MMR_v is below its weakest \
+         point's SMR."
+    } else {
+        ""
+    };
+    let mut v = vec![Block::Text(format!(
+        "MMR_v is the probability that the vehicle stays above {} m/s at every point of the \
+         path (Eq. 5.10). On {} fresh samples of the {} fields, which the planner never saw, \
+         it is {}. The weakest single point has an SMR of {:.4}.{add_up}",
+        s.thresholds.speed,
+        vr.mmr_v.samples,
+        if s.height.is_some() {
+            "height and soil"
+        } else {
+            "slope- and soil-ID (Eq. 3.28)"
+        },
+        share(&vr.mmr_v),
+        vr.min_point_smr
+    ))];
+    if let Some(m) = r.path.planning_mmr_v {
+        v.push(Block::Text(format!(
+            "On the planner's own {} samples the path's MMR_v was {m:.4}{}.",
+            s.monte_carlo.planning,
+            r.path
+                .planning_mmr_a
+                .map(|a| format!(" and its MMR_a by the acceleration model {a:.4}"))
+                .unwrap_or_default()
+        )));
+    }
+    if let Some(p) = r.physics {
+        v.push(Block::Text(format!(
+            "The physics re-check drove the path on {} fresh terrains (grid-sampled heights, \
+             fresh soils) with the simulators themselves: mobile at every speed point on {} \
+             by the speed simulator against {} by the surrogate (the two agree at {:.1} % of \
+             the points); the ride with a cornering speed profile kept |a| <= {} m/s^2 to the \
+             end on {} terrains (MMR_a {}, |a| averaged over each {} m of travel), median \
+             largest |a| {:.2} m/s^2, worst {:.2}; in the raw 200 Hz record median largest \
+             {:.2}, worst {:.2}{}.",
+            p.terrains,
+            share(&p.mmr_v_simulator),
+            share(&p.mmr_v_surrogate),
+            100.0 * p.point_agreement,
+            s.thresholds.accel,
+            (p.mmr_a.value * p.terrains as f64).round(),
+            share(&p.mmr_a),
+            s.ride.ds,
+            p.max_accel.0,
+            p.max_accel.1,
+            p.max_raw_accel.0,
+            p.max_raw_accel.1,
+            if p.rides_incomplete > 0 {
+                format!("; {} rides did not reach the end", p.rides_incomplete)
+            } else {
+                String::new()
+            }
+        )));
+    }
+    ("Verification".to_string(), v)
+}
+
+/// The acceleration model's section (MC-RRT* only).
+fn accel_section(o: &Outcome, r: &MissionReport<'_>) -> Option<(String, Vec<Block>)> {
+    let (Some(a), Some(stage)) = (&r.accel_model, &o.accel) else {
+        return None;
+    };
+    let sc = a.score;
+    Some((
+        "Acceleration model".to_string(),
+        vec![Block::Text(format!(
+            "MC-RRT* stepped a {} model of the vertical acceleration (Eq. 5.11: lags of \
+                 the height increments and of its own output, every {} m) along its edges, \
+                 {}; {} training rows, output delay {}. On a held-out ride of {} samples, \
+                 recursing from rest as the planner does, its error is {:.3} m/s^2 rms against \
+                 {:.3} for predicting 0; largest |a| {:.2} m/s^2 predicted, {:.2} by the \
+                 simulator. {}",
+            sc.method,
+            a.ds,
+            sc.source,
+            sc.training_rows,
+            a.output_delay,
+            sc.test_samples,
+            sc.test_rmse_from_rest,
+            sc.test_rms_true,
+            sc.test_max_predicted,
+            sc.test_max_true,
+            if stage.cached {
+                "Taken from the cache."
+            } else {
+                "Built in this run."
+            }
+        ))],
+    ))
 }
 
 fn sections(o: &Outcome, r: &MissionReport<'_>) -> Vec<(String, Vec<Block>)> {
@@ -73,56 +172,19 @@ fn sections(o: &Outcome, r: &MissionReport<'_>) -> Vec<(String, Vec<Block>)> {
                 (s.goal[0] - s.start[0]).hypot(s.goal[1] - s.start[1]),
                 r.path.path.len()
             )),
-            verdict("MMR_v", &r.targets.speed),
-            verdict("MMR_a", &r.targets.accel),
+            verdict("MMR_v", &r.targets.speed, "no verification samples"),
+            verdict(
+                "MMR_a",
+                &r.targets.accel,
+                if s.height.is_some() {
+                    "physics_terrains is 0"
+                } else {
+                    "a slope-ID map has no heights to ride"
+                },
+            ),
         ],
     ));
-    let vr = r.verification;
-    let add_up = if vr.mmr_v.value < vr.min_point_smr {
-        " Failures at many correlated points add up: the path's MMR_v is below its weakest \
-         point's SMR."
-    } else {
-        ""
-    };
-    let mut v = vec![Block::Text(format!(
-        "MMR_v is the probability that the vehicle stays above {} m/s at every point of the \
-         path (Eq. 5.10). On {} fresh samples of the height and soil fields, which the \
-         planner never saw, it is {}. The weakest single point has an SMR of {:.4}.{add_up}",
-        s.thresholds.speed,
-        vr.mmr_v.samples,
-        share(&vr.mmr_v),
-        vr.min_point_smr
-    ))];
-    if let Some(m) = r.path.planning_mmr_v {
-        v.push(Block::Text(format!(
-            "On the planner's own {} samples the path's MMR_v was {m:.4}.",
-            s.monte_carlo.planning
-        )));
-    }
-    if let Some(p) = r.physics {
-        v.push(Block::Text(format!(
-            "The physics re-check drove the path on {} fresh terrains (grid-sampled heights, \
-             fresh soils) with the simulators themselves: mobile at every speed point on {} \
-             by the speed simulator against {} by the surrogate (the two agree at {:.1} % of \
-             the points); the ride with a cornering speed profile kept |a| <= {} m/s^2 to the \
-             end on {} terrains (MMR_a {}), median largest |a| {:.2} m/s^2, worst {:.2}{}.",
-            p.terrains,
-            share(&p.mmr_v_simulator),
-            share(&p.mmr_v_surrogate),
-            100.0 * p.point_agreement,
-            s.thresholds.accel,
-            (p.mmr_a.value * p.terrains as f64).round(),
-            share(&p.mmr_a),
-            p.max_accel.0,
-            p.max_accel.1,
-            if p.rides_incomplete > 0 {
-                format!("; {} rides did not reach the end", p.rides_incomplete)
-            } else {
-                String::new()
-            }
-        )));
-    }
-    out.push(("Verification".to_string(), v));
+    out.push(verification_section(o, r));
     out.push(maps_section(r, s.targets.speed));
     let su = &r.surrogate;
     out.push((
@@ -143,6 +205,7 @@ fn sections(o: &Outcome, r: &MissionReport<'_>) -> Vec<(String, Vec<Block>)> {
             }
         ))],
     ));
+    out.extend(accel_section(o, r));
     out.push((
         "Settings".to_string(),
         vec![Block::Pairs(vec![
@@ -153,15 +216,26 @@ fn sections(o: &Outcome, r: &MissionReport<'_>) -> Vec<(String, Vec<Block>)> {
                 "speed points every".into(),
                 format!("{} m", r.settings.speed_spacing),
             ),
-            ("grade over".into(), format!("{} m", r.settings.slope_step)),
+            if s.height.is_some() {
+                ("grade over".into(), format!("{} m", r.settings.slope_step))
+            } else {
+                ("slope".into(), "the slope ID's field (no heights)".into())
+            },
             (
                 "Monte Carlo".into(),
-                format!(
-                    "{} planning, {} verification samples, {} physics terrains",
-                    s.monte_carlo.planning,
-                    s.monte_carlo.verification,
-                    s.monte_carlo.physics_terrains
-                ),
+                if s.height.is_some() {
+                    format!(
+                        "{} planning, {} verification samples, {} physics terrains",
+                        s.monte_carlo.planning,
+                        s.monte_carlo.verification,
+                        s.monte_carlo.physics_terrains
+                    )
+                } else {
+                    format!(
+                        "{} samples per ID pair (SMR), {} verification samples",
+                        s.monte_carlo.planning, s.monte_carlo.verification,
+                    )
+                },
             ),
             ("seed".into(), s.seed.to_string()),
         ])],
@@ -181,13 +255,20 @@ fn maps_section(r: &MissionReport<'_>, target: f64) -> (String, Vec<Block>) {
                         r.maps.size.0, r.maps.size.1, r.maps.cellsize
                     ),
                 ),
-                (
-                    "height".into(),
-                    format!(
-                        "{:.1}-{:.1} m ({} NODATA cells)",
-                        r.maps.height_range.0, r.maps.height_range.1, r.maps.height_nodata
+                match (r.maps.height_range, &r.maps.slope_cells) {
+                    (Some((lo, hi)), _) => (
+                        "height".into(),
+                        format!("{lo:.1}-{hi:.1} m ({} NODATA cells)", r.maps.height_nodata),
                     ),
-                ),
+                    (None, Some(c)) => (
+                        "slope cells".into(),
+                        c.iter()
+                            .map(|(k, v)| format!("{k}: {v}"))
+                            .collect::<Vec<_>>()
+                            .join(", "),
+                    ),
+                    (None, None) => ("height".into(), "none".into()),
+                },
                 ("table".into(), r.maps.table.clone()),
                 (
                     "soil cells".into(),
@@ -211,11 +292,16 @@ fn maps_section(r: &MissionReport<'_>, target: f64) -> (String, Vec<Block>) {
                 ),
                 ("KL terms".into(), format!("{:?}", r.kl_terms)),
             ]),
-            Block::Text(
+            Block::Text(if r.maps.slope_cells.is_some() {
+                "A cell is GO when the vehicle reaches the speed threshold in at least R_v of \
+                 the planning samples of its slope ID's and soil ID's distributions (Eqs. \
+                 4.8, 4.15)."
+                    .into()
+            } else {
                 "A cell is GO when the vehicle reaches the speed threshold on its steepest \
                  grade in at least R_v of the planning samples (Eqs. 5.33-5.36)."
-                    .into(),
-            ),
+                    .into()
+            }),
         ],
     )
 }
@@ -240,7 +326,7 @@ pub fn markdown(o: &Outcome, r: &MissionReport<'_>) -> String {
         }
     }
     md.push_str("## Figures\n\n");
-    for (f, caption) in FIGURES {
+    for (f, caption) in figures(r.maps.slope_cells.is_some()) {
         md.push_str(&format!("![{f}]({f})\n\n*{caption}*\n\n"));
     }
     md
@@ -269,7 +355,7 @@ pub fn write_html(o: &Outcome, r: &MissionReport<'_>, dir: &Path) -> Result<()> 
         rep.push_section(sec);
     }
     let mut figs = Section::new("Figures");
-    for (f, caption) in FIGURES {
+    for (f, caption) in figures(r.maps.slope_cells.is_some()) {
         let fig =
             Figure::from_png_file(dir.join(f), caption, f).map_err(|e| MissionError::Figure {
                 path: dir.join(f),

@@ -13,14 +13,15 @@
 //!   speed point (MMR_v by the physics, and its agreement with the surrogate point by
 //!   point), and the ride simulator drives the path with a cornering speed profile (the
 //!   mission's `ride` settings: lateral acceleration within 3 m/s^2 and 12 m/s elsewhere by
-//!   default) on the terrain upsampled to [`RIDE_CELL`]: the ride passes when it reaches the end with
-//!   `|a| <= a_th` throughout (MMR_a).
+//!   default) on the terrain upsampled to [`RIDE_CELL`]: the ride passes when it reaches the
+//!   end with `|a| <= a_th` throughout (MMR_a), `|a|` being the mean vertical acceleration
+//!   over each `ride.ds` of travel (Eq. 5.28 at the spatial index of the NARX model, which
+//!   MC-RRT* steps at the same spacing; the largest raw `|a|` is reported beside it).
 
 use mobility_sim::Vehicle;
 use mobility_sim::ride::Path as RidePath;
-use mobility_sim::ride::{
-    CorneringLimit, Drive, PurePursuit, RideOptions, cornering_profile, simulate_ride,
-};
+use mobility_sim::ride::{CorneringLimit, Drive, PurePursuit, RideOptions, cornering_profile};
+use narx_ensemble::ride::simulate_series_with;
 use ormp_core::streams::{Streams, domains};
 use rayon::prelude::*;
 use reliability::mc::Estimate;
@@ -313,8 +314,13 @@ pub struct PhysicsCheck {
     pub mmr_a: Share,
     /// Rides that did not reach the end in their time limit.
     pub rides_incomplete: usize,
-    /// Median and largest maximum `|a|` over the terrains (m/s^2).
+    /// Median and largest maximum `|a|` over the terrains (m/s^2), `|a|` averaged over each
+    /// `ride.ds` of travel (the quantity MMR_a judges).
     pub max_accel: (f64, f64),
+    /// Median and largest maximum raw `|a|` of the 200 Hz record over the terrains (m/s^2):
+    /// what the averaging leaves out (wheel hop, bump-stop contacts).
+    #[serde(default)]
+    pub max_raw_accel: (f64, f64),
 }
 
 /// The physics re-check of `path` on `k` terrains (module docs), seeded by `seed`.
@@ -404,9 +410,9 @@ pub fn physics_check(
     // Three times the time at the top speed (a ride still short of the end by then failed).
     let t_end = 120.0 + 3.0 * ride.length() / v.ride.top_speed;
     let factor = (h.cellsize() / RIDE_CELL).ceil().max(1.0) as usize;
-    let rides: Vec<(bool, f64)> = grids
+    let rides: Vec<(bool, f64, f64)> = grids
         .par_iter()
-        .map(|g| -> Result<(bool, f64)> {
+        .map(|g| -> Result<(bool, f64, f64)> {
             let g = &upsample_cubic(g, factor)?;
             let mut o = RideOptions::new(Drive::SpeedProfile {
                 profile: profile.clone(),
@@ -415,21 +421,24 @@ pub fn physics_check(
             });
             o.t_end = t_end;
             o.record_every = 5;
-            let rec = simulate_ride(vehicle, g, &ride, o)?;
-            let end = rec.last().map_or(0.0, |r| r.s);
-            let done = end >= ride.length() - 1.0;
-            let max_a = rec
-                .iter()
-                .fold(0.0f64, |m, r| m.max(r.vertical_acceleration.abs()));
-            Ok((done, max_a))
+            let (s, sum) = simulate_series_with(vehicle, g, &ride, v.ride.ds, o)
+                .map_err(|e| MissionError::invalid("ride", "-", e.to_string()))?;
+            let max_a = s.a.iter().fold(0.0f64, |m, a| m.max(a.abs()));
+            Ok((sum.completed, max_a, sum.peak_abs_acceleration))
         })
         .collect::<Result<_>>()?;
     let pass = rides
         .iter()
-        .filter(|(done, a)| *done && *a <= v.accel_threshold)
+        .filter(|(done, a, _)| *done && *a <= v.accel_threshold)
         .count();
-    let mut maxes: Vec<f64> = rides.iter().map(|r| r.1).collect();
-    maxes.sort_by(f64::total_cmp);
+    let median_max = |k: fn(&(bool, f64, f64)) -> f64| {
+        let mut m: Vec<f64> = rides.iter().map(k).collect();
+        m.sort_by(f64::total_cmp);
+        (
+            m.get(m.len() / 2).copied().unwrap_or(f64::NAN),
+            m.last().copied().unwrap_or(f64::NAN),
+        )
+    };
     Ok(PhysicsCheck {
         terrains: k,
         mmr_v_simulator: Share::of(sim_surv.last().copied().unwrap_or(k), k),
@@ -437,10 +446,8 @@ pub fn physics_check(
         point_agreement: agree as f64 / n.max(1) as f64,
         mmr_a: Share::of(pass, k),
         rides_incomplete: rides.iter().filter(|r| !r.0).count(),
-        max_accel: (
-            maxes.get(maxes.len() / 2).copied().unwrap_or(f64::NAN),
-            maxes.last().copied().unwrap_or(f64::NAN),
-        ),
+        max_accel: median_max(|r| r.1),
+        max_raw_accel: median_max(|r| r.2),
     })
 }
 

@@ -72,6 +72,7 @@ fn inputs(w: &World, ds: f64) -> AccelInputs<'_> {
         ride: RideSpec {
             top_speed: 10.0,
             lateral_accel: 3.0,
+            ds,
         },
         ds,
     }
@@ -260,7 +261,13 @@ fn model_files_load_with_their_ds_checked() {
     assert_eq!(f.input, st.input);
     assert_eq!(f.score.source, good.display().to_string());
     assert_eq!(f.score.training_rides, 2);
-    assert!(f.key_name.is_none() && !f.cached);
+    // A file's identity is a hash of its bytes (for the results cache).
+    let bytes = std::fs::read(&good).expect("read");
+    assert_eq!(
+        f.key_name,
+        Some(format!("file-{:016x}", mission::cache::fnv1a(&bytes)))
+    );
+    assert!(!f.cached);
     assert!(f.score.test_samples > 0 && f.score.test_rms_true > 0.0);
     // The same model: the same recursion along any input.
     let u: Vec<f64> = (0..80).map(|k| 0.05 * (k as f64 * 0.3).sin()).collect();

@@ -96,6 +96,7 @@ fn every_node_carries_what_its_path_gives_and_the_goal_path_matches_a_direct_cou
         target: 0.9,
         ds: 1.0,
         input: Exogenous::Increments,
+        heights: None,
     };
     for cap in [Some(8), None] {
         let rel = Reliable::new(&ms, Some(speed()), Some(accel()))
@@ -244,4 +245,68 @@ fn direct_count(ms: &MapSamples, model: &NarxModel, path: &[[f64; 2]]) -> (usize
         mobile.iter().filter(|&&m| m).count(),
         smooth.iter().filter(|&&m| m).count(),
     )
+}
+
+/// The acceleration check reads its heights from `AccelCheck::heights` when given: the same
+/// samples with the mean lifted by 40 m give the same per-sample acceleration survival as
+/// the samples themselves (an increments model does not see a constant offset), whereas a
+/// mean tilted along the path changes it; samples of another count are refused.
+#[test]
+fn the_acceleration_check_reads_the_heights_it_is_given() {
+    let (h, ids) = map();
+    let opts = MapSamplesOptions {
+        n: 100,
+        seed: 4,
+        energy: 0.99,
+        node_spacing: 1.0,
+    };
+    let ms = MapSamples::new(&table_5_1(), Some(&h), &ids, &opts).expect("samples");
+    let lifted = ms
+        .with_height_mean(h.map(|v| v + 40.0))
+        .expect("lifted mean");
+    let tilted = ms
+        .with_height_mean(
+            Grid::from_fn(120, 120, *h.geo(), |c, r| {
+                h.data()[r * 120 + c] + 0.3 * c as f64
+            })
+            .expect("tilted"),
+        )
+        .expect("tilted mean");
+    let model = arx();
+    let check = |heights: Option<&MapSamples>| {
+        let ac = AccelCheck {
+            model: &model,
+            threshold: 1.7,
+            target: 0.5,
+            ds: 1.0,
+            input: Exogenous::Increments,
+            heights,
+        };
+        let rel = Reliable::new(&ms, None, Some(ac)).expect("constraint");
+        let st = rel
+            .drive_all(&[[10.0, 60.0], [110.0, 60.0]])
+            .expect("drive");
+        (0..100).map(|s| st.smooth(s)).collect::<Vec<bool>>()
+    };
+    let own = check(None);
+    let some = own.iter().filter(|b| **b).count();
+    assert!(some > 0 && some < 100, "{some} of 100 survive the hill");
+    assert_eq!(check(Some(&lifted)), own);
+    assert_ne!(check(Some(&tilted)), own);
+    let fewer = MapSamples::new(
+        &table_5_1(),
+        Some(&h),
+        &ids,
+        &MapSamplesOptions { n: 50, ..opts },
+    )
+    .expect("samples");
+    let ac = AccelCheck {
+        model: &model,
+        threshold: 1.2,
+        target: 0.5,
+        ds: 1.0,
+        input: Exogenous::Increments,
+        heights: Some(&fewer),
+    };
+    assert!(Reliable::new(&ms, None, Some(ac)).is_err());
 }

@@ -182,6 +182,7 @@ impl<'d> Setup<'d> {
             target: self.cfg.r_a,
             ds: self.cfg.ds,
             input: self.data.accel.input,
+            heights: None,
         })
     }
 

@@ -157,6 +157,7 @@ pub fn run(a: &PlanArgs, start: [f64; 2], goal: [f64; 2]) -> anyhow::Result<serd
             target: a.target_a,
             ds: f.ds.unwrap_or(1.0),
             input: f.input,
+            heights: None,
         }),
         (None, _) => bail!("mc-rrtstar and mc-rrtstar-2 check MMR_a too: give --accel-model A.ron"),
     };

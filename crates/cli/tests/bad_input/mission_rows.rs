@@ -63,10 +63,28 @@ fn table() -> String {
     read_root("fixtures/missions/jacksboro/table.ron")
 }
 
+fn table_ids() -> String {
+    read_root("fixtures/missions/jacksboro/table_ids.ron")
+}
+
+fn slope_ids() -> String {
+    grid(|c, _| if c < 6 { "1".into() } else { "2".into() }, HEAD)
+}
+
+/// A slope-ID map with an ID the table lacks.
+fn slope_ids_unknown() -> String {
+    grid(|c, _| if c == 3 { "9".into() } else { "1".into() }, HEAD)
+}
+
 const H: F = ("h.asc", Gen(height));
+const SI: F = ("si.asc", Gen(slope_ids));
+const TI: F = ("t.ron", Gen(table_ids));
 const S: F = ("s.asc", Gen(soil));
 const T: F = ("t.ron", Gen(table));
 const RUN: &str = "plan --mission {dir}/m.ron --out {dir}/out --no-cache --quiet";
+
+/// The mission on the slope-ID map `si.asc` (no height map).
+const ID: (&str, &str) = ("height: \"h.asc\",", "slope_ids: \"si.asc\",");
 
 macro_rules! m {
     ($($a:literal => $b:literal),* $(,)?) => {
@@ -524,5 +542,165 @@ pub(crate) const MISSION_CASES: &[Case] = &[
         ],
         5,
         &["external simulator", "garbage"],
+    ),
+    c(
+        "mission: both a height map and a slope-ID map",
+        RUN,
+        &[
+            m!("height: \"h.asc\"," => "height: \"h.asc\", slope_ids: \"si.asc\","),
+            H,
+            SI,
+            S,
+            T,
+        ],
+        3,
+        &["slope_ids", "not both"],
+    ),
+    c(
+        "mission: neither a height map nor a slope-ID map",
+        RUN,
+        &[m!("height: \"h.asc\"," => ""), S, T],
+        3,
+        &["`height`", "slope-ID map"],
+    ),
+    c(
+        "mission: R-RRT* on a slope-ID map",
+        RUN,
+        &[
+            (
+                "m.ron",
+                Gen(|| mission(&[ID, ("(kind: AStar)", "(kind: RRrtStar)")])),
+            ),
+            SI,
+            S,
+            TI,
+        ],
+        3,
+        &["planner.kind", "AStar, Dijkstra or RrtStar"],
+    ),
+    c(
+        "mission: slope-ID map with a table without slope statistics",
+        RUN,
+        &[("m.ron", Gen(|| mission(&[ID]))), SI, S, T],
+        3,
+        &["slope statistics", "t.ron"],
+    ),
+    c(
+        "mission: slope ID without statistics",
+        RUN,
+        &[
+            ("m.ron", Gen(|| mission(&[ID]))),
+            ("si.asc", Gen(slope_ids_unknown)),
+            S,
+            TI,
+        ],
+        3,
+        &["slope IDs without statistics", "9 (12 cells)"],
+    ),
+    c(
+        "mission: slope-ID map of another size",
+        RUN,
+        &[
+            ("m.ron", Gen(|| mission(&[ID]))),
+            ("si.asc", Gen(|| grid_n(11, |_, _| "1".into()))),
+            S,
+            TI,
+        ],
+        3,
+        &["slope-ID map", "against 11 x 12", "share one grid"],
+    ),
+    c(
+        "mission: slope IDs steeper than the surrogate's box",
+        RUN,
+        &[
+            (
+                "m.ron",
+                Gen(|| {
+                    mission(&[
+                        ID,
+                        (
+                            "population_per_soil: 50",
+                            "population_per_soil: 50, max_slope_deg: 20.0",
+                        ),
+                    ])
+                }),
+            ),
+            SI,
+            S,
+            TI,
+        ],
+        3,
+        &["surrogate.max_slope_deg", "slope ID 5", "21.3 deg"],
+    ),
+    c(
+        "mission: a GO/NO-GO cell on a slope-ID map",
+        RUN,
+        &[
+            (
+                "m.ron",
+                Gen(|| {
+                    mission(&[
+                        ID,
+                        ("(kind: AStar)", "(kind: AStar, gonogo_cell: Some(20.0))"),
+                    ])
+                }),
+            ),
+            SI,
+            S,
+            TI,
+        ],
+        3,
+        &["planner.gonogo_cell", "ID grid"],
+    ),
+    c(
+        "mission: MC-RRT* with a missing acceleration model file",
+        RUN,
+        &[
+            m!("(kind: AStar)," => "(kind: McRrtStar2), accel: File(\"none.ron\"),"),
+            H,
+            S,
+            T,
+        ],
+        3,
+        &["accel.model", "none.ron"],
+    ),
+    c(
+        "mission: accel training on one ride",
+        RUN,
+        &[
+            m!("(kind: AStar)," => "(kind: McRrtStar), accel: Train((rides: 1)),"),
+            H,
+            S,
+            T,
+        ],
+        3,
+        &["accel.rides", "2..=64"],
+    ),
+    c(
+        "mission: ride.ds zero",
+        RUN,
+        &[
+            m!("(kind: AStar)," => "(kind: AStar), ride: (ds: 0.0),"),
+            H,
+            S,
+            T,
+        ],
+        3,
+        &["ride.ds", "positive"],
+    ),
+    c(
+        "mission: MC-RRT* on a slope-ID map",
+        RUN,
+        &[
+            (
+                "m.ron",
+                Gen(|| mission(&[ID, ("(kind: AStar)", "(kind: McRrtStar)")])),
+            ),
+            SI,
+            S,
+            TI,
+        ],
+        3,
+        &["planner.kind", "MC-RRT*"],
     ),
 ];

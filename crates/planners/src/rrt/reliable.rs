@@ -71,6 +71,11 @@ pub struct AccelCheck<'a> {
     pub ds: f64,
     /// What the model's input is (heights or their increments; the model file records it).
     pub input: Exogenous,
+    /// The samples whose heights the acceleration steps read (`None`: the constraint's
+    /// own): the same terrains with another mean function
+    /// ([`MapSamples::with_height_mean`]), e.g. the smooth interpolant of a coarse DEM that
+    /// the model's training rides drove on. Must hold as many samples.
+    pub heights: Option<&'a MapSamples>,
 }
 
 /// `MMR_v` and / or `MMR_a` as an RRT* edge constraint (module docs).
@@ -166,6 +171,16 @@ impl<'a> Reliable<'a> {
                 return bad(format!("acceleration step {} must be positive", a.ds));
             }
             check_target("R_a", a.target)?;
+            if let Some(h) = a.heights
+                && (h.samples() != samples.samples()
+                    || h.expansion_terms() != samples.expansion_terms())
+            {
+                return bad(
+                    "the acceleration check's heights must be the same samples (same count and \
+                     expansions) with another mean"
+                        .into(),
+                );
+            }
         }
         let rewire_cap = accel.as_ref().map(|_| 8);
         Ok(Reliable {
@@ -298,7 +313,7 @@ impl<'a> Reliable<'a> {
                 pts.push(at(s));
                 s += ac.ds;
             }
-            if let Err(e) = self.read_heights(&pts, &mut buf) {
+            if let Err(e) = self.read_heights(ac.heights.unwrap_or(self.samples), &pts, &mut buf) {
                 self.record(e);
                 return None;
             }
@@ -329,7 +344,7 @@ impl<'a> Reliable<'a> {
                     }
                     st.edge_v.fill(u64::MAX);
                     let r = self
-                        .read_heights(&pts, &mut buf)
+                        .read_heights(self.samples, &pts, &mut buf)
                         .and_then(|()| self.speed_points(sc, m, &mut st.edge_v, &mut buf));
                     if let Err(e) = r {
                         self.record(e);
@@ -354,11 +369,17 @@ impl<'a> Reliable<'a> {
 
     /// Every sample's heights at `pts`, point-major into `b.h` (one pass over the
     /// coefficients; the points stay loaded in `b.terms`).
-    fn read_heights(&self, pts: &[[f64; 2]], b: &mut Buffers) -> Result<(), String> {
-        b.h.resize(pts.len() * self.samples.samples(), 0.0);
-        self.samples.load_batch(pts, &mut b.terms);
-        self.samples
-            .heights_batch(&b.terms, &mut b.h)
+    /// The heights of `src` (the constraint's samples or the acceleration check's, which
+    /// share their expansions) at `pts` into `b.h`.
+    fn read_heights(
+        &self,
+        src: &MapSamples,
+        pts: &[[f64; 2]],
+        b: &mut Buffers,
+    ) -> Result<(), String> {
+        b.h.resize(pts.len() * src.samples(), 0.0);
+        src.load_batch(pts, &mut b.terms);
+        src.heights_batch(&b.terms, &mut b.h)
             .map_err(|e| e.to_string())
     }
 
@@ -503,10 +524,12 @@ impl EdgeConstraint for Reliable<'_> {
         }
         let mut last_h = Vec::new();
         let windows = self.accel.as_ref().and_then(|ac| {
-            let mut t = self.samples.point_terms();
+            // The start's heights from the samples the steps read (AccelCheck::heights).
+            let src = ac.heights.unwrap_or(self.samples);
+            let mut t = src.point_terms();
             let mut h = vec![0.0; n];
-            self.samples.load(start, &mut t);
-            if let Err(e) = self.samples.heights(&t, &mut h) {
+            src.load(start, &mut t);
+            if let Err(e) = src.heights(&t, &mut h) {
                 self.record(e.to_string());
                 return None;
             }

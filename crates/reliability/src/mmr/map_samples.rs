@@ -277,6 +277,34 @@ impl MapSamples {
         })
     }
 
+    /// The same samples (coefficients, expansions, soils) with another mean function of the
+    /// height: sample `s` of the result differs from sample `s` of `self` by the change of
+    /// mean alone, e.g. a smoother interpolant of the same DEM. Errors without a height
+    /// field, or when `mean` does not cover the soil map.
+    pub fn with_height_mean(&self, mean: Grid<f64>) -> Result<MapSamples> {
+        if self.height.is_none() {
+            return Err(ReliabilityError::invalid(
+                "height_mean",
+                "given",
+                "these samples have no height field",
+            ));
+        }
+        let [x0, y0, x1, y1] = self.soil_ids.extent();
+        let [a0, b0, a1, b1] = mean.extent();
+        let tol = 1e-9 * mean.cellsize().max(1.0);
+        if a0 > x0 + tol || b0 > y0 + tol || a1 < x1 - tol || b1 < y1 - tol {
+            return Err(ReliabilityError::invalid(
+                "height_mean",
+                format!("[{a0}, {b0}, {a1}, {b1}] against the soil map's [{x0}, {y0}, {x1}, {y1}]"),
+                "the mean must cover the soil map",
+            ));
+        }
+        Ok(MapSamples {
+            height_mean: Some(mean),
+            ..self.clone()
+        })
+    }
+
     /// Number of samples.
     pub fn samples(&self) -> usize {
         self.n
