@@ -60,6 +60,7 @@ fn every_command_of_the_tutorial_runs_as_written() {
             script.iter().all(|l| !l.contains("cargo ")),
             "a cargo command the test cannot stand in for: {script:?}"
         );
+        let t0 = std::time::Instant::now();
         let out = Command::new("bash")
             .args(["-euo", "pipefail", "-c", &script.join("\n")])
             .current_dir(dir)
@@ -72,6 +73,7 @@ fn every_command_of_the_tutorial_runs_as_written() {
             String::from_utf8_lossy(&out.stdout),
             String::from_utf8_lossy(&out.stderr)
         );
+        eprintln!("{:>7.1} s  {}", t0.elapsed().as_secs_f64(), script[0]);
         ran += script.len();
     }
     assert!(ran >= 12, "{ran} commands ran");

@@ -117,7 +117,7 @@ impl BaseModel {
     /// Fits `learner` to `data` (rows of `lags`), seeded.
     pub fn fit(learner: &Learner, data: &NarxData, lags: Lags, seed: u64) -> Result<BaseModel> {
         learner.check()?;
-        debug_assert_eq!(data.d, lags.dim());
+        assert_eq!(data.d, lags.dim(), "the data rows do not match the lags");
         match learner {
             Learner::Gp(p) => {
                 let thin;

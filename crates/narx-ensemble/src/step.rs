@@ -31,8 +31,15 @@ use crate::error::{NarxError, Result};
 use crate::lags::Lags;
 use crate::model::NarxModel;
 
-/// Samples per parallel chunk of a step.
+/// Most samples per parallel chunk of a step.
 const CHUNK: usize = 256;
+
+/// Samples per parallel chunk for a batch of `n`: at least four chunks where that leaves 32 or
+/// more samples in each (so that the 200 planning samples of a mission use both cores), at most
+/// [`CHUNK`]. A function of `n` only, so the split does not depend on the thread count.
+fn chunk_len(n: usize) -> usize {
+    n.div_ceil(4).next_multiple_of(8).clamp(32, CHUNK)
+}
 
 /// Samples per block of the vectorised kernels (one AVX-512 or two AVX2 registers).
 const LANES: usize = 8;
@@ -132,12 +139,13 @@ impl NarxModel {
             NarxModel::Dena(d) => Some(d.kept_weights()),
             _ => None,
         };
+        let chunk = chunk_len(w.n);
         let results: Vec<Result<()>> = w
             .u
-            .par_chunks_mut(CHUNK * hu)
-            .zip(w.a.par_chunks_mut(CHUNK * ha))
-            .zip(heights.par_chunks(CHUNK))
-            .zip(out.par_chunks_mut(CHUNK))
+            .par_chunks_mut(chunk * hu)
+            .zip(w.a.par_chunks_mut(chunk * ha))
+            .zip(heights.par_chunks(chunk))
+            .zip(out.par_chunks_mut(chunk))
             .map_init(Buffers::default, |b, (((uc, ac), hc), oc)| {
                 for (us, &h) in uc.chunks_exact_mut(hu).zip(hc) {
                     push(us, h);

@@ -463,9 +463,10 @@ fn stepping_dena_net_samples_on_their_own_paths_reproduces_the_recursion_bit_for
         3,
     )
     .expect("net");
-    // 19 samples: two full blocks of the vectorised kernels and a partial one, each on its
-    // own path, so that the lanes of a block differ and use different models.
-    let paths: Vec<Series> = (0..19).map(|s| two_regime_series(250, 300 + s)).collect();
+    // 147 samples, each on its own path (so that the lanes of a block differ and use
+    // different models): four parallel chunks of 40, 40, 40 and 27, each of full blocks of
+    // the vectorised kernels, the last one ending in a partial block.
+    let paths: Vec<Series> = (0..147).map(|s| two_regime_series(250, 300 + s)).collect();
     for model in [NarxModel::Dena(Box::new(dena)), NarxModel::Single(single)] {
         let start = model.first_step();
         let got = stepped_paths(&model, &paths, start);
