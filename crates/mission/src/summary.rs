@@ -8,6 +8,7 @@ use ormp_viz::html::{Figure, HtmlReport, NoticeLevel, Section};
 use crate::error::{MissionError, Result};
 use crate::outputs::{MissionReport, TargetCheck, figures};
 use crate::pipeline::Outcome;
+use crate::spec::PlannerKind;
 use crate::verify::Share;
 
 /// One block of a report section.
@@ -210,7 +211,14 @@ fn sections(o: &Outcome, r: &MissionReport<'_>) -> Vec<(String, Vec<Block>)> {
         "Settings".to_string(),
         vec![Block::Pairs(vec![
             ("planner".into(), s.planner.kind.name().into()),
-            ("iterations".into(), r.path.iterations.to_string()),
+            (
+                "iterations".into(),
+                if matches!(s.planner.kind, PlannerKind::AStar | PlannerKind::Dijkstra) {
+                    "none (a graph search)".into()
+                } else {
+                    r.path.iterations.to_string()
+                },
+            ),
             ("tree / graph nodes".into(), r.path.nodes.to_string()),
             (
                 "speed points every".into(),
@@ -247,51 +255,67 @@ fn maps_section(r: &MissionReport<'_>, target: f64) -> (String, Vec<Block>) {
     (
         "Maps".to_string(),
         vec![
-            Block::Pairs(vec![
-                (
-                    "grid".into(),
-                    format!(
-                        "{} x {} cells of {} m",
-                        r.maps.size.0, r.maps.size.1, r.maps.cellsize
+            Block::Pairs(
+                vec![
+                    (
+                        "grid".into(),
+                        format!(
+                            "{} x {} cells of {} m",
+                            r.maps.size.0, r.maps.size.1, r.maps.cellsize
+                        ),
                     ),
-                ),
-                match (r.maps.height_range, &r.maps.slope_cells) {
-                    (Some((lo, hi)), _) => (
-                        "height".into(),
-                        format!("{lo:.1}-{hi:.1} m ({} NODATA cells)", r.maps.height_nodata),
-                    ),
-                    (None, Some(c)) => (
-                        "slope cells".into(),
-                        c.iter()
+                    match (r.maps.height_range, &r.maps.slope_cells) {
+                        (Some((lo, hi)), _) => (
+                            "height".into(),
+                            format!("{lo:.1}-{hi:.1} m ({} NODATA cells)", r.maps.height_nodata),
+                        ),
+                        (None, Some(c)) => (
+                            "slope cells".into(),
+                            c.iter()
+                                .map(|(k, v)| format!("{k}: {v}"))
+                                .collect::<Vec<_>>()
+                                .join(", "),
+                        ),
+                        (None, None) => ("height".into(), "none".into()),
+                    },
+                    ("table".into(), r.maps.table.clone()),
+                    (
+                        "soil cells".into(),
+                        r.maps
+                            .soil_cells
+                            .iter()
                             .map(|(k, v)| format!("{k}: {v}"))
                             .collect::<Vec<_>>()
                             .join(", "),
                     ),
-                    (None, None) => ("height".into(), "none".into()),
-                },
-                ("table".into(), r.maps.table.clone()),
-                (
-                    "soil cells".into(),
-                    r.maps
-                        .soil_cells
-                        .iter()
-                        .map(|(k, v)| format!("{k}: {v}"))
-                        .collect::<Vec<_>>()
-                        .join(", "),
-                ),
-                (
-                    "GO cells".into(),
-                    format!(
-                        "{} of {} ({:.1} %), cells of {} m, R_v = {}",
-                        r.gonogo.go,
-                        r.gonogo.cells,
-                        100.0 * r.gonogo.go as f64 / r.gonogo.cells.max(1) as f64,
-                        r.gonogo.cellsize,
-                        target
+                    (
+                        "GO cells".into(),
+                        format!(
+                            "{} of {} ({:.1} %), cells of {} m, R_v = {}",
+                            r.gonogo.go,
+                            r.gonogo.cells,
+                            100.0 * r.gonogo.go as f64 / r.gonogo.cells.max(1) as f64,
+                            r.gonogo.cellsize,
+                            target
+                        ),
                     ),
-                ),
-                ("KL terms".into(), format!("{:?}", r.kl_terms)),
-            ]),
+                ]
+                .into_iter()
+                .chain((!r.kl_terms.is_empty()).then(|| {
+                    (
+                        "KL terms".into(),
+                        format!(
+                            "{} (one expansion per correlation length, the heights' first)",
+                            r.kl_terms
+                                .iter()
+                                .map(usize::to_string)
+                                .collect::<Vec<_>>()
+                                .join(", ")
+                        ),
+                    )
+                }))
+                .collect(),
+            ),
             Block::Text(if r.maps.slope_cells.is_some() {
                 "A cell is GO when the vehicle reaches the speed threshold in at least R_v of \
                  the planning samples of its slope ID's and soil ID's distributions (Eqs. \
