@@ -118,7 +118,42 @@ fn verification_section(o: &Outcome, r: &MissionReport<'_>) -> (String, Vec<Bloc
             }
         )));
     }
+    v.extend(model_disagrees(r));
     ("Verification".to_string(), v)
+}
+
+/// A notice when the acceleration model passed the path on the planning samples but the ride
+/// simulator fails it on the fresh terrains, clearly (the upper end of the 95 % interval is
+/// below the target): the model, not the sampling, is then at fault.
+fn model_disagrees(r: &MissionReport<'_>) -> Option<Block> {
+    let (Some(m), Some(p)) = (r.path.planning_mmr_a, r.physics) else {
+        return None;
+    };
+    let target = r.targets.accel.target;
+    if m < target || p.mmr_a.ci95.1 >= target {
+        return None;
+    }
+    let peaks = r
+        .accel_model
+        .as_ref()
+        .map(|a| {
+            format!(
+                " On its held-out ride the model's largest |a| was {:.2} m/s^2 against {:.2} \
+                 by the simulator.",
+                a.score.test_max_predicted, a.score.test_max_true
+            )
+        })
+        .unwrap_or_default();
+    Some(Block::Notice(
+        NoticeLevel::Failure,
+        format!(
+            "**The acceleration model is optimistic on this path**: it gave MMR_a {m:.4} on \
+             the planning samples, the ride simulator {:.4} (95 % interval {:.4}-{:.4}), \
+             with a median largest |a| of {:.2} m/s^2 over the fresh terrains.{peaks} A \
+             model trained on more rides (`accel.rides`) may fit the peaks better.",
+            p.mmr_a.value, p.mmr_a.ci95.0, p.mmr_a.ci95.1, p.max_accel.0
+        ),
+    ))
 }
 
 /// The acceleration model's section (MC-RRT* only).
