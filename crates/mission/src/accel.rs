@@ -77,11 +77,9 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use surrogate_gp::{GpParams, KernelKind, Noise};
 use terrain_field::Grid;
-use terrain_field::kernel::Kernel;
-use terrain_field::sampler::GridMethod;
-use terrain_field::spec::{FieldSpec, GridSpec};
 use terrain_field::tables::{FieldStat, StatsTable};
 
+use crate::cache::write_err as io_err;
 use crate::error::{MissionError, Result};
 use crate::spec::RideSpec;
 use crate::verify::{RIDE_CELL, upsample_cubic};
@@ -414,19 +412,7 @@ pub fn rides(inp: &AccelInputs<'_>, n: usize, seed: u64) -> Result<Vec<AccelRide
     let stat = height_stat(inp)?;
     let h = inp.height;
     let (lx, ly) = stat.lengths.unwrap_or((h.cellsize(), h.cellsize()));
-    let spec = FieldSpec {
-        grid: GridSpec {
-            ncols: h.ncols(),
-            nrows: h.nrows(),
-            cellsize: h.cellsize(),
-            xll: h.geo().xll,
-            yll: h.geo().yll,
-        },
-        mean: 0.0,
-        std: stat.std,
-        kernel: Kernel::SquaredExponential { lx, ly },
-        method: GridMethod::Auto,
-    };
+    let spec = crate::verify::height_uncertainty(h, stat.std, (lx, ly));
     let streams = Streams::new(seed).domain(domains::MISSION);
     let fields = spec.sample(n, streams.seed_for(TERRAIN_STREAM))?;
     let paths = chords(h, n, seed)?;
@@ -665,13 +651,6 @@ pub fn load_accel_file(inp: &AccelInputs<'_>, path: &Path, seed: u64) -> Result<
     })
 }
 
-fn io_err(path: &Path, e: impl std::fmt::Display) -> MissionError {
-    MissionError::Write {
-        path: path.to_path_buf(),
-        message: e.to_string(),
-    }
-}
-
 /// The cached model and score at `dir` when its key matches (anything unreadable: a miss).
 fn load_entry(dir: &Path, key: &str) -> Option<(ModelFile, AccelScore)> {
     let stored = std::fs::read_to_string(dir.join("key.json")).ok()?;
@@ -683,25 +662,13 @@ fn load_entry(dir: &Path, key: &str) -> Option<(ModelFile, AccelScore)> {
     Some((file, serde_json::from_str(&score).ok()?))
 }
 
-/// Writes an entry into a temporary sibling folder, then renames it into place.
+/// Writes an entry (`cache::commit_entry`).
 fn save_entry(dir: &Path, key: &str, file: &ModelFile, score: &AccelScore) -> Result<()> {
-    let parent = dir.parent().unwrap_or(Path::new("."));
-    std::fs::create_dir_all(parent).map_err(|e| io_err(parent, e))?;
-    let tmp = parent.join(format!(
-        ".tmp-{}-{}",
-        std::process::id(),
-        dir.file_name()
-            .map_or_else(String::new, |n| n.to_string_lossy().into_owned())
-    ));
-    let _ = std::fs::remove_dir_all(&tmp);
-    std::fs::create_dir_all(&tmp).map_err(|e| io_err(&tmp, e))?;
-    std::fs::write(tmp.join("key.json"), key).map_err(|e| io_err(&tmp, e))?;
-    let model = tmp.join("model.ron");
-    file.save(&model)
-        .map_err(|e| io_err(&model, e.to_string()))?;
-    let text = serde_json::to_string_pretty(score).map_err(|e| io_err(&tmp, e))?;
-    std::fs::write(tmp.join("score.json"), text).map_err(|e| io_err(&tmp, e))?;
-    let _ = std::fs::remove_dir_all(dir);
-    std::fs::rename(&tmp, dir).map_err(|e| io_err(dir, e))?;
-    Ok(())
+    crate::cache::commit_entry(dir, key, |tmp| {
+        let model = tmp.join("model.ron");
+        file.save(&model)
+            .map_err(|e| io_err(&model, e.to_string()))?;
+        let text = serde_json::to_string_pretty(score).map_err(|e| io_err(tmp, e))?;
+        std::fs::write(tmp.join("score.json"), text).map_err(|e| io_err(tmp, e))
+    })
 }

@@ -190,23 +190,40 @@ pub fn load(dir: &Path, key: &str) -> Option<ResultEntry> {
 
 /// Writes an entry (into a temporary sibling folder renamed into place).
 pub fn save(dir: &Path, key: &str, entry: &ResultEntry) -> Result<()> {
-    let err = |p: &Path, e: &dyn std::fmt::Display| MissionError::Write {
-        path: p.to_path_buf(),
+    commit_entry(dir, key, |tmp| {
+        let text = serde_json::to_string(entry).map_err(|e| write_err(tmp, e))?;
+        std::fs::write(tmp.join("result.json"), text).map_err(|e| write_err(tmp, e))
+    })
+}
+
+/// A write error at `path`.
+pub(crate) fn write_err(path: &Path, e: impl std::fmt::Display) -> MissionError {
+    MissionError::Write {
+        path: path.to_path_buf(),
         message: e.to_string(),
-    };
+    }
+}
+
+/// Writes a cache entry `dir` whole or not at all: `key.json` and what `fill` writes go into a
+/// temporary sibling folder, which then replaces `dir`. Every cache (surrogate, acceleration
+/// model, results) writes its entries through this.
+pub(crate) fn commit_entry(
+    dir: &Path,
+    key: &str,
+    fill: impl FnOnce(&Path) -> Result<()>,
+) -> Result<()> {
     let parent = dir.parent().unwrap_or(Path::new("."));
-    std::fs::create_dir_all(parent).map_err(|e| err(parent, &e))?;
+    std::fs::create_dir_all(parent).map_err(|e| write_err(parent, e))?;
     let name = dir
         .file_name()
         .map_or_else(String::new, |n| n.to_string_lossy().into_owned());
     let tmp = parent.join(format!(".tmp-{}-{name}", std::process::id()));
     let _ = std::fs::remove_dir_all(&tmp);
-    std::fs::create_dir_all(&tmp).map_err(|e| err(&tmp, &e))?;
-    std::fs::write(tmp.join("key.json"), key).map_err(|e| err(&tmp, &e))?;
-    let text = serde_json::to_string(entry).map_err(|e| err(&tmp, &e))?;
-    std::fs::write(tmp.join("result.json"), text).map_err(|e| err(&tmp, &e))?;
+    std::fs::create_dir_all(&tmp).map_err(|e| write_err(&tmp, e))?;
+    std::fs::write(tmp.join("key.json"), key).map_err(|e| write_err(&tmp, e))?;
+    fill(&tmp)?;
     let _ = std::fs::remove_dir_all(dir);
-    std::fs::rename(&tmp, dir).map_err(|e| err(dir, &e))
+    std::fs::rename(&tmp, dir).map_err(|e| write_err(dir, e))
 }
 
 #[cfg(test)]

@@ -39,6 +39,7 @@ use serde::{Deserialize, Serialize};
 use surrogate_gp::{GpParams, Surrogate, Target, lhs};
 use terrain_field::tables::StatsTable;
 
+use crate::cache::write_err as io_err;
 use crate::error::{MissionError, Result};
 use crate::spec::{ExternalSpec, SurrogateSpec};
 
@@ -318,13 +319,6 @@ pub fn speed_stage(
     })
 }
 
-fn io_err(path: &Path, e: impl std::fmt::Display) -> MissionError {
-    MissionError::Write {
-        path: path.to_path_buf(),
-        message: e.to_string(),
-    }
-}
-
 /// The cached stage at `dir` when its key matches.
 fn load_entry(
     dir: &Path,
@@ -357,23 +351,11 @@ fn load_entry(
     }))
 }
 
-/// Writes an entry into a temporary sibling folder, then renames it into place.
+/// Writes an entry (`cache::commit_entry`).
 fn save_entry(dir: &Path, key: &str, s: &Surrogate, record: &SpeedRecord) -> Result<()> {
-    let parent = dir.parent().unwrap_or(Path::new("."));
-    std::fs::create_dir_all(parent).map_err(|e| io_err(parent, e))?;
-    let tmp = parent.join(format!(
-        ".tmp-{}-{}",
-        std::process::id(),
-        dir.file_name()
-            .map_or_else(String::new, |n| n.to_string_lossy().into_owned())
-    ));
-    let _ = std::fs::remove_dir_all(&tmp);
-    std::fs::create_dir_all(&tmp).map_err(|e| io_err(&tmp, e))?;
-    std::fs::write(tmp.join("key.json"), key).map_err(|e| io_err(&tmp, e))?;
-    s.save(&tmp.join("surrogate.ron"))?;
-    let rec = serde_json::to_string_pretty(record).map_err(|e| io_err(&tmp, e))?;
-    std::fs::write(tmp.join("record.json"), rec).map_err(|e| io_err(&tmp, e))?;
-    let _ = std::fs::remove_dir_all(dir);
-    std::fs::rename(&tmp, dir).map_err(|e| io_err(dir, e))?;
-    Ok(())
+    crate::cache::commit_entry(dir, key, |tmp| {
+        s.save(&tmp.join("surrogate.ron"))?;
+        let rec = serde_json::to_string_pretty(record).map_err(|e| io_err(tmp, e))?;
+        std::fs::write(tmp.join("record.json"), rec).map_err(|e| io_err(tmp, e))
+    })
 }

@@ -341,19 +341,7 @@ pub fn physics_check(
         .lengths
         .unwrap_or((v.height.cellsize(), v.height.cellsize()));
     let h = v.height;
-    let spec = FieldSpec {
-        grid: GridSpec {
-            ncols: h.ncols(),
-            nrows: h.nrows(),
-            cellsize: h.cellsize(),
-            xll: h.geo().xll,
-            yll: h.geo().yll,
-        },
-        mean: 0.0,
-        std: stat.std,
-        kernel: Kernel::SquaredExponential { lx, ly },
-        method: GridMethod::Auto,
-    };
+    let spec = height_uncertainty(h, stat.std, (lx, ly));
     let streams = Streams::new(seed).domain(domains::MISSION);
     let grids: Vec<Grid<f64>> = spec
         .sample(k, streams.seed_for(0))?
@@ -449,6 +437,25 @@ pub fn physics_check(
         max_accel: median_max(|r| r.1),
         max_raw_accel: median_max(|r| r.2),
     })
+}
+
+/// The height map's uncertainty as a zero-mean field on its grid: sd `std`, squared-exponential
+/// correlation with lengths `(lx, ly)` (Eq. 3.3's shape). The verification's terrains, the
+/// acceleration model's training rides and the Ch. 5 study all sample it.
+pub fn height_uncertainty(h: &Grid<f64>, std: f64, (lx, ly): (f64, f64)) -> FieldSpec {
+    FieldSpec {
+        grid: GridSpec {
+            ncols: h.ncols(),
+            nrows: h.nrows(),
+            cellsize: h.cellsize(),
+            xll: h.geo().xll,
+            yll: h.geo().yll,
+        },
+        mean: 0.0,
+        std,
+        kernel: Kernel::SquaredExponential { lx, ly },
+        method: GridMethod::Auto,
+    }
 }
 
 #[cfg(test)]

@@ -4,11 +4,10 @@
 //! (CI: the whole data half in well under a minute on two cores) and [`Ch5Config::tiny`]
 //! (unit tests: coarser rasters, small populations and models).
 
-use narx_ensemble::net::MlpParams;
-use narx_ensemble::{GpNarxParams, Lags, TrainOptions};
+use narx_ensemble::TrainOptions;
 use reliability::mmr::MapSamplesOptions;
 use serde::Serialize;
-use surrogate_gp::{GpParams, KernelKind, Noise};
+use surrogate_gp::GpParams;
 
 /// The dissertation's AK-MCS iteration count to `min U >= 2` (Sec. 5.3.2, Fig. 5.9a).
 pub const DISSERTATION_ITERATIONS: usize = 45;
@@ -131,30 +130,8 @@ pub struct Ch5Config {
 impl Ch5Config {
     /// The dissertation's sizes (Sec. 5.3).
     pub fn full(seed: u64) -> Self {
-        let lags = Lags::new(5, 5);
-        let gp = GpNarxParams::default();
-        let mut train = TrainOptions {
-            lags,
-            gp: GpNarxParams {
-                gp: GpParams {
-                    kernel: KernelKind::Matern52Ard,
-                    noise: Noise::Estimate {
-                        lower: 1e-2,
-                        upper: 1.0,
-                    },
-                    ..gp.gp
-                },
-                ..gp
-            },
-            net: MlpParams {
-                hidden: vec![32, 32],
-                weight_decay: 1e-3,
-                ..MlpParams::default()
-            },
-            ..TrainOptions::default()
-        };
-        train.dena.lags = lags;
-        train.dena.added_lags = Vec::new();
+        // The mission's acceleration model trains with the same options.
+        let train = mission::accel::train_options(5);
         Ch5Config {
             seed,
             size: "full".into(),

@@ -31,9 +31,7 @@ use narx_ensemble::ride::{RideSummary, SeriesOptions, simulate_series};
 use rayon::prelude::*;
 use serde::Serialize;
 use terrain_field::Grid;
-use terrain_field::kernel::Kernel;
-use terrain_field::sampler::GridMethod;
-use terrain_field::spec::{FieldSpec, GridSpec};
+use terrain_field::spec::FieldSpec;
 
 use super::config::Ch5Config;
 use super::map::{Ch5Map, Region};
@@ -57,19 +55,7 @@ pub(crate) fn uncertainty_spec(map: &Ch5Map) -> anyhow::Result<FieldSpec> {
         .height
         .context("Table 5.1 has no height statistics")?;
     let (lx, ly) = stat.lengths.unwrap_or((30.0, 30.0));
-    Ok(FieldSpec {
-        grid: GridSpec {
-            ncols: h.ncols(),
-            nrows: h.nrows(),
-            cellsize: h.cellsize(),
-            xll: h.geo().xll,
-            yll: h.geo().yll,
-        },
-        mean: 0.0,
-        std: stat.std,
-        kernel: Kernel::SquaredExponential { lx, ly },
-        method: GridMethod::Auto,
-    })
+    Ok(mission::verify::height_uncertainty(h, stat.std, (lx, ly)))
 }
 
 /// One path of Fig. 5.10.
