@@ -177,18 +177,14 @@ fn check_slope_ids(
         }
     }
     if !unknown.is_empty() {
-        let list: Vec<String> = unknown
-            .iter()
-            .map(|(id, n)| format!("{id} ({n} cells)"))
-            .collect();
-        return Err(MissionError::invalid(
+        let known: Vec<i32> = slope.ids.iter().map(|t| t.id).collect();
+        return Err(unknown_ids(
             "slope_ids",
-            path.display(),
-            format!(
-                "slope IDs without statistics in {label}: {}; the table has {:?}",
-                list.join(", "),
-                slope.ids.iter().map(|t| t.id).collect::<Vec<_>>()
-            ),
+            path,
+            "slope",
+            label,
+            &unknown,
+            &known,
         ));
     }
     for t in &slope.ids {
@@ -300,18 +296,9 @@ impl Inputs {
             }
         }
         if !unknown.is_empty() {
-            let list: Vec<String> = unknown
-                .iter()
-                .map(|(id, n)| format!("{id} ({n} cells)"))
-                .collect();
-            return Err(MissionError::invalid(
-                "soil_ids",
-                sp.display(),
-                format!(
-                    "soil IDs without statistics in {label}: {}; the table has {:?}",
-                    list.join(", "),
-                    table.soil.ids.iter().map(|t| t.id).collect::<Vec<_>>()
-                ),
+            let known: Vec<i32> = table.soil.ids.iter().map(|t| t.id).collect();
+            return Err(unknown_ids(
+                "soil_ids", &sp, "soil", &label, &unknown, &known,
             ));
         }
         if !soil_cells.keys().any(Option::is_some) {
@@ -409,4 +396,28 @@ impl Inputs {
             )
         })
     }
+}
+
+/// The error for map cells whose IDs the table has no statistics for: each unknown ID with
+/// its cell count, and the IDs the table has.
+fn unknown_ids(
+    field: &str,
+    map: &Path,
+    what: &str,
+    label: &str,
+    unknown: &BTreeMap<i32, usize>,
+    known: &[i32],
+) -> MissionError {
+    let list: Vec<String> = unknown
+        .iter()
+        .map(|(id, n)| format!("{id} ({n} cells)"))
+        .collect();
+    MissionError::invalid(
+        field,
+        map.display(),
+        format!(
+            "{what} IDs without statistics in {label}: {}; the table has {known:?}",
+            list.join(", ")
+        ),
+    )
 }

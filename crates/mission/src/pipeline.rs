@@ -146,11 +146,6 @@ pub fn resolve(m: &Mission, cell: f64) -> Resolved {
 pub fn run_mission(mission: &Mission, opts: &RunOptions, obs: &dyn Observer) -> Result<Outcome> {
     let spec = &mission.spec;
     let mut timings = Vec::new();
-    let step = |name: &str, t: Instant, timings: &mut Vec<(String, f64)>| {
-        let s = t.elapsed().as_secs_f64();
-        obs.end(name, s);
-        timings.push((name.to_string(), s));
-    };
 
     let (inputs, resolved, speed, accel) = prepare(mission, opts, obs, &mut timings)?;
 
@@ -171,7 +166,7 @@ pub fn run_mission(mission: &Mission, opts: &RunOptions, obs: &dyn Observer) -> 
         obs.begin("results (from the cache)", None);
         let maps = hit.maps(spec.targets.speed)?;
         obs.maps(&inputs, &maps, mission);
-        step("results (from the cache)", t, &mut timings);
+        step(obs, "results (from the cache)", t, &mut timings);
         return Ok(Outcome {
             mission: mission.clone(),
             resolved,
@@ -228,11 +223,6 @@ fn compute(
     timings: &mut Vec<(String, f64)>,
 ) -> Result<(Vec<usize>, SmrGoNoGo, Route, MmrCheck, Option<PhysicsCheck>)> {
     let spec = &mission.spec;
-    let step = |name: &str, t: Instant, timings: &mut Vec<(String, f64)>| {
-        let s = t.elapsed().as_secs_f64();
-        obs.end(name, s);
-        timings.push((name.to_string(), s));
-    };
     let streams = Streams::new(spec.seed).domain(domains::MISSION);
     if inputs.slope_ids.is_some() {
         return compute_by_id(mission, inputs, resolved, speed, obs, timings);
@@ -257,7 +247,7 @@ fn compute(
             target: spec.targets.speed,
         },
     )?;
-    step("GO/NO-GO map", t, timings);
+    step(obs, "GO/NO-GO map", t, timings);
     obs.maps(inputs, &maps, mission);
 
     let t = Instant::now();
@@ -274,7 +264,7 @@ fn compute(
         spec.goal,
         &resolved.route,
     )?;
-    step("planning", t, timings);
+    step(obs, "planning", t, timings);
 
     let vin = VerifyInputs {
         table: &inputs.table,
@@ -298,7 +288,7 @@ fn compute(
         streams.seed_for(1),
         |d| obs.progress(d as u64, ""),
     )?;
-    step("verification: MMR_v", t, timings);
+    step(obs, "verification: MMR_v", t, timings);
 
     let k = spec.monte_carlo.physics_terrains;
     let physics = if k > 0 {
@@ -319,7 +309,7 @@ fn compute(
             (Some(_), MissionError::Reliability(r)) => MissionError::Simulator(r.to_string()),
             (_, e) => e,
         })?;
-        step("verification: physics", t, timings);
+        step(obs, "verification: physics", t, timings);
         Some(p)
     } else {
         None
@@ -365,11 +355,6 @@ fn compute_by_id(
     timings: &mut Vec<(String, f64)>,
 ) -> Result<(Vec<usize>, SmrGoNoGo, Route, MmrCheck, Option<PhysicsCheck>)> {
     let spec = &mission.spec;
-    let step = |name: &str, t: Instant, timings: &mut Vec<(String, f64)>| {
-        let s = t.elapsed().as_secs_f64();
-        obs.end(name, s);
-        timings.push((name.to_string(), s));
-    };
     let (plan_seed, verify_seed) = crate::by_id::seeds(mission);
     let t = Instant::now();
     obs.begin("GO/NO-GO map (by ID)", None);
@@ -380,7 +365,7 @@ fn compute_by_id(
         spec.targets.speed,
         (spec.monte_carlo.planning, plan_seed),
     )?;
-    step("GO/NO-GO map", t, timings);
+    step(obs, "GO/NO-GO map", t, timings);
     obs.maps(inputs, &maps, mission);
     let t = Instant::now();
     obs.begin(&format!("planning ({})", spec.planner.kind.name()), None);
@@ -395,7 +380,7 @@ fn compute_by_id(
         spec.goal,
         &resolved.route,
     )?;
-    step("planning", t, timings);
+    step(obs, "planning", t, timings);
     let t = Instant::now();
     let nv = spec.monte_carlo.verification;
     obs.begin("verification: MMR_v on fresh samples", None);
@@ -406,7 +391,7 @@ fn compute_by_id(
         (spec.thresholds.speed, resolved.speed_spacing),
         (nv, verify_seed),
     )?;
-    step("verification: MMR_v", t, timings);
+    step(obs, "verification: MMR_v", t, timings);
     Ok((Vec::new(), maps, route, check, None))
 }
 
@@ -420,11 +405,6 @@ pub(crate) fn prepare(
     timings: &mut Vec<(String, f64)>,
 ) -> Result<(Inputs, Resolved, SpeedStage, Option<AccelStage>)> {
     let spec = &mission.spec;
-    let step = |name: &str, t: Instant, timings: &mut Vec<(String, f64)>| {
-        let s = t.elapsed().as_secs_f64();
-        obs.end(name, s);
-        timings.push((name.to_string(), s));
-    };
     let t = Instant::now();
     obs.begin("inputs", None);
     let inputs = Inputs::load(mission)?;
@@ -447,7 +427,7 @@ pub(crate) fn prepare(
             inputs.check_endpoint(name, p, resolved.slope_step)?;
         }
     }
-    step("inputs", t, timings);
+    step(obs, "inputs", t, timings);
     let t = Instant::now();
     obs.begin(
         "speed surrogate (AK-MCS)",
@@ -462,7 +442,7 @@ pub(crate) fn prepare(
         opts.cache.as_deref(),
         &mut |calls, _, u| obs.progress(calls as u64, &format!("min U {u:.2}")),
     )?;
-    step("speed surrogate (AK-MCS)", t, timings);
+    step(obs, "speed surrogate (AK-MCS)", t, timings);
     let accel = if spec.planner.kind.checks_accel() {
         let t = Instant::now();
         let name = match &spec.accel {
@@ -485,10 +465,17 @@ pub(crate) fn prepare(
             AccelSource::Train(a) => train_accel(&inp, a, opts.cache.as_deref())?,
             AccelSource::File(p) => load_accel_file(&inp, &mission.resolve(p), spec.seed)?,
         };
-        step("acceleration model", t, timings);
+        step(obs, "acceleration model", t, timings);
         Some(a)
     } else {
         None
     };
     Ok((inputs, resolved, speed, accel))
+}
+
+/// Ends step `name` begun at `t`: tells the observer, records its seconds.
+fn step(obs: &dyn Observer, name: &str, t: Instant, timings: &mut Vec<(String, f64)>) {
+    let s = t.elapsed().as_secs_f64();
+    obs.end(name, s);
+    timings.push((name.to_string(), s));
 }
